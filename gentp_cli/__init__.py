@@ -1,0 +1,3 @@
+"""gentp: generalizable task planning through representation pretraining, on SAPIEN/ManiSkill3."""
+
+__version__ = "0.1.0"

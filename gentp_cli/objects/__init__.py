@@ -1,0 +1,16 @@
+"""The procedural object library: generators, convex decomposition, manifest and loader.
+
+The simulator only needs the loader API, which imports neither trimesh nor CoACD::
+
+    from gentp_cli.objects import load_library
+    lib = load_library()                       # <repo>/assets, or $GENTP_ASSETS
+    bowls = lib.of_set("unseen1", "bowl")       # list[Instance]
+    objs = lib.resolve("seen")                 # a set name, or instance names
+
+Building is :func:`gentp_cli.objects.library.run_assets_build` (``gentp assets build``).
+"""
+
+from .catalog import CATEGORIES, SET_NAMES, SPLITS
+from .manifest import Instance, Library, load_library
+
+__all__ = ["CATEGORIES", "SET_NAMES", "SPLITS", "Instance", "Library", "load_library"]

@@ -1,0 +1,70 @@
+"""Approach paths that keep the arm out of the fixtures: straight down from the travel height
+when the column above the target is free, else in from the side (e.g. into the microwave)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .motion import down, nearest_yaw
+
+HAND_MARGIN = 0.11        # m: half length of the hand plus clearance
+ENTRY_STEP = 0.02
+ENTRY_MAX = 0.6
+
+
+def fixture_boxes(env) -> list[tuple[np.ndarray, np.ndarray]]:
+    """World (lo, hi) of every box of every fixture except the counter."""
+    out = []
+    for name, actor in env.fixtures.items():
+        if name == "counter":
+            continue
+        t = actor.pose.p[0].cpu().numpy().astype(float)
+        for part in env.fixture_geoms[name].parts:
+            c, h = np.asarray(part.center) + t, np.asarray(part.half)
+            out.append((c - h, c + h))
+    return out
+
+
+def column_free(boxes, xy: np.ndarray, z_lo: float, z_hi: float, margin: float = HAND_MARGIN) -> bool:
+    """No fixture box within ``margin`` of the vertical segment at ``xy`` from z_lo to z_hi."""
+    for lo, hi in boxes:
+        if (lo[0] - margin < xy[0] < hi[0] + margin and lo[1] - margin < xy[1] < hi[1] + margin
+                and lo[2] < z_hi and hi[2] > z_lo):
+            return False
+    return True
+
+
+def held_radius(env) -> float:
+    """Half the diagonal of the held object's horizontal extents (0 when nothing is held)."""
+    if env.held is None:
+        return 0.0
+    ext = env.assignment[env.held].extents
+    return 0.5 * float(np.hypot(ext[0], ext[1]))
+
+
+def approach_waypoints(env, point: np.ndarray, offset: np.ndarray, R: np.ndarray, safe_z: float, gap: float):
+    """(waypoints to the release pose, waypoints back out) that set the held object's bottom
+    centre (``offset`` from the TCP, TCP frame) down ``gap`` above ``point``."""
+    boxes = fixture_boxes(env)
+    from .motion import tcp
+    p0, _ = tcp(env)
+    release_at = lambda Rot: np.asarray(point) + np.array([0.0, 0.0, gap]) - Rot @ offset
+    release = release_at(R)
+    up0 = np.array([p0[0], p0[1], safe_z])
+    if column_free(boxes, release[:2], release[2] + 0.04, safe_z, margin=0.0):
+        above = np.array([release[0], release[1], safe_z])
+        return [(up0, R), (above, R), (release, R)], [(above, R)]
+    base = env.agent.robot.pose.p[0, :2].cpu().numpy().astype(float)
+    d = base - release[:2]
+    d /= np.linalg.norm(d)
+    yaw = float(np.arctan2(d[0], -d[1]))      # fingers along d: a held object's long side across d
+    Rs = down(nearest_yaw(yaw, R)) if np.allclose(R[:, 2], [0, 0, -1], atol=0.2) else R
+    release = release_at(Rs)
+    reach = max(HAND_MARGIN, float(np.linalg.norm((Rs @ offset)[:2])) + held_radius(env) + 0.01)
+    for k in np.arange(ENTRY_STEP, ENTRY_MAX, ENTRY_STEP):
+        entry_xy = release[:2] + d * k
+        if column_free(boxes, entry_xy, release[2] + 0.04, safe_z, margin=reach):
+            entry = np.array([entry_xy[0], entry_xy[1], release[2]])
+            top = np.array([entry_xy[0], entry_xy[1], safe_z])
+            return [(up0, R), (top, Rs), (entry, Rs), (release, Rs)], [(entry, Rs), (top, Rs)]
+    return [(up0, R), (release, R)], []

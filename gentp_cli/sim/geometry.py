@@ -1,0 +1,81 @@
+"""Geometric reasoning inside the skills: grasp yaw and height from the object's shape near the
+chosen point, where the held object sits relative to the TCP, and the pouring pose."""
+
+from __future__ import annotations
+
+import numpy as np
+from transforms3d.quaternions import quat2mat
+
+from .motion import down, rot_axis, tcp
+from .scene_objects import surface_points
+from .state import object_cavity
+
+NEIGHBOURHOOD = 0.045     # m: surface points this close (xy) to the grasp point shape the grasp
+FINGER_REACH = 0.03       # m: how far below the top of the local shape the TCP goes
+MIN_ABOVE_BOTTOM = 0.014  # m: TCP stays this far above the object's lowest local point
+POUR_HEIGHT = 0.13        # m: container floor above the target point while pouring
+POUR_ANGLE = 2.0          # rad: tilt
+
+
+def _world_points(env, role: str) -> np.ndarray:
+    actor = env.actors[role]
+    R = quat2mat(actor.pose.q[0].cpu().numpy().astype(float))
+    return surface_points(env.assignment[role]) @ R.T + actor.pose.p[0].cpu().numpy().astype(float)
+
+
+def _wrap_half_pi(a: float) -> float:
+    return float((a + np.pi / 2) % np.pi - np.pi / 2)
+
+
+def grasp_plan(env, point: np.ndarray, target: str | None) -> tuple[np.ndarray, float]:
+    """TCP position and yaw for a top-down grasp at ``point`` on ``target``.
+
+    The fingers close across the local shape's narrow axis (PCA of nearby surface points); the
+    TCP goes down to just below the local top but stays above the local bottom.
+    """
+    if target not in env.actors:
+        return np.array([point[0], point[1], point[2] - 0.01]), 0.0
+    pts = _world_points(env, target)
+    near = pts[np.linalg.norm(pts[:, :2] - point[:2], axis=1) < NEIGHBOURHOOD]
+    if len(near) < 12:
+        near = pts
+    xy = near[:, :2] - near[:, :2].mean(0)
+    evals, evecs = np.linalg.eigh(xy.T @ xy)
+    major = evecs[:, 1]
+    yaw = _wrap_half_pi(float(np.arctan2(major[1], major[0])))
+    z = max(near[:, 2].min() + MIN_ABOVE_BOTTOM, near[:, 2].max() - FINGER_REACH)
+    return np.array([point[0], point[1], min(z, point[2])]), yaw
+
+
+def held_offset(env) -> np.ndarray:
+    """Bottom centre of the held object's box relative to the TCP, in the TCP frame (3,)."""
+    pts = _world_points(env, env.held)
+    p, R = tcp(env)
+    bottom = np.array([*(pts[:, :2].min(0) + pts[:, :2].max(0)) / 2, pts[:, 2].min()])
+    return R.T @ (bottom - p)
+
+
+def pour_plan(env, point: np.ndarray, safe_z: float):
+    """(TCP position, level rotation, tilted rotation) that empties the held container over
+    ``point``; None when the held object is not a container."""
+    inst = env.assignment[env.held]
+    cav = object_cavity(inst.category, inst.extents)
+    if cav is None:
+        return None
+    actor = env.actors[env.held]
+    Ro = quat2mat(actor.pose.q[0].cpu().numpy().astype(float))
+    centre = Ro @ ((cav[0] + cav[1]) / 2 * np.array([1, 1, 0])) + actor.pose.p[0].cpu().numpy().astype(float)
+    p, R = tcp(env)
+    axis = centre - p
+    axis[2] = 0.0
+    if np.linalg.norm(axis) < 0.03:          # held at its centre: tilt about the gripper's x axis
+        axis = R[:, 0].copy()
+        axis[2] = 0.0
+    axis /= np.linalg.norm(axis)
+    side = np.cross(axis, [0.0, 0.0, 1.0])   # the rim that goes down when tilting +POUR_ANGLE
+    radius = 0.5 * float(cav[1][0] - cav[0][0])
+    lift = point[2] + POUR_HEIGHT - float(actor.pose.p[0, 2])
+    over = np.array([point[0], point[1], 0.0]) + (p - centre) * np.array([1, 1, 0]) - side * radius * 0.9
+    over[2] = p[2] + lift
+    R_tilt = rot_axis(axis, POUR_ANGLE) @ R
+    return over, R, R_tilt

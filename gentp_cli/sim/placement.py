@@ -1,0 +1,67 @@
+"""Initial poses of the role objects, drawn from a layout's regions (pure numpy)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .fixtures import FixtureGeometry
+from .spec import Layout, TaskSpec
+
+CLEARANCE = 0.004     # drop height above the supporting surface
+MAX_TRIES = 60
+
+
+def surface_height(geom: FixtureGeometry) -> float:
+    """Height (fixture frame) an object placed on this fixture rests at."""
+    if geom.cavity is not None:
+        return geom.cavity[0][2]
+    if geom.support is not None:
+        return geom.support[1][2]
+    return max(p.center[2] + p.half[2] for p in geom.parts)
+
+
+def yaw_quat(yaw: float) -> tuple[float, float, float, float]:
+    """Rotation about +z as a (w, x, y, z) quaternion."""
+    return (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
+
+
+def _order(layout: Layout) -> list[str]:
+    """Roles sorted so that a role placed on another role comes after it."""
+    done: list[str] = []
+    pending = list(layout.place)
+    while pending:
+        for role in list(pending):
+            base = layout.place[role].on
+            if base not in layout.place or base in done:
+                done.append(role)
+                pending.remove(role)
+    return done
+
+
+def sample_layout(spec: TaskSpec, layout: Layout, assignment: dict, geoms: dict[str, FixtureGeometry],
+                  rng: np.random.Generator) -> dict[str, tuple[list[float], list[float]]]:
+    """Role -> (position, wxyz quaternion) for the episode, objects not overlapping on one base."""
+    poses: dict[str, tuple[list[float], list[float]]] = {}
+    footprints: dict[str, tuple[float, float, float]] = {}   # role -> (x, y, radius)
+    for role in _order(layout):
+        pl = layout.place[role]
+        ext = assignment[role].extents
+        radius = 0.5 * math.hypot(ext[0], ext[1]) * 0.8
+        if pl.on in poses:                      # stacked on another role
+            bx, by, bz = poses[pl.on][0]
+            z0 = bz + 0.012
+        else:
+            bx, by = (0.0, 0.0) if pl.on == "counter" else layout.fixtures[pl.on]
+            z0 = surface_height(geoms[pl.on])
+        ax, ay = pl.at or (0.0, 0.0)
+        for _ in range(MAX_TRIES):
+            x = bx + ax + rng.uniform(*pl.region[0])
+            y = by + ay + rng.uniform(*pl.region[1])
+            if all(math.hypot(x - ox, y - oy) > radius + orad for ox, oy, orad in footprints.values()):
+                break
+        yaw = rng.uniform(*pl.yaw)
+        poses[role] = ([float(x), float(y), float(z0 + CLEARANCE)], list(yaw_quat(float(yaw))))
+        footprints[role] = (x, y, radius)
+    return poses

@@ -1,0 +1,79 @@
+"""Which object instances fill a task's roles, and how an instance becomes a SAPIEN actor."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+import sapien
+import trimesh
+
+from ..errors import UserError
+from ..objects.library import Instance, Library
+
+FRICTION = (1.2, 1.0, 0.0)   # static, dynamic, restitution: grippy, no bounce
+
+
+def choose_instances(roles: dict[str, str], library: Library, objects: str | list[str],
+                     rng: np.random.Generator) -> dict[str, Instance]:
+    """Assign an instance to every role.
+
+    ``objects`` is a set name (``seen``, ``unseen1`` ...), drawn from at random without reuse, or
+    a list of instance names, handed out to the roles of their category in order.
+    """
+    if isinstance(objects, str):
+        chosen, used = {}, set()
+        for role, cat in roles.items():
+            pool = [i for i in library.of_set(objects, cat) if i.name not in used]
+            if not pool:
+                raise UserError(f"object set '{objects}' has no (more) {cat} instances for role '{role}'")
+            pick = pool[int(rng.integers(len(pool)))]
+            used.add(pick.name)
+            chosen[role] = pick
+        return chosen
+    insts = [library.instance(n) for n in objects]
+    chosen = {}
+    for role, cat in roles.items():
+        match = [i for i in insts if i.category == cat]
+        if not match:
+            raise UserError(f"no {cat} instance given for role '{role}'; "
+                            f"given: {', '.join(n for n in objects)}")
+        chosen[role] = match.pop(0)
+        insts.remove(chosen[role])
+    return chosen
+
+
+@lru_cache(maxsize=512)
+def _part_mesh(path: Path) -> trimesh.Trimesh:
+    return trimesh.load(path, force="mesh", process=False)
+
+
+def hull_vertices(inst: Instance) -> np.ndarray:
+    """(N, 3) vertices of all convex collision parts, in the object frame."""
+    return np.concatenate([np.asarray(_part_mesh(p).vertices) for p in inst.collision])
+
+
+def build_actor(scene, inst: Instance, name: str):
+    """A dynamic ManiSkill actor for ``inst`` with its visual mesh, convex parts and mass."""
+    b = scene.create_actor_builder()
+    b.add_visual_from_file(str(inst.visual), material=sapien.render.RenderMaterial(base_color=list(inst.color)))
+    vols = [max(abs(_part_mesh(p).volume), 1e-7) for p in inst.collision]
+    density = inst.mass / sum(vols)
+    mat = sapien.pysapien.physx.PhysxMaterial(*FRICTION)
+    for p in inst.collision:
+        b.add_convex_collision_from_file(str(p), material=mat, density=density)
+    b.initial_pose = sapien.Pose(p=[0, 0, 1.0 + 0.3 * len(name)])
+    return b.build(name=name)
+
+
+@lru_cache(maxsize=512)
+def _surface_points(visual: Path) -> np.ndarray:
+    mesh = trimesh.load(visual, force="mesh")
+    pts, _ = trimesh.sample.sample_surface(mesh, 800, seed=0)
+    return np.asarray(pts, dtype=float)
+
+
+def surface_points(inst: Instance) -> np.ndarray:
+    """(N, 3) evenly spread surface samples of the instance, object frame (cached)."""
+    return _surface_points(inst.visual)

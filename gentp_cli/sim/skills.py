@@ -1,0 +1,135 @@
+"""The three pixel-parameterized skills of the paper: pick, place and pour.
+
+A pixel of the observation becomes a 3D point through depth; the skill moves the Panda through
+safe approach heights with ``pd_ee_pose`` and returns a :class:`SkillResult` (success or a
+failure reason). Skills never raise on a bad parameter.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from .camera import Frame
+from .effects import apply_effects
+from .grasp import attach, detach
+from .motion import CLOSED, OPEN, Mover, down, nearest_yaw, reachable, tcp
+from .clearance import approach_waypoints
+from .geometry import grasp_plan, held_offset, pour_plan
+
+SKILLS = ("pick", "place", "pour")
+SAFE_Z = 0.56            # travel height of the TCP between fixtures
+RELEASE_GAP = 0.02       # held object's bottom above the target point at release
+FAILURES = ("pixel outside image", "no surface", "unreachable", "blocked", "already holding",
+            "nothing grasped", "not holding", "not a container")
+PLACE_TOL = 0.02         # m: how close the release pose must be reached
+
+
+@dataclass(frozen=True)
+class SkillResult:
+    """What one skill did: ``reason`` is ``ok`` on success, else one of :data:`FAILURES`."""
+
+    skill: str
+    pixel: tuple[int, int]
+    point: tuple[float, float, float] | None
+    target: str | None
+    success: bool
+    reason: str
+    steps: int
+    effects: tuple[tuple[str, str], ...] = ()
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def execute(env, frame: Frame, skill: str, pixel: tuple[int, int]) -> SkillResult:
+    """Run ``skill`` at ``pixel`` of ``frame`` (the observation it was chosen on)."""
+    if skill not in SKILLS:
+        return SkillResult(skill, tuple(pixel), None, None, False, f"unknown skill (valid: {', '.join(SKILLS)})", 0)
+    h, w = frame.shape
+    r, c = int(pixel[0]), int(pixel[1])
+    if not (0 <= r < h and 0 <= c < w):
+        return SkillResult(skill, (r, c), None, None, False, "pixel outside image", 0)
+    if not frame.depth[r, c] > 0:
+        return SkillResult(skill, (r, c), None, None, False, "no surface", 0)
+    point = frame.pixel_to_world((r, c))
+    target = frame.name_at((r, c))
+    mover = Mover(env)
+    ok, reason = {"pick": _pick, "place": _place, "pour": _pour}[skill](env, mover, point, target)
+    effects = tuple(apply_effects(env))
+    return SkillResult(skill, (r, c), tuple(float(v) for v in point), target, ok, reason, mover.steps, effects)
+
+
+def _go_home(env, mover: Mover) -> None:
+    p, R = tcp(env)
+    mover.move([p[0], p[1], SAFE_Z], R, tol=0.03)
+    mover.move([env.home_tcp[0], env.home_tcp[1], env.home_tcp[2]], R, tol=0.03)
+
+
+def _pick(env, mover: Mover, point: np.ndarray, target: str | None) -> tuple[bool, str]:
+    if env.held is not None:
+        return False, "already holding"
+    grasp_p, yaw = grasp_plan(env, point, target)
+    R = down(nearest_yaw(yaw, tcp(env)[1]))
+    above = np.array([grasp_p[0], grasp_p[1], SAFE_Z])
+    if not (reachable(env, above, R) and reachable(env, grasp_p, R)):
+        return False, "unreachable"
+    p0, _ = tcp(env)
+    if not mover.path([(np.array([p0[0], p0[1], SAFE_Z]), R), (above, R), (grasp_p, R)]):
+        _go_home(env, mover)
+        return False, "blocked"
+    mover.gripper(CLOSED, steps=10)
+    grasped = [role for role, a in env.actors.items() if bool(env.agent.is_grasping(a)[0])]
+    if not grasped:
+        mover.gripper(OPEN)
+        _go_home(env, mover)
+        return False, "nothing grasped"
+    attach(env, grasped[0])
+    mover.move(above, R, tol=0.03)
+    _go_home(env, mover)
+    return True, "ok"
+
+
+def _release_and_retreat(env, mover: Mover, back: list) -> None:
+    detach(env)
+    mover.gripper(OPEN, steps=8)
+    env.settle(30)
+    for p, R in back:
+        mover.move(p, R, tol=0.03)
+    _go_home(env, mover)
+
+
+def _place(env, mover: Mover, point: np.ndarray, target: str | None) -> tuple[bool, str]:
+    if env.held is None:
+        return False, "not holding"
+    _, R_now = tcp(env)
+    waypoints, back = approach_waypoints(env, point, held_offset(env), R_now, SAFE_Z, RELEASE_GAP)
+    if not all(reachable(env, p, R) for p, R in waypoints):
+        return False, "unreachable"
+    if not mover.path(waypoints, tol=PLACE_TOL):
+        _go_home(env, mover)
+        return False, "blocked"
+    _release_and_retreat(env, mover, back)
+    return True, "ok"
+
+
+def _pour(env, mover: Mover, point: np.ndarray, target: str | None) -> tuple[bool, str]:
+    if env.held is None:
+        return False, "not holding"
+    plan = pour_plan(env, point, SAFE_Z)
+    if plan is None:
+        return False, "not a container"
+    over, R_level, R_tilt = plan
+    p0, _ = tcp(env)
+    waypoints = [(np.array([p0[0], p0[1], SAFE_Z]), R_level), (over, R_level)]
+    if not (all(reachable(env, p, R) for p, R in waypoints) and reachable(env, over, R_tilt)):
+        return False, "unreachable"
+    if not mover.path(waypoints, tol=PLACE_TOL):
+        _go_home(env, mover)
+        return False, "blocked"
+    mover.move(over, R_tilt, tol=0.03)
+    env.settle(40)
+    mover.move(over, R_level, tol=0.03)
+    _go_home(env, mover)
+    return True, "ok"

@@ -1,0 +1,1 @@
+"""rerun logging: the one place that knows entity paths and timelines."""
