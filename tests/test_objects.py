@@ -18,7 +18,7 @@ import pytest
 import trimesh
 
 from gentp_cli.errors import UserError
-from gentp_cli.objects import CATEGORIES, Instance, load_library
+from gentp_cli.objects import CATEGORIES, Instance, body_centre, load_library
 from gentp_cli.objects.catalog import catalog
 from gentp_cli.objects.colors import MIN_DISTANCE_FROM_COOKED, distance_to_cooked
 from gentp_cli.objects.decompose import CoacdParams, run_coacd
@@ -171,7 +171,8 @@ def _axis_points(inst: Instance) -> np.ndarray:
     """Points on the vessel's axis from 3 mm above its inner floor up to just below the rim."""
     mesh = _mesh(inst.visual)
     v = mesh.vertices
-    cx = v[:, 0].min() + mesh.extents[1] / 2.0  # the body is round; handles only extend +X
+    cx = body_centre(inst)[0]
+    assert abs(cx - (v[:, 0].min() + mesh.extents[1] / 2.0)) < 1e-6  # round body; handles only at +X
     on_axis = np.linalg.norm(v[:, :2] - [cx, 0.0], axis=1) < 1e-5
     floor = v[on_axis, 2].max()
     zs = np.linspace(floor + 0.003, mesh.extents[2] - 0.003, 8)

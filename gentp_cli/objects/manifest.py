@@ -114,6 +114,16 @@ class Library:
         return [self.instances[n] for n in dict.fromkeys(names)]
 
 
+def body_centre(instance: Instance) -> tuple[float, float, float]:
+    """Centre of a round body's footprint in the object frame (the cavity axis of a bowl, cup or pan).
+
+    Round bodies are as wide in Y as their diameter and handles only extend along +X, so the
+    axis sits at ``x = (extents_y - extents_x) / 2``; for handle-less objects this is the origin.
+    """
+    x, y, _z = instance.extents
+    return ((y - x) / 2.0 if x > y else 0.0, 0.0, 0.0)
+
+
 def read_manifest(root: Path) -> dict[str, Any]:
     """The raw manifest dict of the library at ``root``; UserError when it is not built."""
     path = Path(root) / MANIFEST

@@ -34,6 +34,40 @@ def column_free(boxes, xy: np.ndarray, z_lo: float, z_hi: float, margin: float =
     return True
 
 
+TRAVEL_MIN, TRAVEL_MAX = 0.22, 0.58   # m: bounds of the TCP's travel height
+TRAVEL_CLEARANCE = 0.05               # m: gap kept above fixtures while travelling
+
+
+def hanging(env) -> float:
+    """How far below the TCP the lowest point of the hand or the held object is."""
+    if env.held is None:
+        return 0.01
+    return max(0.01, tcp_z(env) - held_bottom(env))
+
+
+def tcp_z(env) -> float:
+    from .motion import tcp
+    return float(tcp(env)[0][2])
+
+
+def held_bottom(env) -> float:
+    from .state import role_bodies
+    return float(role_bodies(env)[env.held].box.lo[2])
+
+
+def travel_height(env, a_xy: np.ndarray, b_xy: np.ndarray) -> float:
+    """TCP height that carries the hand (and what it holds) over every fixture near the segment."""
+    margin = 0.06 + held_radius(env)
+    top = 0.0
+    for lo, hi in fixture_boxes(env):
+        for t in np.linspace(0.0, 1.0, 25):
+            xy = a_xy + (b_xy - a_xy) * t
+            if lo[0] - margin < xy[0] < hi[0] + margin and lo[1] - margin < xy[1] < hi[1] + margin:
+                top = max(top, float(hi[2]))
+                break
+    return float(np.clip(top + hanging(env) + TRAVEL_CLEARANCE, TRAVEL_MIN, TRAVEL_MAX))
+
+
 def held_radius(env) -> float:
     """Half the diagonal of the held object's horizontal extents (0 when nothing is held)."""
     if env.held is None:
@@ -42,7 +76,7 @@ def held_radius(env) -> float:
     return 0.5 * float(np.hypot(ext[0], ext[1]))
 
 
-def approach_waypoints(env, point: np.ndarray, offset: np.ndarray, R: np.ndarray, safe_z: float, gap: float):
+def approach_waypoints(env, point: np.ndarray, offset: np.ndarray, R: np.ndarray, gap: float):
     """(waypoints to the release pose, waypoints back out) that set the held object's bottom
     centre (``offset`` from the TCP, TCP frame) down ``gap`` above ``point``."""
     boxes = fixture_boxes(env)
@@ -50,10 +84,12 @@ def approach_waypoints(env, point: np.ndarray, offset: np.ndarray, R: np.ndarray
     p0, _ = tcp(env)
     release_at = lambda Rot: np.asarray(point) + np.array([0.0, 0.0, gap]) - Rot @ offset
     release = release_at(R)
-    up0 = np.array([p0[0], p0[1], safe_z])
+    safe_z = travel_height(env, p0[:2], release[:2])
+    up0 = np.array([p0[0], p0[1], max(safe_z, p0[2])])
     if column_free(boxes, release[:2], release[2] + 0.04, safe_z, margin=0.0):
         above = np.array([release[0], release[1], safe_z])
-        return [(up0, R), (above, R), (release, R)], [(above, R)]
+        pre = np.array([release[0], release[1], min(safe_z, release[2] + 0.08)])
+        return [(up0, R), (above, R), (pre, R), (release, R)], [(above, R)]
     base = env.agent.robot.pose.p[0, :2].cpu().numpy().astype(float)
     d = base - release[:2]
     d /= np.linalg.norm(d)

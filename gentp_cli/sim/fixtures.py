@@ -59,7 +59,7 @@ def counter() -> FixtureGeometry:
     return FixtureGeometry("counter", (Part((0.0, 0.0, -0.025), (0.55, 0.75, 0.025), COUNTER),))
 
 
-def sink(w: float = 0.30, d: float = 0.26, h: float = 0.07, t: float = 0.015, floor: float = 0.02) -> FixtureGeometry:
+def sink(w: float = 0.32, d: float = 0.30, h: float = 0.07, t: float = 0.015, floor: float = 0.02) -> FixtureGeometry:
     """A basin: a floor plate and four walls; its cavity is the space between them."""
     parts = [Part((0, 0, floor / 2), (w / 2, d / 2, floor / 2), BASIN)] + _walls(w, d, h, t, floor, STEEL)
     cavity = ((-w / 2 + t, -d / 2 + t, floor), (w / 2 - t, d / 2 - t, h))

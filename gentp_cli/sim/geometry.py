@@ -13,6 +13,8 @@ from .state import object_cavity
 NEIGHBOURHOOD = 0.045     # m: surface points this close (xy) to the grasp point shape the grasp
 FINGER_REACH = 0.03       # m: how far below the top of the local shape the TCP goes
 MIN_ABOVE_BOTTOM = 0.014  # m: TCP stays this far above the object's lowest local point
+HAND_HALF = (0.105, 0.035)  # m: half size of the Panda hand along / across the finger axis
+MAX_OPENING = 0.078         # m: widest the fingers open
 POUR_HEIGHT = 0.13        # m: container floor above the target point while pouring
 POUR_ANGLE = 2.0          # rad: tilt
 
@@ -27,11 +29,36 @@ def _wrap_half_pi(a: float) -> float:
     return float((a + np.pi / 2) % np.pi - np.pi / 2)
 
 
+def _hand_boxes(p: np.ndarray, yaw: float, opening: float) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Conservative world AABBs of the open hand and fingers with the TCP at ``p``."""
+    f = np.array([np.sin(yaw), -np.cos(yaw)])          # finger (closing) axis, see motion.down
+    a = np.array([np.cos(yaw), np.sin(yaw)])
+    def box(centre_xy, half_f, half_a, z0, z1):
+        h = np.abs(f) * half_f + np.abs(a) * half_a
+        return (np.array([*(centre_xy - h), z0]), np.array([*(centre_xy + h), z1]))
+    out = [box(p[:2], HAND_HALF[0], HAND_HALF[1], p[2] + 0.05, p[2] + 0.14)]
+    for s in (-1, 1):
+        out.append(box(p[:2] + s * f * (opening / 2 + 0.012), 0.014, 0.012, p[2] - 0.005, p[2] + 0.05))
+    return out
+
+
+def _overlap(a, b) -> bool:
+    return bool(np.all(a[0] < b[1]) and np.all(b[0] < a[1]))
+
+
+def _obstacles(env, target: str) -> list[tuple[np.ndarray, np.ndarray]]:
+    from .clearance import fixture_boxes
+    from .state import role_bodies
+    boxes = [(np.asarray(b.box.lo), np.asarray(b.box.hi)) for n, b in role_bodies(env).items() if n != target]
+    return boxes + fixture_boxes(env)
+
+
 def grasp_plan(env, point: np.ndarray, target: str | None) -> tuple[np.ndarray, float]:
     """TCP position and yaw for a top-down grasp at ``point`` on ``target``.
 
-    The fingers close across the local shape's narrow axis (PCA of nearby surface points); the
-    TCP goes down to just below the local top but stays above the local bottom.
+    The fingers close across the local shape's narrow axis (PCA of nearby surface points), turned
+    as little as possible from it to keep the hand clear of neighbours and fixture walls; the TCP
+    goes down to just below the local top but stays above the local bottom.
     """
     if target not in env.actors:
         return np.array([point[0], point[1], point[2] - 0.01]), 0.0
@@ -42,9 +69,19 @@ def grasp_plan(env, point: np.ndarray, target: str | None) -> tuple[np.ndarray, 
     xy = near[:, :2] - near[:, :2].mean(0)
     evals, evecs = np.linalg.eigh(xy.T @ xy)
     major = evecs[:, 1]
-    yaw = _wrap_half_pi(float(np.arctan2(major[1], major[0])))
+    base_yaw = float(np.arctan2(major[1], major[0]))
     z = max(near[:, 2].min() + MIN_ABOVE_BOTTOM, near[:, 2].max() - FINGER_REACH)
-    return np.array([point[0], point[1], min(z, point[2])]), yaw
+    grasp = np.array([point[0], point[1], z])
+    obstacles = _obstacles(env, target)
+    for dyaw in sorted(np.deg2rad(np.arange(-90, 91, 15)), key=abs):
+        yaw = base_yaw + dyaw
+        f = np.array([np.sin(yaw), -np.cos(yaw)])
+        width = float(np.ptp(xy @ f))
+        if width > MAX_OPENING:
+            continue
+        if not any(_overlap(h, o) for h in _hand_boxes(grasp, yaw, MAX_OPENING) for o in obstacles):
+            return grasp, _wrap_half_pi(yaw)
+    return grasp, _wrap_half_pi(base_yaw)
 
 
 def held_offset(env) -> np.ndarray:
@@ -55,7 +92,7 @@ def held_offset(env) -> np.ndarray:
     return R.T @ (bottom - p)
 
 
-def pour_plan(env, point: np.ndarray, safe_z: float):
+def pour_plan(env, point: np.ndarray):
     """(TCP position, level rotation, tilted rotation) that empties the held container over
     ``point``; None when the held object is not a container."""
     inst = env.assignment[env.held]

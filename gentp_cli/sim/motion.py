@@ -12,6 +12,7 @@ from mani_skill.utils.structs.pose import Pose
 from transforms3d.quaternions import mat2quat, quat2mat
 
 STEP_M = 0.03            # Cartesian step per control step (20 Hz)
+SLOW_STEP_M = 0.012      # Cartesian step of a final approach (contact)
 STEP_RAD = 0.15          # rotation step per control step
 POS_TOL = 0.012          # reached when closer than this (m)
 HOLD_STEPS = 25          # extra control steps allowed to converge
@@ -109,11 +110,12 @@ class Mover:
         self.env._step_action(_action(self.env, p, R, self.grip))
         self.steps += 1
 
-    def move(self, p, R, tol: float = POS_TOL) -> bool:
-        """Straight line to (p, R); True when the TCP got within ``tol``."""
+    def move(self, p, R, tol: float = POS_TOL, step: float = STEP_M) -> bool:
+        """Straight line to (p, R) in increments of ``step`` metres; True when the TCP got
+        within ``tol``."""
         p = np.asarray(p, dtype=float)
         p0, R0 = tcp(self.env)
-        n = int(max(np.ceil(np.linalg.norm(p - p0) / STEP_M), np.ceil(_angle(R0, R) / STEP_RAD), 1))
+        n = int(max(np.ceil(np.linalg.norm(p - p0) / step), np.ceil(_angle(R0, R) / STEP_RAD), 1))
         for i in range(1, n + 1):
             self.step(p0 + (p - p0) * i / n, _slerp(R0, R, i / n))
         for _ in range(HOLD_STEPS):
@@ -123,8 +125,10 @@ class Mover:
         return bool(np.linalg.norm(tcp(self.env)[0] - p) < tol)
 
     def path(self, waypoints: list[tuple[np.ndarray, np.ndarray]], tol: float = POS_TOL) -> bool:
-        """Visit waypoints in order; stops at the first one not reached."""
-        return all(self.move(p, R, tol) for p, R in waypoints)
+        """Visit waypoints in order (the last one slowly); stops at the first one not reached."""
+        n = len(waypoints)
+        return all(self.move(p, R, tol, step=SLOW_STEP_M if i == n - 1 else STEP_M)
+                   for i, (p, R) in enumerate(waypoints))
 
     def gripper(self, value: float, steps: int = 8) -> None:
         """Open (+1) or close (-1) the gripper in place."""
@@ -133,11 +137,3 @@ class Mover:
         for _ in range(steps):
             self.step(p, R)
 
-
-def go_home(env, safe_z: float = 0.46) -> None:
-    """Up to the travel height, then to the env's home TCP position (top-down, yaw 0)."""
-    mover = Mover(env)
-    p, R = tcp(env)
-    if p[2] < safe_z - 0.05 and np.linalg.norm(p[:2] - env.home_tcp[:2]) > 0.05:
-        mover.move([p[0], p[1], safe_z], R, tol=0.03)
-    mover.move(env.home_tcp, down(0.0), tol=0.03)

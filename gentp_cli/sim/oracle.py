@@ -14,6 +14,7 @@ from .state import gather_state
 
 EDGE_MARGIN = 0.03      # m: keep drop points this far inside the drop region
 FLOOR_BAND = 0.03       # m: drop-region pixels must see a surface this close to its floor
+FINGER_ROOM = 0.03      # m: room left beside a placed object for the fingers to grasp it again
 
 
 def _nearest_mask_pixel(mask: np.ndarray, rc: np.ndarray) -> tuple[int, int] | None:
@@ -72,7 +73,7 @@ def _held_half_extents(env, point: np.ndarray) -> np.ndarray:
         fingers = (base - point[:2]) / np.linalg.norm(base - point[:2])
     fingers = fingers / np.linalg.norm(fingers)
     across = np.array([-fingers[1], fingers[0]])
-    return 0.5 * (np.abs(fingers) * narrow + np.abs(across) * long) + 0.012
+    return 0.5 * (np.abs(fingers) * (narrow + 2 * FINGER_ROOM) + np.abs(across) * long) + 0.012
 
 
 def drop_pixel(env, frame: Frame, target: str) -> tuple[int, int] | None:

@@ -1,8 +1,8 @@
 """The three pixel-parameterized skills of the paper: pick, place and pour.
 
-A pixel of the observation becomes a 3D point through depth; the skill moves the Panda through
-safe approach heights with ``pd_ee_pose`` and returns a :class:`SkillResult` (success or a
-failure reason). Skills never raise on a bad parameter.
+A pixel of the observation becomes a 3D point through depth; the skill moves the Panda with
+``pd_ee_pose`` through travel heights that clear the fixtures and returns a
+:class:`SkillResult` (success or a failure reason). Skills never raise on a bad parameter.
 """
 
 from __future__ import annotations
@@ -12,18 +12,18 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from .camera import Frame
+from .clearance import approach_waypoints, travel_height
 from .effects import apply_effects
+from .geometry import grasp_plan, held_offset, pour_plan
 from .grasp import attach, detach
 from .motion import CLOSED, OPEN, Mover, down, nearest_yaw, reachable, tcp
-from .clearance import approach_waypoints
-from .geometry import grasp_plan, held_offset, pour_plan
 
 SKILLS = ("pick", "place", "pour")
-SAFE_Z = 0.56            # travel height of the TCP between fixtures
 RELEASE_GAP = 0.02       # held object's bottom above the target point at release
+PRE_GRASP = 0.08         # m above the grasp pose where the final, slow descent starts
+PLACE_TOL = 0.02         # m: how close the release pose must be reached
 FAILURES = ("pixel outside image", "no surface", "unreachable", "blocked", "already holding",
             "nothing grasped", "not holding", "not a container")
-PLACE_TOL = 0.02         # m: how close the release pose must be reached
 
 
 @dataclass(frozen=True)
@@ -61,10 +61,20 @@ def execute(env, frame: Frame, skill: str, pixel: tuple[int, int]) -> SkillResul
     return SkillResult(skill, (r, c), tuple(float(v) for v in point), target, ok, reason, mover.steps, effects)
 
 
+def _travel(env, xy: np.ndarray) -> tuple[np.ndarray, float]:
+    """Waypoint straight above the TCP at the travel height toward ``xy``, and that height."""
+    p, _ = tcp(env)
+    h = max(travel_height(env, p[:2], np.asarray(xy[:2])), p[2])
+    return np.array([p[0], p[1], h]), h
+
+
 def _go_home(env, mover: Mover) -> None:
-    p, R = tcp(env)
-    mover.move([p[0], p[1], SAFE_Z], R, tol=0.03)
-    mover.move([env.home_tcp[0], env.home_tcp[1], env.home_tcp[2]], R, tol=0.03)
+    """Lift, travel and settle at the home pose, keeping the current wrist yaw."""
+    _, R = tcp(env)
+    up, h = _travel(env, env.home_tcp)
+    mover.move(up, R, tol=0.03)
+    mover.move([env.home_tcp[0], env.home_tcp[1], h], R, tol=0.03)
+    mover.move(env.home_tcp, R, tol=0.03)
 
 
 def _pick(env, mover: Mover, point: np.ndarray, target: str | None) -> tuple[bool, str]:
@@ -72,57 +82,57 @@ def _pick(env, mover: Mover, point: np.ndarray, target: str | None) -> tuple[boo
         return False, "already holding"
     grasp_p, yaw = grasp_plan(env, point, target)
     R = down(nearest_yaw(yaw, tcp(env)[1]))
-    above = np.array([grasp_p[0], grasp_p[1], SAFE_Z])
-    if not (reachable(env, above, R) and reachable(env, grasp_p, R)):
+    up, h = _travel(env, grasp_p)
+    above = np.array([grasp_p[0], grasp_p[1], h])
+    pre = np.array([grasp_p[0], grasp_p[1], min(h, grasp_p[2] + PRE_GRASP)])
+    if not all(reachable(env, p, R) for p in (above, pre, grasp_p)):
         return False, "unreachable"
-    p0, _ = tcp(env)
-    if not mover.path([(np.array([p0[0], p0[1], SAFE_Z]), R), (above, R), (grasp_p, R)]):
+    if not (mover.path([(up, R), (above, R), (pre, R)], tol=0.008) and mover.path([(grasp_p, R)])):
+        mover.move(pre, R, tol=0.03)
         _go_home(env, mover)
         return False, "blocked"
     mover.gripper(CLOSED, steps=10)
     grasped = [role for role, a in env.actors.items() if bool(env.agent.is_grasping(a)[0])]
     if not grasped:
         mover.gripper(OPEN)
+        mover.move(pre, R, tol=0.03)
         _go_home(env, mover)
         return False, "nothing grasped"
     attach(env, grasped[0])
-    mover.move(above, R, tol=0.03)
+    mover.move(pre, R, tol=0.03)
     _go_home(env, mover)
     return True, "ok"
-
-
-def _release_and_retreat(env, mover: Mover, back: list) -> None:
-    detach(env)
-    mover.gripper(OPEN, steps=8)
-    env.settle(30)
-    for p, R in back:
-        mover.move(p, R, tol=0.03)
-    _go_home(env, mover)
 
 
 def _place(env, mover: Mover, point: np.ndarray, target: str | None) -> tuple[bool, str]:
     if env.held is None:
         return False, "not holding"
     _, R_now = tcp(env)
-    waypoints, back = approach_waypoints(env, point, held_offset(env), R_now, SAFE_Z, RELEASE_GAP)
+    waypoints, back = approach_waypoints(env, point, held_offset(env), R_now, RELEASE_GAP)
     if not all(reachable(env, p, R) for p, R in waypoints):
         return False, "unreachable"
     if not mover.path(waypoints, tol=PLACE_TOL):
         _go_home(env, mover)
         return False, "blocked"
-    _release_and_retreat(env, mover, back)
+    detach(env)
+    mover.gripper(OPEN, steps=8)
+    env.settle(30)
+    for p, R in back:
+        mover.move(p, R, tol=0.03)
+    _go_home(env, mover)
     return True, "ok"
 
 
 def _pour(env, mover: Mover, point: np.ndarray, target: str | None) -> tuple[bool, str]:
     if env.held is None:
         return False, "not holding"
-    plan = pour_plan(env, point, SAFE_Z)
+    plan = pour_plan(env, point)
     if plan is None:
         return False, "not a container"
     over, R_level, R_tilt = plan
-    p0, _ = tcp(env)
-    waypoints = [(np.array([p0[0], p0[1], SAFE_Z]), R_level), (over, R_level)]
+    up, h = _travel(env, over)
+    above = np.array([over[0], over[1], max(h, over[2])])
+    waypoints = [(up, R_level), (above, R_level), (over, R_level)]
     if not (all(reachable(env, p, R) for p, R in waypoints) and reachable(env, over, R_tilt)):
         return False, "unreachable"
     if not mover.path(waypoints, tol=PLACE_TOL):
