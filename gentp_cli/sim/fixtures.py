@@ -59,7 +59,7 @@ def counter() -> FixtureGeometry:
     return FixtureGeometry("counter", (Part((0.0, 0.0, -0.025), (0.55, 0.75, 0.025), COUNTER),))
 
 
-def sink(w: float = 0.32, d: float = 0.30, h: float = 0.07, t: float = 0.015, floor: float = 0.02) -> FixtureGeometry:
+def sink(w: float = 0.36, d: float = 0.30, h: float = 0.07, t: float = 0.015, floor: float = 0.02) -> FixtureGeometry:
     """A basin: a floor plate and four walls; its cavity is the space between them."""
     parts = [Part((0, 0, floor / 2), (w / 2, d / 2, floor / 2), BASIN)] + _walls(w, d, h, t, floor, STEEL)
     cavity = ((-w / 2 + t, -d / 2 + t, floor), (w / 2 - t, d / 2 - t, h))
@@ -73,7 +73,7 @@ def stove(w: float = 0.30, d: float = 0.26, h: float = 0.03, burner: float = 0.0
     return FixtureGeometry("stove", (body, plate), support=((-burner, -burner, h), (burner, burner, h + 0.005)))
 
 
-def microwave(w: float = 0.26, d: float = 0.40, h: float = 0.46, t: float = 0.02) -> FixtureGeometry:
+def microwave(w: float = 0.26, d: float = 0.34, h: float = 0.46, t: float = 0.02) -> FixtureGeometry:
     """A box with an open front (facing -x, toward the robot and the camera) and a cavity."""
     floor = Part((0, 0, t / 2), (w / 2, d / 2, t / 2), WHITE)
     roof = Part((0, 0, h - t / 2), (w / 2, d / 2, t / 2), WHITE)

@@ -53,35 +53,39 @@ def _obstacles(env, target: str) -> list[tuple[np.ndarray, np.ndarray]]:
     return boxes + fixture_boxes(env)
 
 
-def grasp_plan(env, point: np.ndarray, target: str | None) -> tuple[np.ndarray, float]:
-    """TCP position and yaw for a top-down grasp at ``point`` on ``target``.
+def grasp_candidates(env, point: np.ndarray, target: str | None, limit: int = 3) -> list[tuple[np.ndarray, float]]:
+    """Up to ``limit`` (TCP position, yaw) top-down grasps at ``point`` on ``target``, best first.
 
-    The fingers close across the local shape's narrow axis (PCA of nearby surface points), turned
-    as little as possible from it to keep the hand clear of neighbours and fixture walls; the TCP
-    goes down to just below the local top but stays above the local bottom.
+    The fingers close across the local shape's narrow axis (PCA of nearby surface points),
+    centred between the fingers, turned as little as possible from that axis to keep the hand
+    clear of neighbours and fixture walls; the TCP goes down to just below the local top but
+    stays above the local bottom.
     """
     if target not in env.actors:
-        return np.array([point[0], point[1], point[2] - 0.01]), 0.0
+        return [(np.array([point[0], point[1], point[2] - 0.01]), 0.0)]
     pts = _world_points(env, target)
     near = pts[np.linalg.norm(pts[:, :2] - point[:2], axis=1) < NEIGHBOURHOOD]
     if len(near) < 12:
         near = pts
     xy = near[:, :2] - near[:, :2].mean(0)
-    evals, evecs = np.linalg.eigh(xy.T @ xy)
-    major = evecs[:, 1]
-    base_yaw = float(np.arctan2(major[1], major[0]))
+    _, evecs = np.linalg.eigh(xy.T @ xy)
+    base_yaw = float(np.arctan2(evecs[1, 1], evecs[0, 1]))
     z = max(near[:, 2].min() + MIN_ABOVE_BOTTOM, near[:, 2].max() - FINGER_REACH)
     grasp = np.array([point[0], point[1], z])
     obstacles = _obstacles(env, target)
+    free, blocked = [], []
     for dyaw in sorted(np.deg2rad(np.arange(-90, 91, 15)), key=abs):
         yaw = base_yaw + dyaw
         f = np.array([np.sin(yaw), -np.cos(yaw)])
-        width = float(np.ptp(xy @ f))
-        if width > MAX_OPENING:
+        along = near[:, :2] @ f
+        if float(np.ptp(along)) > MAX_OPENING - 0.008:
             continue
-        if not any(_overlap(h, o) for h in _hand_boxes(grasp, yaw, MAX_OPENING) for o in obstacles):
-            return grasp, _wrap_half_pi(yaw)
-    return grasp, _wrap_half_pi(base_yaw)
+        centred = grasp.copy()
+        centred[:2] += f * (0.5 * (along.min() + along.max()) - float(point[:2] @ f))   # centre between the fingers
+        hit = any(_overlap(h, o) for h in _hand_boxes(centred, yaw, MAX_OPENING) for o in obstacles)
+        (blocked if hit else free).append((centred, _wrap_half_pi(yaw)))
+    out = (free + blocked)[:limit]
+    return out or [(grasp, _wrap_half_pi(base_yaw))]
 
 
 def held_offset(env) -> np.ndarray:

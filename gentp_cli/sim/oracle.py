@@ -73,7 +73,7 @@ def _held_half_extents(env, point: np.ndarray) -> np.ndarray:
         fingers = (base - point[:2]) / np.linalg.norm(base - point[:2])
     fingers = fingers / np.linalg.norm(fingers)
     across = np.array([-fingers[1], fingers[0]])
-    return 0.5 * (np.abs(fingers) * (narrow + 2 * FINGER_ROOM) + np.abs(across) * long) + 0.012
+    return 0.5 * (np.abs(fingers) * (narrow + 2 * FINGER_ROOM) + np.abs(across) * long) + 0.022
 
 
 def drop_pixel(env, frame: Frame, target: str) -> tuple[int, int] | None:
@@ -103,7 +103,7 @@ def drop_pixel(env, frame: Frame, target: str) -> tuple[int, int] | None:
         clear = np.minimum(clear, np.linalg.norm(pts[:, :2] - o, axis=1))
     base = env.agent.robot.pose.p[0, :2].cpu().numpy().astype(float)
     reach = np.linalg.norm(pts[:, :2] - base, axis=1)
-    score = np.where(ok, np.minimum(clear, 0.12) + 0.2 * np.minimum(edge, 0.05) - 0.4 * reach, -10.0)
+    score = np.where(ok, np.minimum(clear, 0.15) + np.minimum(edge, 0.04) - 0.25 * reach, -10.0)
     i = int(np.argmax(score))
     return int(pix[i, 0]), int(pix[i, 1])
 

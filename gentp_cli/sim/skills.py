@@ -14,7 +14,7 @@ import numpy as np
 from .camera import Frame
 from .clearance import approach_waypoints, travel_height
 from .effects import apply_effects
-from .geometry import grasp_plan, held_offset, pour_plan
+from .geometry import grasp_candidates, held_offset, pour_plan
 from .grasp import attach, detach
 from .motion import CLOSED, OPEN, Mover, down, nearest_yaw, reachable, tcp
 
@@ -78,10 +78,24 @@ def _go_home(env, mover: Mover) -> None:
 
 
 def _pick(env, mover: Mover, point: np.ndarray, target: str | None) -> tuple[bool, str]:
+    """Top-down grasp at ``point``; a blocked descent retries the next grasp candidate."""
     if env.held is not None:
         return False, "already holding"
-    grasp_p, yaw = grasp_plan(env, point, target)
-    R = down(nearest_yaw(yaw, tcp(env)[1]))
+    reason = "unreachable"
+    for grasp_p, yaw in grasp_candidates(env, point, target):
+        ok, reason = _try_grasp(env, mover, grasp_p, down(nearest_yaw(yaw, tcp(env)[1])))
+        if ok or reason != "blocked":
+            break
+    if not ok:
+        _go_home(env, mover)
+        return False, reason
+    mover.move(np.array([*tcp(env)[0][:2], tcp(env)[0][2] + PRE_GRASP]), tcp(env)[1], tol=0.03)
+    _go_home(env, mover)
+    return True, "ok"
+
+
+def _try_grasp(env, mover: Mover, grasp_p: np.ndarray, R: np.ndarray) -> tuple[bool, str]:
+    """Descend to ``grasp_p`` and close; attaches what the fingers hold. Ends above the grasp."""
     up, h = _travel(env, grasp_p)
     above = np.array([grasp_p[0], grasp_p[1], h])
     pre = np.array([grasp_p[0], grasp_p[1], min(h, grasp_p[2] + PRE_GRASP)])
@@ -89,18 +103,14 @@ def _pick(env, mover: Mover, point: np.ndarray, target: str | None) -> tuple[boo
         return False, "unreachable"
     if not (mover.path([(up, R), (above, R), (pre, R)], tol=0.008) and mover.path([(grasp_p, R)])):
         mover.move(pre, R, tol=0.03)
-        _go_home(env, mover)
         return False, "blocked"
     mover.gripper(CLOSED, steps=10)
     grasped = [role for role, a in env.actors.items() if bool(env.agent.is_grasping(a)[0])]
     if not grasped:
         mover.gripper(OPEN)
         mover.move(pre, R, tol=0.03)
-        _go_home(env, mover)
         return False, "nothing grasped"
     attach(env, grasped[0])
-    mover.move(pre, R, tol=0.03)
-    _go_home(env, mover)
     return True, "ok"
 
 

@@ -1,0 +1,495 @@
+"""The simulated kitchen as a user sees it: every task spec gives a working env, seeds reproduce
+scenes exactly, the camera's depth agrees with the world, every skill outcome (success and each
+failure reason) happens where it should, effects recolour objects, and the oracle plan solves
+every task and layout -- also with an imported mesh.
+
+One env per (task, layout) is shared by the session (see conftest.py); each test resets it with
+its own seed first.
+"""
+
+from __future__ import annotations
+
+import hashlib
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import trimesh
+
+from conftest import actor_poses, describe_episode, robot_base_xy
+from gentp_cli import symbols
+from gentp_cli.sim import camera
+from gentp_cli.sim.effects import COOKED_RGB
+from gentp_cli.sim.oracle import drop_pixel, oracle_pixel, pour_pixel
+from gentp_cli.sim.skills import FAILURES, SkillResult, execute
+from gentp_cli.sim.spec import list_specs, load_spec
+
+pytestmark = pytest.mark.sim
+
+ORACLE_CASES = [("rearrangement", None), ("cleaning", None), ("cooking", "l1"), ("cooking", "l2"),
+                ("cooking", "l3")]
+REACH_LIMIT = 0.9       # m from the robot base (xy): beyond this the Panda cannot reach the counter
+BOX_TOL = 0.005         # m: back-projected mask points lie in their body's box grown by this
+DEPTH_TOL = 0.005       # m: rendered depth vs the true distance of a known surface point
+MAX_REST_SPEED = 0.01   # m/s: an object moving faster than this after reset has not settled
+MAX_REST_SPIN = 1.0     # rad/s
+
+
+def _truth(env) -> dict[str, bool]:
+    return symbols.evaluate(env.symbolic_state(), env.task.names)
+
+
+def _check_result(r: SkillResult) -> None:
+    assert isinstance(r, SkillResult)
+    assert r.success == (r.reason == "ok"), r
+    assert r.success or r.reason in FAILURES, r
+
+
+def _pick(env, role: str) -> SkillResult:
+    frame = env.observe()
+    pixel = oracle_pixel(env, frame, "pick", role)
+    assert pixel is not None, f"{role} is not visible"
+    r = execute(env, frame, "pick", pixel)
+    assert r.success, f"oracle pick of {role} failed: {r}"
+    return r
+
+
+def _counter_pixels(env, frame, lo: float, hi: float, clearance: float = 0.0) -> np.ndarray:
+    """Counter pixels whose surface point is ``lo``..``hi`` m (xy) from the robot base and at
+    least ``clearance`` m (xy) from every other body's box."""
+    pix, pts = camera.depth_points(frame, frame.masks["counter"])
+    dist = np.linalg.norm(pts[:, :2] - robot_base_xy(env), axis=1)
+    keep = (dist > lo) & (dist < hi)
+    if clearance > 0:
+        for name, body in env.symbolic_state().bodies.items():
+            if name == "counter":
+                continue
+            nearest = np.clip(pts[:, :2], body.box.lo[:2], body.box.hi[:2])
+            keep &= np.linalg.norm(pts[:, :2] - nearest, axis=1) > clearance
+    return pix[keep]
+
+
+# ------------------------------------------------------------------------- specs and registration
+def test_every_spec_loads_registers_and_makes_an_env(built_assets):
+    import gentp_cli.sim  # noqa: F401  (registers the env ids)
+    specs = list_specs()
+    assert {"rearrangement", "cleaning", "cooking"} <= set(specs)
+    for name, path in specs.items():
+        spec = load_spec(name)
+        assert spec.name == name and spec.path == path
+        assert spec.env_id in gym.registry, f"{spec.env_id} ({path}) is not registered"
+        env = gym.make(spec.env_id, objects="seen")
+        try:
+            env.reset(seed=0)
+            kitchen = env.unwrapped
+            assert kitchen.task.name == name
+            assert set(kitchen.assignment) == set(spec.roles)
+            assert all(kitchen.assignment[r].category == c for r, c in spec.roles.items())
+            truth = _truth(kitchen)
+            init = symbols.parse_goal(spec.init, spec.names)
+            assert init.satisfied(truth), f"{name}: init '{spec.init}' is false after reset; true: " \
+                                          f"{symbols.format_state(truth)}"
+            info = kitchen.evaluate()
+            assert "success" in info and not bool(info["success"][0]), f"{name}: goal already true at reset"
+            assert set(truth) <= set(info)
+        finally:
+            env.close()
+
+
+@pytest.mark.parametrize("task", ["rearrangement", "cleaning", "cooking"])
+def test_reset_gives_a_settled_scene_where_init_holds(envs, task):
+    """Over several seeds: the spec's init formula is true and nothing is still moving when
+    ``reset`` returns (the first observation shows the scene the planner will act on)."""
+    env = envs.get(task)
+    init = symbols.parse_goal(env.task.init, env.task.names)
+    problems = []
+    for seed in range(8):
+        env.reset(seed=seed)
+        truth = _truth(env)
+        if not init.satisfied(truth):
+            wrong = [str(l) for l in init.literals if bool(truth.get(l.key(), False)) != l.positive]
+            problems.append(f"seed {seed} [{env.layout.name}]: init literal(s) false: {', '.join(wrong)}")
+        for role, actor in env.actors.items():
+            v = float(np.linalg.norm(actor.linear_velocity[0].cpu().numpy()))
+            w = float(np.linalg.norm(actor.angular_velocity[0].cpu().numpy()))
+            if v > MAX_REST_SPEED or w > MAX_REST_SPIN:
+                problems.append(f"seed {seed}: {role} ({env.assignment[role].name}) still moving after reset: "
+                                f"{v:.3f} m/s, {w:.2f} rad/s")
+    assert not problems, "\n".join(problems)
+
+
+# ---------------------------------------------------------------------------------- determinism
+def _dirty(env) -> None:
+    """Leave the scene changed: a flag set, an object grasped (if the pick works) and moved."""
+    from gentp_cli.sim.effects import set_flag
+    role = next(r for r, c in env.task.roles.items() if c in ("food", "household", "towel"))
+    set_flag(env, role, "cooked", True)
+    frame = env.observe()
+    execute(env, frame, "pick", oracle_pixel(env, frame, "pick", role))
+
+
+def _snapshot(env, seed: int):
+    env.reset(seed=seed)
+    frame = env.observe()
+    return (actor_poses(env), {r: i.name for r, i in env.assignment.items()},
+            hashlib.sha256(frame.rgb.tobytes()).hexdigest(), hashlib.sha256(frame.seg.tobytes()).hexdigest())
+
+
+@pytest.mark.parametrize("task, layout", [("cooking", None), ("rearrangement", None)])
+def test_seeded_reset_is_deterministic(envs, task, layout):
+    env = envs.get(task, layout)
+    poses1, inst1, rgb1, seg1 = _snapshot(env, 11)
+    poses2, inst2, _, _ = _snapshot(env, 12)
+    _dirty(env)
+    poses3, inst3, rgb3, seg3 = _snapshot(env, 11)
+    assert inst1 == inst3
+    for role in poses1:
+        np.testing.assert_allclose(poses3[role], poses1[role], atol=1e-6, err_msg=role)
+    assert rgb1 == rgb3, "same seed, different RGB image"
+    assert seg1 == seg3, "same seed, different segmentation"
+    assert env.held is None and not any(f["cooked"] or f["soaked"] for f in env.flags.values())
+    moved = [r for r in poses1 if not np.allclose(poses1[r][:3], poses2[r][:3], atol=1e-3)]
+    assert moved, "seeds 11 and 12 give the same object poses"
+
+
+def test_a_fresh_env_reproduces_a_seeded_scene(envs):
+    from gentp_cli.sim.oracle_bench import make_env
+    shared = _snapshot(envs.get("cleaning"), 5)
+    fresh_env = make_env("cleaning", "seen")
+    try:
+        fresh = _snapshot(fresh_env, 5)
+    finally:
+        fresh_env.close()
+    assert shared[1] == fresh[1]
+    for role in shared[0]:
+        np.testing.assert_allclose(fresh[0][role], shared[0][role], atol=1e-6, err_msg=role)
+    assert shared[2:] == fresh[2:], "a new env with the same seed renders a different image"
+
+
+# ------------------------------------------------------------------------------------- camera
+@pytest.mark.parametrize("task", ["rearrangement", "cleaning", "cooking"])
+def test_mask_pixels_backproject_into_their_bodies(envs, task):
+    env = envs.get(task)
+    env.reset(seed=3)
+    frame = env.observe()
+    assert frame.rgb.shape == (128, 128, 3) and frame.rgb.dtype == np.uint8
+    assert frame.depth.shape == frame.seg.shape == (128, 128)
+    bodies = env.symbolic_state().bodies
+    assert set(env.actors) | set(env.fixtures) <= set(frame.masks)
+    for name, body in bodies.items():
+        mask = frame.masks[name]
+        pix, pts = camera.depth_points(frame, mask)
+        if name in env.actors:
+            assert len(pix) >= 10, f"role {name} is (nearly) invisible: {len(pix)} pixels"
+        if not len(pix):
+            continue
+        lo, hi = np.asarray(body.box.lo) - BOX_TOL, np.asarray(body.box.hi) + BOX_TOL
+        outside = ~np.all((pts >= lo) & (pts <= hi), axis=1)
+        worst = np.max(np.maximum(lo - pts, pts - hi), axis=1)
+        assert not outside.any(), (f"{task}: {outside.sum()}/{len(pts)} pixels of {name} back-project "
+                                   f"outside its box by up to {worst.max() * 1000:.1f} mm")
+        r, c = pix[len(pix) // 2]
+        assert frame.name_at((r, c)) == name
+
+
+def _bilinear(depth: np.ndarray, rc: np.ndarray) -> float | None:
+    """Depth at continuous (row, col) (pixel centres at integer + 0.5 in camera terms)."""
+    r0, c0 = int(np.floor(rc[0])), int(np.floor(rc[1]))
+    if not (0 <= r0 < depth.shape[0] - 1 and 0 <= c0 < depth.shape[1] - 1):
+        return None
+    patch = depth[r0:r0 + 2, c0:c0 + 2].astype(float)
+    if not (patch > 0).all():
+        return None
+    fr, fc = rc[0] - r0, rc[1] - c0
+    return float((1 - fr) * ((1 - fc) * patch[0, 0] + fc * patch[0, 1])
+                 + fr * ((1 - fc) * patch[1, 0] + fc * patch[1, 1]))
+
+
+FLAT_TOPS = {"counter": "box", "stove": "support", "table": "box", "microwave": "box"}
+
+
+@pytest.mark.parametrize("task", ["cooking", "cleaning"])
+def test_project_then_backproject_hits_known_surface_points(envs, task):
+    env = envs.get(task)
+    env.reset(seed=0)
+    frame = env.observe()
+    bodies = env.symbolic_state().bodies
+    checked: dict[str, int] = {}
+    for name, which in FLAT_TOPS.items():
+        if name not in env.fixtures:
+            continue
+        top = bodies[name].support if which == "support" else bodies[name].box
+        lo, hi = np.asarray(top.lo), np.asarray(top.hi)
+        inset = np.minimum(0.02, (hi[:2] - lo[:2]) / 4)
+        xs, ys = (np.linspace(lo[i] + inset[i], hi[i] - inset[i], 7) for i in range(2))
+        for x in xs:
+            for y in ys:
+                p = np.array([x, y, hi[2]])
+                rc = camera.project(p[None], frame.K, frame.extrinsic)[0]
+                cam_z = float((frame.extrinsic[:, :3] @ p + frame.extrinsic[:, 3])[2])
+                # pure geometry: the exact depth takes the pixel back to the point
+                np.testing.assert_allclose(camera.backproject(rc[None], [cam_z], frame.K, frame.extrinsic)[0], p,
+                                           atol=1e-9)
+                r0, c0 = int(np.floor(rc[0])), int(np.floor(rc[1]))
+                if not (0 <= r0 < 127 and 0 <= c0 < 127) or not frame.masks[name][r0:r0 + 2, c0:c0 + 2].all():
+                    continue                     # occluded or off-image
+                d = _bilinear(frame.depth, rc)
+                if d is None:
+                    continue
+                assert abs(d - cam_z) < DEPTH_TOL, f"{name} top at {p}: depth {d:.4f} vs true {cam_z:.4f}"
+                back = camera.backproject(rc[None], [d], frame.K, frame.extrinsic)[0]
+                err = float(np.linalg.norm(back - p))
+                assert err < DEPTH_TOL, f"{name} top at {p}: back-projected to {back}, {err * 1000:.1f} mm off"
+                checked[name] = checked.get(name, 0) + 1
+    assert checked.get("stove", 0) >= 3, f"too few visible stove-burner points: {checked}"
+    assert sum(checked.values()) >= 30, checked
+
+
+def test_pixel_to_world_rejects_bad_pixels(envs):
+    from gentp_cli.errors import UserError
+    env = envs.get("cooking")
+    env.reset(seed=0)
+    frame = env.observe()
+    for bad in [(-1, 0), (0, 128), (500, 3)]:
+        with pytest.raises(UserError, match="outside"):
+            frame.pixel_to_world(bad)
+    empty = np.argwhere(frame.depth == 0)
+    if len(empty):
+        with pytest.raises(UserError, match="no surface"):
+            frame.pixel_to_world(tuple(empty[0]))
+
+
+# ------------------------------------------------------------------------------------- skills
+def test_pick_holds_and_lifts_the_object(envs):
+    env = envs.get("rearrangement")
+    env.reset(seed=0)
+    before = env.symbolic_state().bodies["B"].box.lo[2]
+    r = _pick(env, "B")
+    _check_result(r)
+    assert r.target == "B" and r.steps > 0 and r.point is not None
+    assert env.held == "B"
+    truth = _truth(env)
+    assert truth["InHand(B)"] and not truth["InHand(A)"] and not truth["OnTop(B,stove)"]
+    assert env.symbolic_state().bodies["B"].box.lo[2] > before + 0.05, "picked object was not lifted"
+
+
+def test_pick_while_holding_is_already_holding(envs):
+    env = envs.get("rearrangement")
+    env.reset(seed=0)
+    _pick(env, "B")
+    a_before = actor_poses(env)["A"]
+    frame = env.observe()
+    r = execute(env, frame, "pick", oracle_pixel(env, frame, "pick", "A"))
+    _check_result(r)
+    assert (r.success, r.reason, r.steps) == (False, "already holding", 0)
+    assert env.held == "B"
+    np.testing.assert_allclose(actor_poses(env)["A"], a_before, atol=1e-3)
+
+
+def test_pour_with_a_non_container_is_not_a_container(envs):
+    env = envs.get("rearrangement")
+    env.reset(seed=0)
+    _pick(env, "B")
+    assert env.assignment["B"].category == "household"
+    frame = env.observe()
+    r = execute(env, frame, "pour", pour_pixel(env, frame, "sink"))
+    _check_result(r)
+    assert (r.success, r.reason) == (False, "not a container")
+    assert env.held == "B"
+
+
+def test_place_releases_the_object_on_the_target(envs):
+    env = envs.get("rearrangement")
+    env.reset(seed=0)
+    _pick(env, "B")
+    frame = env.observe()
+    pixel = drop_pixel(env, frame, "sink")
+    assert frame.name_at(pixel) == "sink"
+    r = execute(env, frame, "place", pixel)
+    _check_result(r)
+    assert r.success and r.target == "sink", r
+    assert env.held is None
+    truth = _truth(env)
+    assert truth["OnTop(B,sink)"] and not truth["InHand(B)"], symbols.format_state(truth)
+
+
+def test_place_and_pour_with_an_empty_hand_are_not_holding(envs):
+    env = envs.get("cooking", "l2")
+    env.reset(seed=0)
+    before = actor_poses(env)
+    frame = env.observe()
+    for skill, target in [("place", "pan"), ("pour", "bowl"), ("place", "counter")]:
+        pixel = oracle_pixel(env, frame, skill, target)
+        r = execute(env, frame, skill, pixel)
+        _check_result(r)
+        assert (r.success, r.reason, r.steps) == (False, "not holding", 0), (skill, target, r)
+    for role, pose in actor_poses(env).items():
+        np.testing.assert_allclose(pose, before[role], atol=1e-3, err_msg=role)
+
+
+def test_pick_in_an_empty_pan_grasps_nothing(envs):
+    """The fingers close over the middle of the pan's floor: nothing between them."""
+    env = envs.get("cooking", "l2")
+    env.reset(seed=0)
+    frame = env.observe()
+    pixel = pour_pixel(env, frame, "pan")
+    assert frame.name_at(pixel) == "pan"
+    r = execute(env, frame, "pick", pixel)
+    _check_result(r)
+    assert (r.success, r.reason) == (False, "nothing grasped"), r
+    assert env.held is None
+
+
+def test_pick_on_a_bare_counter_grasps_nothing(envs):
+    """Picking where nothing lies (counter within reach, clear of every body) closes the gripper
+    on nothing: the outcome a planner should learn from is "nothing grasped"."""
+    env = envs.get("cooking", "l2")
+    env.reset(seed=0)
+    frame = env.observe()
+    pixels = _counter_pixels(env, frame, 0.35, 0.6, clearance=0.12)
+    if not len(pixels):
+        pytest.skip("no bare counter pixel within reach in this scene")
+    pixel = tuple(int(v) for v in pixels[len(pixels) // 2])
+    r = execute(env, frame, "pick", pixel)
+    _check_result(r)
+    assert env.held is None
+    assert (r.success, r.reason) == (False, "nothing grasped"), r
+
+
+def test_pixels_outside_the_image_and_without_surface(envs):
+    env = envs.get("cooking", "l2")
+    env.reset(seed=0)
+    frame = env.observe()
+    h, w = frame.shape
+    for skill in ("pick", "place", "pour"):
+        for pixel in [(-1, 5), (5, -1), (h, 0), (0, w), (10_000, 10_000)]:
+            r = execute(env, frame, skill, pixel)
+            _check_result(r)
+            assert (r.success, r.reason, r.steps, r.point) == (False, "pixel outside image", 0, None), (skill, r)
+    empty = np.argwhere(frame.depth == 0)
+    if not len(empty):
+        pytest.skip("every pixel of this view sees a surface, so 'no surface' cannot happen here")
+    for skill in ("pick", "place", "pour"):
+        r = execute(env, frame, skill, tuple(int(v) for v in empty[0]))
+        _check_result(r)
+        assert (r.success, r.reason, r.steps) == (False, "no surface", 0), (skill, r)
+
+
+def test_out_of_reach_pixels_are_unreachable(envs):
+    env = envs.get("rearrangement")
+    env.reset(seed=0)
+    frame = env.observe()
+    far = _counter_pixels(env, frame, REACH_LIMIT, 10.0)
+    if not len(far):
+        pytest.skip(f"no counter pixel farther than {REACH_LIMIT} m from the robot base")
+    far_pixel = tuple(int(v) for v in far[0])
+    r = execute(env, frame, "pick", far_pixel)
+    _check_result(r)
+    assert (r.success, r.reason) == (False, "unreachable"), r
+    assert env.held is None
+    _pick(env, "B")
+    frame = env.observe()
+    r = execute(env, frame, "place", far_pixel)
+    _check_result(r)
+    assert (r.success, r.reason) == (False, "unreachable"), r
+    assert env.held == "B", "an unreachable place must not drop the object"
+
+
+def test_skills_never_raise_on_random_pixels(envs):
+    env = envs.get("cooking", "l3")
+    env.reset(seed=1)
+    rng = np.random.default_rng(0)
+    for k in range(8):
+        frame = env.observe()
+        skill = ("pick", "place", "pour")[k % 3]
+        pixel = tuple(int(v) for v in rng.integers(-20, 148, size=2))
+        r = execute(env, frame, skill, pixel)
+        _check_result(r)
+    r = execute(env, env.observe(), "wave", (64, 64))
+    assert not r.success and "unknown skill" in r.reason
+
+
+def test_skills_return_a_failure_for_malformed_pixels(envs):
+    """Skills "never raise on a bad parameter": a NaN or missing coordinate is a failed skill."""
+    env = envs.get("cooking", "l3")
+    env.reset(seed=1)
+    frame = env.observe()
+    for pixel in [(float("nan"), 3.0), (None, None), (64.9, 64.2)]:
+        r = execute(env, frame, "pick", pixel)
+        _check_result(r)
+
+
+# ------------------------------------------------------------------------------------ effects
+def _mean_linear_rgb(frame, role: str) -> np.ndarray:
+    """Mean colour of ``role``'s pixels in linear RGB (0..1): the camera writes sRGB, and only
+    in linear light do shading and the effects' tint act as plain multiplications and blends."""
+    mask = frame.masks[role]
+    assert mask.sum() >= 10, f"{role} shows only {mask.sum()} pixels"
+    c = frame.rgb[mask].astype(float) / 255.0
+    lin = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    return lin.mean(0)
+
+
+def _chroma(rgb: np.ndarray) -> np.ndarray:
+    """Colour with brightness divided out (sums to 1), so lighting differences cancel."""
+    return np.asarray(rgb, float) / max(float(np.sum(rgb)), 1e-9)
+
+
+def test_food_on_the_pan_on_the_stove_is_cooked_and_turns_brown(oracle_episodes):
+    ep = oracle_episodes("cooking", "l2")
+    assert [(s.result.skill, s.result.target) for s in ep.steps[:2]] == [("pick", "food"), ("place", "pan")]
+    assert not ep.truth_before["Cooked(food)"]
+    assert ep.steps[1].result.success, describe_episode(ep)
+    assert ep.steps[1].truth_after["Cooked(food)"], describe_episode(ep)
+    assert ("food", "cooked") in ep.steps[1].result.effects
+    before, after = _mean_linear_rgb(ep.steps[0].frame, "food"), _mean_linear_rgb(ep.steps[2].frame, "food")
+    brown = _chroma(COOKED_RGB)
+    d0, d1 = np.linalg.norm(_chroma(before) - brown), np.linalg.norm(_chroma(after) - brown)
+    assert d1 < 0.6 * d0, f"food colour {before} -> {after} (linear) did not move toward brown " \
+                          f"(chroma distance {d0:.3f} -> {d1:.3f})"
+
+
+def test_towel_in_the_sink_is_soaked_and_turns_darker_and_bluer(oracle_episodes):
+    ep = oracle_episodes("cleaning")
+    assert [(s.result.skill, s.result.target) for s in ep.steps[:2]] == [("pick", "towel"), ("place", "sink")]
+    assert not ep.truth_before["Soaked(towel)"]
+    assert not ep.steps[0].truth_after["Soaked(towel)"], "the towel got soaked by being picked"
+    assert ep.steps[1].truth_after["Soaked(towel)"], describe_episode(ep)
+    before, after = _mean_linear_rgb(ep.steps[0].frame, "towel"), _mean_linear_rgb(ep.steps[2].frame, "towel")
+    assert after.sum() < 0.8 * before.sum(), f"towel not darker: {before} -> {after} (linear)"
+    assert _chroma(after)[2] > _chroma(before)[2] + 0.1, f"towel not bluer: {before} -> {after} (linear)"
+
+
+# ------------------------------------------------------------------------------------- oracle
+@pytest.mark.parametrize("task, layout", ORACLE_CASES, ids=[f"{t}-{l or 'default'}" for t, l in ORACLE_CASES])
+def test_oracle_episode_succeeds(oracle_episodes, task, layout):
+    ep = oracle_episodes(task, layout)
+    if layout is not None:
+        assert ep.layout == layout
+    assert len(ep.steps) == len(load_spec(task).oracle)
+    assert all(s.result.success for s in ep.steps), describe_episode(ep)
+    assert ep.success, describe_episode(ep)
+
+
+# ---------------------------------------------------------------------------------- imports
+def test_an_imported_mesh_can_be_picked(assets_copy, tmp_path, monkeypatch, capsys):
+    from gentp_cli.objects.library import load_library, run_assets_import
+    from gentp_cli.sim.oracle_bench import make_env
+    monkeypatch.setenv("GENTP_ASSETS", str(assets_copy))
+    mesh = tmp_path / "brick.obj"
+    trimesh.creation.box(extents=[0.06, 0.04, 0.035]).export(mesh)
+    run_assets_import(mesh, "food", "test_brick", "unseen3", assets_copy)
+    assert "imported test_brick" in capsys.readouterr().out
+    lib = load_library()                          # reads $GENTP_ASSETS, no cache in between
+    assert lib.root == assets_copy.resolve() and "test_brick" in lib.instances
+    bowl = lib.of_set("seen", "bowl")[0].name
+    env = make_env("cooking", ["test_brick", bowl, "pan_0"], layout="l2")
+    try:
+        env.reset(seed=0)
+        assert env.assignment["food"].name == "test_brick"
+        assert env.assignment["food"].visual.is_relative_to(assets_copy.resolve())
+        r = _pick(env, "food")
+        assert r.target == "food" and env.held == "food"
+        assert _truth(env)["InHand(food)"]
+    finally:
+        env.close()
