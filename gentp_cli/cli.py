@@ -87,3 +87,30 @@ def bench_oracle(task, layout, objects, episodes, seed, record, out) -> None:
     from .sim.oracle_bench import run_bench_oracle
     objs = objects if "," not in objects else [s.strip() for s in objects.split(",") if s.strip()]
     run_bench_oracle(task, layout, objs, episodes, seed, record, out)
+
+
+# ------------------------------------------------------------------------------------------ sim
+@main.group(cls=_Group)
+def sim() -> None:
+    """Poke the simulated kitchen directly: one skill at one pixel."""
+
+
+@sim.command("skill")
+@click.option("--task", required=True, help="Task spec name (a file in tasks/).")
+@click.option("--skill", "skill_name", required=True, type=click.Choice(["pick", "place", "pour"]),
+              help="Which skill to run.")
+@click.option("--pixel", required=True, help="ROW,COL of the 128x128 observation (0-based).")
+@click.option("--then", "then", multiple=True,
+              help="Further SKILL:ROW,COL steps, each on the observation after the previous one.")
+@click.option("--layout", default=None, help="Layout name or 1-based number.")
+@click.option("--objects", default="seen", show_default=True, help="Object set or comma-separated instance names.")
+@click.option("--seed", default=0, show_default=True, type=int, help="Episode seed.")
+@click.option("--save", type=click.Path(path_type=Path), default=None,
+              help="Write the observation before each skill and the final one as PNGs into this folder.")
+def sim_skill(task, skill_name, pixel, then, layout, objects, seed, save) -> None:
+    """Reset a seeded episode and execute SKILL at PIXEL (then the --then steps); prints each
+    result (success or failure reason, 3D point, target) and the true predicates after."""
+    from .sim.poke import run_sim_skill
+    objs = objects if "," not in objects else [s.strip() for s in objects.split(",") if s.strip()]
+    run_sim_skill(task, [(skill_name, pixel)] + [tuple(t.split(":", 1)) if ":" in t else (t, "") for t in then],
+                  layout, objs, seed, save)

@@ -15,7 +15,8 @@ FINGER_REACH = 0.03       # m: how far below the top of the local shape the TCP 
 MIN_ABOVE_BOTTOM = 0.014  # m: TCP stays this far above the object's lowest local point
 HAND_HALF = (0.105, 0.035)  # m: half size of the Panda hand along / across the finger axis
 MAX_OPENING = 0.078         # m: widest the fingers open
-POUR_HEIGHT = 0.13        # m: container floor above the target point while pouring
+POUR_HEIGHT = 0.11        # m: container floor above the target point while pouring
+RIM_OVER = 1.1            # container centre this many radii before the point: the lowering rim ends just short of it
 POUR_ANGLE = 2.0          # rad: tilt
 
 
@@ -62,7 +63,7 @@ def grasp_candidates(env, point: np.ndarray, target: str | None, limit: int = 3)
     stays above the local bottom.
     """
     if target not in env.actors:
-        return [(np.array([point[0], point[1], point[2] - 0.01]), 0.0)]
+        return [(np.array([point[0], point[1], point[2] + 0.015]), 0.0)]
     pts = _world_points(env, target)
     near = pts[np.linalg.norm(pts[:, :2] - point[:2], axis=1) < NEIGHBOURHOOD]
     if len(near) < 12:
@@ -96,9 +97,9 @@ def held_offset(env) -> np.ndarray:
     return R.T @ (bottom - p)
 
 
-def pour_plan(env, point: np.ndarray):
-    """(TCP position, level rotation, tilted rotation) that empties the held container over
-    ``point``; None when the held object is not a container."""
+def pour_plans(env, point: np.ndarray, target: str | None = None) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]] | None:
+    """(TCP position, level rotation, tilted rotation) pairs that empty the held container over
+    ``point`` (tilting to one side, then to the other); None when it is not a container."""
     inst = env.assignment[env.held]
     cav = object_cavity(inst.category, inst.extents)
     if cav is None:
@@ -115,8 +116,18 @@ def pour_plan(env, point: np.ndarray):
     axis /= np.linalg.norm(axis)
     side = np.cross(axis, [0.0, 0.0, 1.0])   # the rim that goes down when tilting +POUR_ANGLE
     radius = 0.5 * float(cav[1][0] - cav[0][0])
-    lift = point[2] + POUR_HEIGHT - float(actor.pose.p[0, 2])
-    over = np.array([point[0], point[1], 0.0]) + (p - centre) * np.array([1, 1, 0]) - side * radius * 0.9
-    over[2] = p[2] + lift
-    R_tilt = rot_axis(axis, POUR_ANGLE) @ R
-    return over, R, R_tilt
+    floor = float(actor.pose.p[0, 2])
+    lift = point[2] + POUR_HEIGHT - floor
+    if target is not None:                   # keep the lowering rim above what is poured into
+        from .state import gather_state
+        bodies = gather_state(env).bodies
+        if target in bodies:
+            top = bodies[target].box.hi[2]
+            axis_h = p[2] - floor
+            lift = max(lift, top + radius - axis_h + 0.03 - floor)
+    plans = []
+    for sign in (1.0, -1.0):
+        over = np.array([point[0], point[1], 0.0]) + (p - centre) * np.array([1, 1, 0]) - sign * side * radius * RIM_OVER
+        over[2] = p[2] + lift
+        plans.append((over, R, rot_axis(axis, sign * POUR_ANGLE) @ R))
+    return plans

@@ -24,7 +24,7 @@ from ..objects.library import load_library
 from . import fixtures as fx
 from .placement import sample_layout
 from .scene_objects import build_actor, choose_instances, hull_vertices
-from .spec import TaskSpec, load_spec
+from .spec import Layout, TaskSpec, load_spec
 
 ROBOT_BASE = (-0.62, 0.0, 0.0)
 CAMERA_EYE = (-0.47, 0.0, 1.05)
@@ -47,9 +47,9 @@ class KitchenEnv(BaseEnv):
 
     SUPPORTED_ROBOTS = ["panda"]
 
-    def __init__(self, *args, spec: str | Path = "cooking", objects: str | list[str] = "seen",
+    def __init__(self, *args, spec: str | Path | TaskSpec = "cooking", objects: str | list[str] = "seen",
                  layout: str | int | None = None, image_size: int = IMAGE_SIZE, robot_uids="panda", **kw):
-        self.task: TaskSpec = load_spec(spec)
+        self.task: TaskSpec = spec if isinstance(spec, TaskSpec) else load_spec(spec)
         self.library = load_library()
         self.objects = objects
         self.fixed_layout = None if layout is None else self.task.layout(layout)
@@ -103,7 +103,8 @@ class KitchenEnv(BaseEnv):
         rng = np.random.default_rng(int(self._episode_seed[0]) + 7919)
         self.layout = self.fixed_layout or self.task.layouts[int(rng.integers(len(self.task.layouts)))]
         if "layout" in options:
-            self.layout = self.task.layout(options["layout"])
+            lay = options["layout"]
+            self.layout = lay if isinstance(lay, Layout) else self.task.layout(lay)
         self.agent.robot.set_pose(sapien.Pose(p=list(ROBOT_BASE)))
         self.agent.reset(self._home_qpos())
         self._detach()
@@ -112,8 +113,8 @@ class KitchenEnv(BaseEnv):
             actor.set_pose(Pose.create_from_pq(torch.tensor([[xy[0], xy[1], 0.0]])))
         poses = sample_layout(self.task, self.layout, self.assignment, self.fixture_geoms, rng)
         for role, (pos, quat) in poses.items():
-            self.actors[role].set_pose(Pose.create_from_pq(torch.tensor([pos], dtype=torch.float32),
-                                                           torch.tensor([quat], dtype=torch.float32)))
+            self.actors[role].set_pose(Pose.create_from_pq(torch.tensor(np.array([pos]), dtype=torch.float32),
+                                                           torch.tensor(np.array([quat]), dtype=torch.float32)))
             self.actors[role].set_linear_velocity(torch.zeros(1, 3))
             self.actors[role].set_angular_velocity(torch.zeros(1, 3))
         self.flags = {role: {"cooked": False, "soaked": False} for role in self.actors}
@@ -135,7 +136,11 @@ class KitchenEnv(BaseEnv):
 
     def reset(self, seed=None, options=None):
         """Reset; draws the episode's instances from ``objects`` by ``seed`` (rebuilding the
-        scene only when they change) and lets physics settle before returning."""
+        scene only when they change) and lets physics settle before returning.
+
+        ``options`` may hold ``instances`` (role -> Instance, overriding the draw) and
+        ``layout`` (a layout name/number, or a :class:`~gentp_cli.sim.spec.Layout`).
+        """
         options = dict(options or {})
         rng = np.random.default_rng(None if seed is None else int(np.atleast_1d(seed)[0]))
         assignment = options.pop("instances", None) or choose_instances(self.task.roles, self.library, self.objects, rng)

@@ -56,8 +56,8 @@ def tcp(env) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _base_pose(env, p: np.ndarray, R: np.ndarray) -> Pose:
-    world = Pose.create_from_pq(torch.tensor([p], dtype=torch.float32),
-                                torch.tensor([mat2quat(R)], dtype=torch.float32))
+    world = Pose.create_from_pq(torch.from_numpy(np.asarray(p, dtype=np.float32)[None]),
+                                torch.from_numpy(np.asarray(mat2quat(R), dtype=np.float32)[None]))
     return env.agent.robot.pose.inv() * world
 
 
@@ -110,12 +110,12 @@ class Mover:
         self.env._step_action(_action(self.env, p, R, self.grip))
         self.steps += 1
 
-    def move(self, p, R, tol: float = POS_TOL, step: float = STEP_M) -> bool:
+    def move(self, p, R, tol: float = POS_TOL, step: float = STEP_M, rot_step: float = STEP_RAD) -> bool:
         """Straight line to (p, R) in increments of ``step`` metres; True when the TCP got
         within ``tol``."""
         p = np.asarray(p, dtype=float)
         p0, R0 = tcp(self.env)
-        n = int(max(np.ceil(np.linalg.norm(p - p0) / step), np.ceil(_angle(R0, R) / STEP_RAD), 1))
+        n = int(max(np.ceil(np.linalg.norm(p - p0) / step), np.ceil(_angle(R0, R) / rot_step), 1))
         for i in range(1, n + 1):
             self.step(p0 + (p - p0) * i / n, _slerp(R0, R, i / n))
         for _ in range(HOLD_STEPS):

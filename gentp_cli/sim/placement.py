@@ -10,6 +10,7 @@ from .fixtures import FixtureGeometry
 from .spec import Layout, TaskSpec
 
 CLEARANCE = 0.004     # drop height above the supporting surface
+CONTAINER_FLOOR = 0.012  # height of a bowl's or pan's inner floor above its bottom (approx.)
 MAX_TRIES = 60
 
 
@@ -49,9 +50,10 @@ def sample_layout(spec: TaskSpec, layout: Layout, assignment: dict, geoms: dict[
         pl = layout.place[role]
         ext = assignment[role].extents
         radius = 0.5 * math.hypot(ext[0], ext[1]) * 0.8
-        if pl.on in poses:                      # stacked on another role
+        if pl.on in poses:                      # on (or in) another role
             bx, by, bz = poses[pl.on][0]
-            z0 = bz + 0.012
+            base = assignment[pl.on]
+            z0 = bz + (CONTAINER_FLOOR if base.category in ("bowl", "pan") else base.extents[2])
         else:
             bx, by = (0.0, 0.0) if pl.on == "counter" else layout.fixtures[pl.on]
             z0 = surface_height(geoms[pl.on])
@@ -59,7 +61,8 @@ def sample_layout(spec: TaskSpec, layout: Layout, assignment: dict, geoms: dict[
         for _ in range(MAX_TRIES):
             x = bx + ax + rng.uniform(*pl.region[0])
             y = by + ay + rng.uniform(*pl.region[1])
-            if all(math.hypot(x - ox, y - oy) > radius + orad for ox, oy, orad in footprints.values()):
+            if all(math.hypot(x - ox, y - oy) > radius + orad
+                   for other, (ox, oy, orad) in footprints.items() if layout.place[other].on == pl.on):
                 break
         yaw = rng.uniform(*pl.yaw)
         poses[role] = ([float(x), float(y), float(z0 + CLEARANCE)], list(yaw_quat(float(yaw))))

@@ -14,7 +14,7 @@ import numpy as np
 from .camera import Frame
 from .clearance import approach_waypoints, travel_height
 from .effects import apply_effects
-from .geometry import grasp_candidates, held_offset, pour_plan
+from .geometry import grasp_candidates, held_offset, pour_plans
 from .grasp import attach, detach
 from .motion import CLOSED, OPEN, Mover, down, nearest_yaw, reachable, tcp
 
@@ -22,6 +22,7 @@ SKILLS = ("pick", "place", "pour")
 RELEASE_GAP = 0.02       # held object's bottom above the target point at release
 PRE_GRASP = 0.08         # m above the grasp pose where the final, slow descent starts
 PLACE_TOL = 0.02         # m: how close the release pose must be reached
+TILT_STEP = 0.07         # rad per control step while pouring (slow, so contents slide out gently)
 FAILURES = ("pixel outside image", "no surface", "unreachable", "blocked", "already holding",
             "nothing grasped", "not holding", "not a container")
 
@@ -134,21 +135,23 @@ def _place(env, mover: Mover, point: np.ndarray, target: str | None) -> tuple[bo
 
 
 def _pour(env, mover: Mover, point: np.ndarray, target: str | None) -> tuple[bool, str]:
+    """Carry the held container over ``point``, tilt it until it empties, level it again."""
     if env.held is None:
         return False, "not holding"
-    plan = pour_plan(env, point)
-    if plan is None:
+    plans = pour_plans(env, point, target)
+    if plans is None:
         return False, "not a container"
-    over, R_level, R_tilt = plan
-    up, h = _travel(env, over)
-    above = np.array([over[0], over[1], max(h, over[2])])
-    waypoints = [(up, R_level), (above, R_level), (over, R_level)]
-    if not (all(reachable(env, p, R) for p, R in waypoints) and reachable(env, over, R_tilt)):
+    for over, R_level, R_tilt in plans:
+        up, h = _travel(env, over)
+        waypoints = [(up, R_level), (np.array([over[0], over[1], max(h, over[2])]), R_level), (over, R_level)]
+        if all(reachable(env, p, R) for p, R in waypoints) and reachable(env, over, R_tilt):
+            break
+    else:
         return False, "unreachable"
     if not mover.path(waypoints, tol=PLACE_TOL):
         _go_home(env, mover)
         return False, "blocked"
-    mover.move(over, R_tilt, tol=0.03)
+    mover.move(over, R_tilt, tol=0.03, rot_step=TILT_STEP)
     env.settle(40)
     mover.move(over, R_level, tol=0.03)
     _go_home(env, mover)
