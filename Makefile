@@ -18,7 +18,6 @@ test: setup assets
 	@$(BIN)/python -m pytest -q -x --durations=15 tests
 
 bench: setup assets
-	@$(BIN)/python -m pytest -q -m bench tests benchmarks
 	@$(BIN)/python benchmarks/run_all.py
 
 clean:

@@ -62,8 +62,23 @@ def assets_import(mesh: Path, category: str, name: str, split: str, out: Path | 
     run_assets_import(mesh=mesh, category=category, name=name, split=split, out=out)
 
 
-def _entry() -> None:  # pragma: no cover
-    main()
+def run() -> None:
+    """Console entry point: click usage errors also end in one line and exit status 2."""
+    try:
+        main(standalone_mode=False)
+    except click.exceptions.Abort:
+        click.echo("gentp: aborted", err=True)
+        sys.exit(130)
+    except click.exceptions.UsageError as e:
+        hint = f" (see '{e.ctx.command_path} --help')" if e.ctx is not None else ""
+        click.echo(f"gentp: error: {e.format_message()}{hint}", err=True)
+        sys.exit(2)
+    except click.exceptions.ClickException as e:
+        click.echo(f"gentp: error: {e.format_message()}", err=True)
+        sys.exit(e.exit_code)
+    except UserError as e:
+        click.echo(f"gentp: error: {e}", err=True)
+        sys.exit(UserError.exit_code)
 
 
 # ---------------------------------------------------------------------------------------- bench
@@ -74,7 +89,8 @@ def bench() -> None:
 
 @bench.command("oracle")
 @click.option("--task", required=True, help="Task spec name (a file in tasks/, e.g. cooking).")
-@click.option("--layout", default=None, help="Layout name or 1-based number (default: the first; all for several).")
+@click.option("--layout", default=None,
+              help="Layout name or 1-based number (default: the only layout; a task with several draws one per episode).")
 @click.option("--objects", default="seen", show_default=True,
               help="Object set (seen, unseen1, unseen2, unseen3) or comma-separated instance names.")
 @click.option("--episodes", default=20, show_default=True, type=int, help="Number of seeded episodes.")

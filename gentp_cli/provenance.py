@@ -68,3 +68,14 @@ def atomic_write_text(path: Path, text: str) -> None:
 def write_json(path: Path, obj: Any) -> None:
     """Atomically write pretty, key-sorted JSON."""
     atomic_write_text(path, json.dumps(obj, indent=2, sort_keys=True, default=str) + "\n")
+
+
+def ensure_dir(path: Path) -> Path:
+    """Create an output folder (and parents); UserError when that is impossible."""
+    from .errors import UserError
+    path = Path(path)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError, PermissionError) as e:
+        raise UserError(f"cannot create output folder {path}: {e.strerror or e}") from None
+    return path

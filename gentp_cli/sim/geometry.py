@@ -16,7 +16,7 @@ MIN_ABOVE_BOTTOM = 0.014  # m: TCP stays this far above the object's lowest loca
 HAND_HALF = (0.105, 0.035)  # m: half size of the Panda hand along / across the finger axis
 MAX_OPENING = 0.078         # m: widest the fingers open
 POUR_HEIGHT = 0.11        # m: container floor above the target point while pouring
-RIM_OVER = 1.1            # container centre this many radii before the point: the lowering rim ends just short of it
+RIM_OVER = 0.3            # container centre this many radii before the point while pouring (measured best)
 POUR_ANGLE = 2.0          # rad: tilt
 
 

@@ -20,6 +20,7 @@ from mani_skill.utils.structs.pose import Pose
 from mani_skill.utils.structs.types import SimConfig
 
 from .. import symbols
+from ..errors import UserError
 from ..objects.library import load_library
 from . import fixtures as fx
 from .placement import sample_layout
@@ -33,6 +34,8 @@ CAMERA_FOV = 0.92
 HOME_TCP = (-0.42, 0.0, 0.30)     # near the bottom edge of the view, clear of every fixture
 IMAGE_SIZE = 128
 SETTLE_STEPS = 60          # physics steps (100 Hz) after placing objects
+SETTLE_MORE = 6            # extra rounds of SETTLE_STEPS / 2 while something still moves
+STILL_SPEED = 0.01         # m/s (and rad/s): slower than this counts as at rest
 
 
 class KitchenEnv(BaseEnv):
@@ -142,6 +145,8 @@ class KitchenEnv(BaseEnv):
         ``layout`` (a layout name/number, or a :class:`~gentp_cli.sim.spec.Layout`).
         """
         options = dict(options or {})
+        if seed is not None and int(np.atleast_1d(seed)[0]) < 0:
+            raise UserError(f"seed must be a non-negative integer (got {seed})")
         rng = np.random.default_rng(None if seed is None else int(np.atleast_1d(seed)[0]))
         assignment = options.pop("instances", None) or choose_instances(self.task.roles, self.library, self.objects, rng)
         if {r: i.name for r, i in assignment.items()} != {r: i.name for r, i in self.assignment.items()}:
@@ -151,7 +156,19 @@ class KitchenEnv(BaseEnv):
         from .motion import hold_action
         self.agent.set_action(hold_action(self)[None])     # drive targets = the home pose
         self.settle(SETTLE_STEPS)
+        for _ in range(SETTLE_MORE):                        # e.g. an imported mesh tipping over
+            if self.max_speed() < STILL_SPEED:
+                break
+            self.settle(SETTLE_STEPS // 2)
         return out
+
+    def max_speed(self) -> float:
+        """Largest linear or angular speed of any role object."""
+        speeds = [0.0]
+        for a in self.actors.values():
+            speeds.append(float(a.linear_velocity[0].norm()))
+            speeds.append(float(a.angular_velocity[0].norm()))
+        return max(speeds)
 
     def settle(self, steps: int) -> None:
         """Step physics with the arm holding its current joint targets (no rendering)."""

@@ -11,7 +11,7 @@ import gymnasium as gym
 from .. import symbols
 from ..errors import UserError
 from ..paths import runs_dir
-from ..provenance import git_revision, now_iso, write_json
+from ..provenance import ensure_dir, git_revision, now_iso, write_json
 from .episode import Episode, run_oracle_episode
 from .spec import load_spec
 
@@ -48,10 +48,12 @@ def run_bench_oracle(task: str, layout: str | None, objects: str, episodes: int,
     """Run ``episodes`` oracle episodes; print one line each and ``oracle success: K/N`` last."""
     if episodes < 1:
         raise UserError(f"--episodes must be at least 1 (got {episodes})")
+    if seed < 0:
+        raise UserError(f"--seed must be a non-negative integer (got {seed})")
     spec = load_spec(task)
     lay = spec.layout(layout) if layout is not None else (spec.layouts[0] if len(spec.layouts) == 1 else None)
     tag = f"{spec.name}-{lay.name if lay else 'all'}-{objects}"
-    out = out or runs_dir() / "oracle" / tag
+    out = ensure_dir(out or runs_dir() / "oracle" / tag)
     env = make_env(task, objects, layout=lay.name if lay else None)
     rec = None
     if record:

@@ -41,6 +41,16 @@ def _order(layout: Layout) -> list[str]:
     return done
 
 
+def _clear_of_fixtures(x: float, y: float, radius: float, layout: Layout, geoms: dict[str, FixtureGeometry]) -> bool:
+    """Whether a footprint circle on the counter stays off every fixture's footprint."""
+    for name, (fx, fy) in layout.fixtures.items():
+        lo = np.min([np.subtract(p.center, p.half) for p in geoms[name].parts], axis=0)
+        hi = np.max([np.add(p.center, p.half) for p in geoms[name].parts], axis=0)
+        if fx + lo[0] - radius < x < fx + hi[0] + radius and fy + lo[1] - radius < y < fy + hi[1] + radius:
+            return False
+    return True
+
+
 def sample_layout(spec: TaskSpec, layout: Layout, assignment: dict, geoms: dict[str, FixtureGeometry],
                   rng: np.random.Generator) -> dict[str, tuple[list[float], list[float]]]:
     """Role -> (position, wxyz quaternion) for the episode, objects not overlapping on one base."""
@@ -61,8 +71,9 @@ def sample_layout(spec: TaskSpec, layout: Layout, assignment: dict, geoms: dict[
         for _ in range(MAX_TRIES):
             x = bx + ax + rng.uniform(*pl.region[0])
             y = by + ay + rng.uniform(*pl.region[1])
-            if all(math.hypot(x - ox, y - oy) > radius + orad
-                   for other, (ox, oy, orad) in footprints.items() if layout.place[other].on == pl.on):
+            clear_of_objects = all(math.hypot(x - ox, y - oy) > radius + orad
+                                   for other, (ox, oy, orad) in footprints.items() if layout.place[other].on == pl.on)
+            if clear_of_objects and (pl.on != "counter" or _clear_of_fixtures(x, y, radius, layout, geoms)):
                 break
         yaw = rng.uniform(*pl.yaw)
         poses[role] = ([float(x), float(y), float(z0 + CLEARANCE)], list(yaw_quat(float(yaw))))

@@ -13,6 +13,8 @@ from ..errors import UserError
 from ..objects.library import Instance, Library
 
 FRICTION = (1.2, 1.0, 0.0)   # static, dynamic, restitution: grippy, no bounce
+ANGULAR_DAMPING = 2.0
+LINEAR_DAMPING = 0.3
 
 
 def choose_instances(roles: dict[str, str], library: Library, objects: str | list[str],
@@ -64,7 +66,12 @@ def build_actor(scene, inst: Instance, name: str):
     for p in inst.collision:
         b.add_convex_collision_from_file(str(p), material=mat, density=density)
     b.initial_pose = sapien.Pose(p=[0, 0, 1.0 + 0.3 * len(name)])
-    return b.build(name=name)
+    actor = b.build(name=name)
+    for ent in actor._objs:     # rolling and sliding die out as on a real, slightly rough surface
+        body = ent.find_component_by_type(sapien.physx.PhysxRigidDynamicComponent)
+        body.set_angular_damping(ANGULAR_DAMPING)
+        body.set_linear_damping(LINEAR_DAMPING)
+    return actor
 
 
 @lru_cache(maxsize=512)

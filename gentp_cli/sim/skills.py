@@ -49,7 +49,10 @@ def execute(env, frame: Frame, skill: str, pixel: tuple[int, int]) -> SkillResul
     if skill not in SKILLS:
         return SkillResult(skill, tuple(pixel), None, None, False, f"unknown skill (valid: {', '.join(SKILLS)})", 0)
     h, w = frame.shape
-    r, c = int(pixel[0]), int(pixel[1])
+    try:
+        r, c = int(pixel[0]), int(pixel[1])
+    except (TypeError, ValueError, IndexError, OverflowError):
+        return SkillResult(skill, (-1, -1), None, None, False, "pixel outside image", 0)
     if not (0 <= r < h and 0 <= c < w):
         return SkillResult(skill, (r, c), None, None, False, "pixel outside image", 0)
     if not frame.depth[r, c] > 0:
