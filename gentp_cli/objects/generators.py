@@ -10,7 +10,7 @@ from typing import Callable
 
 import numpy as np
 
-from . import fixtures, food, household, vessels
+from . import food, household, shared_objects, vessels
 from .shape import Shape
 
 Generator = Callable[[np.random.Generator], Shape]
@@ -24,8 +24,8 @@ GENERATORS: dict[str, Generator] = {
     # household
     "mug": vessels.mug, "cup": vessels.cup, "can": household.can, "box": household.box,
     "bottle": household.bottle, "jar": household.jar,
-    # containers and fixtures
-    "bowl": vessels.bowl, "towel": fixtures.towel, "pan": fixtures.pan,
+    # containers and the shared towel and pan
+    "bowl": vessels.bowl, "towel": shared_objects.towel, "pan": shared_objects.pan,
 }
 
 # Bump when any generator's output changes, so stale libraries are rebuilt and reported.
