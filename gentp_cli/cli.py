@@ -130,3 +130,9 @@ def sim_skill(task, skill_name, pixel, then, layout, objects, seed, save) -> Non
     objs = objects if "," not in objects else [s.strip() for s in objects.split(",") if s.strip()]
     run_sim_skill(task, [(skill_name, pixel)] + [tuple(t.split(":", 1)) if ":" in t else (t, "") for t in then],
                   layout, objs, seed, save)
+
+
+# ------------------------------------------------------------------------- gen-data and data
+from .cli_data import register as _register_data  # noqa: E402  (the data commands live in their own file)
+
+_register_data(main)
