@@ -137,3 +137,17 @@ class Mover:
         for _ in range(steps):
             self.step(p, R)
 
+
+
+REHOME_STEPS = 40        # physics steps (100 Hz) to settle into the home posture
+
+
+def rehome(env, steps: int = REHOME_STEPS) -> None:
+    """Drive the arm joints to the env's canonical home configuration (gripper unchanged).
+
+    The TCP is already at (or near) the home position; this removes the drift of the redundant
+    joints and of the wrist yaw that step-by-step IK accumulates over many skills.
+    """
+    arm = env.agent.controller.controllers["arm"]
+    arm.set_drive_targets(env._home_qpos()[:, : len(arm.joints)])
+    env.settle(steps)

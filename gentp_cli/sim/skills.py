@@ -16,7 +16,7 @@ from .clearance import approach_waypoints, travel_height
 from .effects import apply_effects
 from .geometry import grasp_candidates, held_offset, pour_plans
 from .grasp import attach, detach
-from .motion import CLOSED, OPEN, Mover, down, nearest_yaw, reachable, tcp
+from .motion import CLOSED, OPEN, Mover, down, nearest_yaw, reachable, rehome, tcp
 
 SKILLS = ("pick", "place", "pour")
 RELEASE_GAP = 0.02       # held object's bottom above the target point at release
@@ -73,12 +73,14 @@ def _travel(env, xy: np.ndarray) -> tuple[np.ndarray, float]:
 
 
 def _go_home(env, mover: Mover) -> None:
-    """Lift, travel and settle at the home pose, keeping the current wrist yaw."""
+    """Lift, travel to the home pose, then settle the joints into the canonical home posture
+    (so that IK starts every skill from the same arm configuration)."""
     _, R = tcp(env)
     up, h = _travel(env, env.home_tcp)
     mover.move(up, R, tol=0.03)
     mover.move([env.home_tcp[0], env.home_tcp[1], h], R, tol=0.03)
     mover.move(env.home_tcp, R, tol=0.03)
+    rehome(env)
 
 
 def _pick(env, mover: Mover, point: np.ndarray, target: str | None) -> tuple[bool, str]:

@@ -12,6 +12,8 @@ from transforms3d.quaternions import quat2mat
 from .. import symbols
 
 CONTACT_SEPARATION = 0.003   # m: contact points closer than this count as touching
+CONTAINERS = ("bowl", "pan")  # object categories with a cavity
+CAVITY_FRACTION = 0.38        # cavity half width as a fraction of the body diameter
 
 
 def _pose_matrix(actor) -> tuple[np.ndarray, np.ndarray]:
@@ -30,16 +32,17 @@ def _corners(lo, hi) -> np.ndarray:
 
 
 def object_cavity(category: str, extents) -> tuple[np.ndarray, np.ndarray] | None:
-    """The open interior (object frame) of a container instance, from its extents."""
-    ex, ey, ez = extents
-    if category == "bowl":
-        c, r = np.array([0.0, 0.0]), 0.38 * min(ex, ey)
-    elif category == "pan":
-        d = ey                                # the pan's body diameter; the handle points +x
-        c, r = np.array([-ex / 2 + d / 2, 0.0]), 0.38 * d
-    else:
+    """The open interior (object frame) of a container (bowl or pan) of these extents, else None.
+
+    Round bodies are as wide in y as their diameter; a handle only extends along +x, so the
+    cavity axis sits at x = (extents_y - extents_x) / 2 (see ``objects.body_centre``).
+    """
+    if category not in CONTAINERS:
         return None
-    return np.array([c[0] - r, c[1] - r, 0.008]), np.array([c[0] + r, c[1] + r, ez])
+    ex, ey, ez = extents
+    cx = (ey - ex) / 2.0 if ex > ey else 0.0
+    r = CAVITY_FRACTION * min(ex, ey)
+    return np.array([cx - r, -r, 0.008]), np.array([cx + r, r, ez])
 
 
 def role_bodies(env) -> dict[str, symbols.Body]:
