@@ -136,3 +136,6 @@ def sim_skill(task, skill_name, pixel, then, layout, objects, seed, save) -> Non
 from .cli_data import register as _register_data  # noqa: E402  (the data commands live in their own file)
 
 _register_data(main)
+from .cli_train import register as _register_train  # noqa: E402
+
+_register_train(main)

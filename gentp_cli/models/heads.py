@@ -1,0 +1,65 @@
+"""Decoders from object embeddings: f_syb (one MLP per predicate) and f_seg (deconv to a mask).
+
+Shapes: ``x`` (B, K, D). Unary heads read x_i, binary heads read [x_i, x_j] for every ordered
+pair (the diagonal i == j is computed but carries no label; callers mask it).
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+
+def mlp(inp: int, hidden: int, out: int, layers: int = 2) -> nn.Sequential:
+    """``layers`` hidden ReLU layers of ``hidden`` units, then a linear output."""
+    mods: list[nn.Module] = []
+    a = inp
+    for _ in range(layers):
+        mods += [nn.Linear(a, hidden), nn.ReLU(inplace=True)]
+        a = hidden
+    mods.append(nn.Linear(a, out))
+    return nn.Sequential(*mods)
+
+
+class SymbolHeads(nn.Module):
+    """f_syb: one head per unary predicate on x_i and one per binary predicate on [x_i, x_j]."""
+
+    def __init__(self, dim: int, hidden: int, n_unary: int, n_binary: int):
+        super().__init__()
+        self.unary = nn.ModuleList(mlp(dim, hidden, 1) for _ in range(n_unary))
+        self.binary = nn.ModuleList(mlp(2 * dim, hidden, 1) for _ in range(n_binary))
+
+    def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """x (B, K, D) -> unary logits (B, K, U), binary logits (B, K, K, Bn) ([b, i, j] = P(x_i, x_j))."""
+        B, K, D = x.shape
+        unary = torch.cat([h(x) for h in self.unary], dim=-1)
+        pairs = torch.cat([x.unsqueeze(2).expand(B, K, K, D), x.unsqueeze(1).expand(B, K, K, D)], dim=-1)
+        binary = torch.cat([h(pairs) for h in self.binary], dim=-1)
+        return unary, binary
+
+
+class MaskDecoder(nn.Module):
+    """f_seg: x_i (D) -> mask logits (S, S): a linear map to (C, 4, 4), then stride-2 deconvolutions."""
+
+    def __init__(self, dim: int, width: int, size: int):
+        super().__init__()
+        if size < 4 or size & (size - 1):
+            raise ValueError(f"mask size must be a power of two >= 4, got {size}")
+        ups = size.bit_length() - 3                    # 4 -> size
+        self.c0 = 4 * width
+        self.fc = nn.Linear(dim, self.c0 * 16)
+        layers: list[nn.Module] = []
+        c = self.c0
+        for i in range(ups):
+            nxt = max(width, c // 2)
+            layers += [nn.ConvTranspose2d(c, nxt, 4, 2, 1), nn.GroupNorm(min(8, nxt), nxt), nn.ReLU(inplace=True)]
+            c = nxt
+        layers.append(nn.Conv2d(c, 1, 3, padding=1))
+        self.up = nn.Sequential(*layers)
+        self.size = size
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        """x (B, K, D) -> mask logits (B, K, S, S)."""
+        B, K, D = x.shape
+        h = self.fc(x.reshape(B * K, D)).reshape(B * K, self.c0, 4, 4)
+        return self.up(torch.relu(h)).reshape(B, K, self.size, self.size)

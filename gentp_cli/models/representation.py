@@ -1,0 +1,67 @@
+"""The pretrained representation (Sec. III-B): f_enc, f_syb and (optionally) f_seg together.
+
+``encode(batch) -> x (B, K, D)``; ``decode_symbols(x) -> (B, K, U), (B, K, K, Bn)`` logits;
+``decode_mask(x) -> (B, K, S, S)`` logits at the model's input side S. Padded slots
+(``valid`` False) get a zero embedding and are never run through the encoder.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from ..symbols import BINARY, UNARY
+from ..train.config import ModelConfig
+from .encoder import make_backbone
+from .heads import MaskDecoder, SymbolHeads
+from .observation import object_inputs
+
+
+class Representation(nn.Module):
+    """f_enc + f_syb + f_seg (f_seg is absent when ``cfg.seg`` is False)."""
+
+    def __init__(self, cfg: ModelConfig, unary: tuple[str, ...] = UNARY, binary: tuple[str, ...] = BINARY):
+        super().__init__()
+        self.cfg = cfg
+        self.unary_names, self.binary_names = tuple(unary), tuple(binary)
+        in_ch = 8 if cfg.use_depth else 6
+        self.encoder = make_backbone(cfg.encoder, in_ch, cfg.width, cfg.embed_dim)
+        self.symbols = SymbolHeads(cfg.embed_dim, cfg.hidden, len(unary), len(binary))
+        self.seg = MaskDecoder(cfg.embed_dim, cfg.width, cfg.input_size) if cfg.seg else None
+
+    @property
+    def dim(self) -> int:
+        return self.cfg.embed_dim
+
+    @property
+    def mask_size(self) -> int:
+        return self.cfg.input_size
+
+    def encode(self, batch: dict[str, torch.Tensor]) -> torch.Tensor:
+        """batch (see :mod:`.observation`: rgb (B,3,S,S), masks (B,K,S,S), valid (B,K)) -> x (B, K, D)."""
+        images = object_inputs(batch, self.cfg.input_size, self.cfg.use_depth)   # (B, K, C, s, s)
+        valid = batch["valid"]
+        B, K = valid.shape
+        out = images.new_zeros(B, K, self.cfg.embed_dim)
+        if valid.any():
+            out[valid] = self.encoder(images[valid])
+        return out
+
+    def decode_symbols(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """x (B, K, D) -> unary logits (B, K, U), binary logits (B, K, K, Bn)."""
+        return self.symbols(x)
+
+    def decode_mask(self, x: torch.Tensor) -> torch.Tensor:
+        """x (B, K, D) -> mask logits (B, K, S, S); RuntimeError for a symbol-only representation."""
+        if self.seg is None:
+            raise RuntimeError("this representation was trained without f_seg (--no-seg)")
+        return self.seg(x)
+
+    def forward(self, batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+        """All outputs: x (B,K,D), unary (B,K,U), binary (B,K,K,Bn) and, with f_seg, mask (B,K,S,S)."""
+        x = self.encode(batch)
+        unary, binary = self.decode_symbols(x)
+        out = {"x": x, "unary": unary, "binary": binary}
+        if self.seg is not None:
+            out["mask"] = self.decode_mask(x)
+        return out

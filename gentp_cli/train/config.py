@@ -1,0 +1,166 @@
+"""Typed, frozen configs of ``gentp train pretrain`` and ``gentp train transition``, with presets.
+
+Each field's docstring is its ``--help`` text (read by :func:`gentp_cli.config.field_docs`).
+Presets: ``debug`` (seconds, for tests: 32x32 inputs, tiny layers), ``small`` (a CPU hour on two
+cores for the whole method set of one task: 64x64 inputs, a small CNN), ``paper`` (ResNet-18,
+128x128 inputs, the paper's 256-d embeddings, for a GPU). Every preset runs the same code.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..config import ConfigMixin, check_positive, preset
+from ..errors import UserError
+
+METHODS = ("ours", "ours-no-pre", "ours-no-seg", "daf", "daf-no-pre")
+ENCODERS = ("cnn", "resnet18")
+DEVICES = ("auto", "cpu", "cuda")
+
+
+@dataclass(frozen=True)
+class ModelConfig(ConfigMixin):
+    """Architecture of the representation (f_enc, f_syb, f_seg); saved in every checkpoint."""
+
+    encoder: str = "cnn"
+    """Observation encoder f_enc: cnn (a small strided CNN) or resnet18 (written here, no pretrained weights)."""
+    input_size: int = 32
+    """Side of the object-centric input the model resizes frames to (the camera is 128x128)."""
+    width: int = 16
+    """Channels of the first encoder stage (doubled at each later stage)."""
+    embed_dim: int = 32
+    """Size D of an object embedding x_i (the paper: 256)."""
+    hidden: int = 64
+    """Hidden units of each predicate head of f_syb."""
+    use_depth: bool = False
+    """Add depth (masked and whole) as two more input channels."""
+    seg: bool = True
+    """Train f_seg (the hybrid representation); off: the symbol-only 'Ours w.o. seg' representation."""
+    max_objects: int = 16
+    """Object slots K per frame (objects and fixtures, padded); a dataset with more slots is refused."""
+
+    def validate(self) -> "ModelConfig":
+        """UserError for an unknown encoder or sizes the decoders cannot make."""
+        if self.encoder not in ENCODERS:
+            raise UserError(f"--encoder '{self.encoder}' is not valid; valid: {', '.join(ENCODERS)}")
+        check_positive(self, ("width", "embed_dim", "hidden", "max_objects"))
+        if self.input_size < 8 or self.input_size & (self.input_size - 1):
+            raise UserError(f"--input-size must be a power of two of at least 8 (got {self.input_size})")
+        return self
+
+
+@dataclass(frozen=True)
+class PretrainConfig(ConfigMixin):
+    """`gentp train pretrain`: f_enc + f_syb + f_seg on a pretraining dataset (Sec. III-B)."""
+
+    epochs: int = 3
+    """Passes over the training frames."""
+    batch_size: int = 8
+    """Frames per optimisation step."""
+    lr: float = 2e-3
+    """Adam learning rate."""
+    weight_decay: float = 0.0
+    """Adam weight decay."""
+    seg_weight: float = 1.0
+    """Weight of the class-balanced segmentation reconstruction loss."""
+    max_frames: int = 0
+    """Use only the first N training frames (0: all)."""
+    seed: int = 0
+    """Seed of initialisation and data order."""
+    threads: int = 0
+    """CPU threads for torch (0: all cores, at most 8)."""
+    device: str = "auto"
+    """auto (CUDA when present, else CPU), cpu or cuda."""
+    record: bool = True
+    """Write train.rrd (losses, predicted masks, predicate confusion) into the run folder."""
+
+    def validate(self) -> "PretrainConfig":
+        check_positive(self, ("epochs", "batch_size"))
+        _check_device(self.device)
+        return self
+
+
+@dataclass(frozen=True)
+class TransitionConfig(ConfigMixin):
+    """`gentp train transition`: the skill-effect decoder and transition model (Sec. III-C) or a baseline."""
+
+    epochs: int = 3
+    """Passes over the training windows."""
+    batch_size: int = 4
+    """Trajectory windows per optimisation step."""
+    lr: float = 2e-3
+    """Adam learning rate."""
+    rollout: int = 2
+    """Window length: steps predicted autoregressively from the window's first observation in training."""
+    effect_dim: int = 32
+    """Channels d of the skill-effect map f_aff(skill, x_i) -> (H, W, d)."""
+    map_size: int = 32
+    """Side of the skill-effect map (pixels of the 128x128 frame map onto it)."""
+    layers: int = 2
+    """Transformer layers of f_trans (DAF: hidden layers of its dynamics MLP)."""
+    heads: int = 2
+    """Attention heads of f_trans."""
+    reg_weight: float = 1.0
+    """Weight of L_reg (L2 to f_enc of the next observation)."""
+    syb_weight: float = 1.0
+    """Weight of the predicate alignment through f_syb."""
+    seg_weight: float = 1.0
+    """Weight of the mask alignment through f_seg (methods with a segmentation head)."""
+    feas_weight: float = 1.0
+    """Weight of DAF's feasibility (skill success) loss."""
+    val_fraction: float = 0.25
+    """Share of trajectories (the last ones) held out for validation."""
+    per_layout: int = 0
+    """Use only the first N trajectories of each layout (0: all)."""
+    seed: int = 0
+    """Seed of initialisation and data order."""
+    threads: int = 0
+    """CPU threads for torch (0: all cores, at most 8)."""
+    device: str = "auto"
+    """auto (CUDA when present, else CPU), cpu or cuda."""
+    record: bool = True
+    """Write train.rrd (losses, sample skill-effect maps) into the run folder."""
+
+    def validate(self) -> "TransitionConfig":
+        check_positive(self, ("epochs", "batch_size", "rollout", "effect_dim", "map_size", "layers", "heads"))
+        if not 0.0 <= self.val_fraction < 1.0:
+            raise UserError(f"--val-fraction must lie in [0, 1) (got {self.val_fraction})")
+        _check_device(self.device)
+        return self
+
+
+def _check_device(device: str) -> None:
+    if device not in DEVICES:
+        raise UserError(f"--device '{device}' is not valid; valid: {', '.join(DEVICES)}")
+
+
+def check_method(method: str) -> str:
+    """``method`` if known; UserError listing the valid methods."""
+    if method not in METHODS:
+        raise UserError(f"unknown method '{method}'; valid: {', '.join(METHODS)}")
+    return method
+
+
+MODEL_PRESETS: dict[str, ModelConfig] = {
+    "debug": ModelConfig(),
+    "small": ModelConfig(input_size=64, width=32, embed_dim=128, hidden=128),
+    "paper": ModelConfig(encoder="resnet18", input_size=128, width=64, embed_dim=256, hidden=256),
+}
+
+PRETRAIN_PRESETS: dict[str, PretrainConfig] = {
+    "debug": PretrainConfig(),
+    "small": PretrainConfig(epochs=15, batch_size=16, lr=1e-3),
+    "paper": PretrainConfig(epochs=60, batch_size=32, lr=3e-4, weight_decay=1e-5),
+}
+
+TRANSITION_PRESETS: dict[str, TransitionConfig] = {
+    "debug": TransitionConfig(),
+    "small": TransitionConfig(epochs=20, batch_size=8, lr=1e-3, rollout=3, effect_dim=64, map_size=32),
+    "paper": TransitionConfig(epochs=100, batch_size=16, lr=3e-4, rollout=5, effect_dim=128, map_size=64,
+                              layers=4, heads=4),
+}
+
+
+def presets_for(name: str) -> tuple[ModelConfig, PretrainConfig, TransitionConfig]:
+    """The three configs of preset ``name``; UserError listing the valid presets."""
+    return (preset(MODEL_PRESETS, name, "train"), PRETRAIN_PRESETS[name], TRANSITION_PRESETS[name])

@@ -1,0 +1,21 @@
+"""Where training runs: CUDA when present (``auto``), else the CPU with a sensible thread count."""
+
+from __future__ import annotations
+
+import os
+
+import torch
+
+from ..errors import UserError
+
+
+def setup_device(device: str, threads: int) -> torch.device:
+    """The torch device for ``device`` (auto, cpu, cuda); sets the CPU thread count (0: cores, <= 8)."""
+    n = threads if threads > 0 else max(1, min(8, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
+                                                 else (os.cpu_count() or 1)))
+    torch.set_num_threads(n)
+    if device == "cuda" and not torch.cuda.is_available():
+        raise UserError("--device cuda was asked for but no CUDA device is available; use --device auto or cpu")
+    if device == "cuda" or (device == "auto" and torch.cuda.is_available()):
+        return torch.device("cuda")
+    return torch.device("cpu")

@@ -1,0 +1,187 @@
+"""``gentp train transition``: Ours (f_aff + f_trans) and the baselines on exploration data (Sec. III-C).
+
+Methods (:data:`~gentp_cli.train.config.METHODS`):
+
+* ``ours``: the hybrid representation from ``--rep``, **frozen**; loss over L-step autoregressive
+  rollouts of trajectory windows: L_reg (L2 to f_enc of the next observation) + predicate
+  alignment through frozen f_syb + mask alignment through frozen f_seg.
+* ``ours-no-seg``: the same on a ``--no-seg`` representation, without mask alignment (and the
+  effect map is unmasked, as there is no f_seg).
+* ``ours-no-pre``: the same model with f_enc, f_syb and f_seg trained from scratch on the
+  exploration frames (their labels and masks), jointly with the transition; L_reg's target is
+  detached so the embedding cannot collapse.
+* ``daf`` / ``daf-no-pre``: :class:`~gentp_cli.models.daf.DAFModel` (skill, target and 3D point
+  as a vector; dynamics MLP + feasibility head), aligned through f_syb only, on the frozen
+  representation / trained from scratch (encoder and f_syb).
+
+Validation on the held-out last trajectories: predicate accuracy of the decoded prediction
+after one step (from the true observation) and over the whole trajectory rolled out
+autoregressively from its first observation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from ..data.schema import SKILLS
+from ..errors import UserError
+from ..models.daf import DAFModel
+from ..models.representation import Representation
+from ..models.transition import GroundedTransition
+from .checkpoint import MODEL, data_ref, load_model, read_config, vocabulary
+from .config import ModelConfig, TransitionConfig, check_method
+from .device import setup_device
+from .frames import TrajectorySet, load_trajectories, open_checked
+from .loop import Fit, fit
+from .losses import reg_loss, seg_loss, symbol_loss
+from .metrics import PredicateCounter
+from .pretrain import _recorder, representation_loss
+
+PRETRAINED = {"ours": ("hybrid",), "ours-no-seg": ("no-seg",), "daf": ("hybrid", "no-seg")}
+
+
+@dataclass(frozen=True)
+class TransitionRun:
+    """Method, data, representation checkpoint and output folder."""
+
+    method: str
+    data: Path
+    out: Path
+    rep: Path | None = None
+    preset: str = "debug"
+    resume: bool = False
+
+
+def build_representation(method: str, rep_path: Path | None, preset_model: ModelConfig) -> tuple[Representation,
+                                                                                                   dict | None]:
+    """The representation of ``method``: loaded and frozen from ``rep_path``, or fresh (no-pre)."""
+    if method in PRETRAINED:
+        if rep_path is None:
+            raise UserError(f"method '{method}' needs --rep (a checkpoint of `gentp train pretrain`)")
+        rc = read_config(rep_path, "representation", PRETRAINED[method], f"for --method {method}")
+        rep = Representation(ModelConfig.from_dict(rc["model"]))
+        load_model(Path(rep_path) / MODEL, rep)
+        rep.requires_grad_(False)
+        return rep, rc
+    mc = ModelConfig.from_dict(read_config(rep_path, "representation")["model"]) if rep_path else preset_model
+    seg = method == "ours-no-pre"
+    return Representation(ModelConfig.from_dict({**mc.to_dict(), "seg": seg})), None
+
+
+def build_model(method: str, rep: Representation, cfg: TransitionConfig) -> torch.nn.Module:
+    """GroundedTransition for the ours* methods, DAFModel for daf*."""
+    return DAFModel(rep, cfg) if method.startswith("daf") else GroundedTransition(rep, cfg)
+
+
+def _param(model, acts: dict[str, torch.Tensor], t: int) -> torch.Tensor:
+    return acts["pixel"][:, t] if model.param_kind == "pixel" else acts["point"][:, t]
+
+
+def rollout_loss(model, frames: list[dict], acts: dict[str, torch.Tensor], cfg: TransitionConfig,
+                 frozen: bool) -> dict[str, torch.Tensor]:
+    """Losses of one batch of windows: L frame batches + 1, actions (W, L)."""
+    rep = model.rep
+    with torch.set_grad_enabled(not frozen):
+        xs = [rep.encode(f) for f in frames]
+    out: dict[str, torch.Tensor] = {}
+    if not frozen:
+        w = cfg.seg_weight if rep.seg is not None else 0.0
+        out["rep"] = sum(representation_loss(rep, f, w, x)["loss"] for f, x in zip(frames, xs)) / len(frames)
+    x = xs[0]
+    terms = {"reg": 0.0, "syb": 0.0, "seg": 0.0, "feas": 0.0}
+    for t in range(len(frames) - 1):
+        sk, tg, prm, nxt = acts["skill"][:, t], acts["target"][:, t], _param(model, acts, t), frames[t + 1]
+        if isinstance(model, DAFModel):
+            feas = model.feasibility(x, sk, tg, prm)
+            terms["feas"] = terms["feas"] + F.binary_cross_entropy_with_logits(feas, acts["success"][:, t].float())
+        x = model.transition(x, sk, tg, prm, frames[t]["valid"])
+        terms["reg"] = terms["reg"] + reg_loss(x, xs[t + 1].detach(), nxt["valid"])
+        terms["syb"] = terms["syb"] + symbol_loss(*rep.decode_symbols(x), nxt)
+        if rep.seg is not None and not isinstance(model, DAFModel):
+            terms["seg"] = terms["seg"] + seg_loss(rep.decode_mask(x), nxt["masks"], nxt["valid"])
+    L = len(frames) - 1
+    for k, v in terms.items():
+        if torch.is_tensor(v):
+            out[k] = v / L
+    out["loss"] = (cfg.reg_weight * out["reg"] + cfg.syb_weight * out["syb"] + cfg.seg_weight * out.get("seg", 0.0)
+                   + cfg.feas_weight * out.get("feas", 0.0) + out.get("rep", 0.0))
+    return out
+
+
+@torch.no_grad()
+def evaluate_trajectories(model, trajs: TrajectorySet, ids: np.ndarray, device) -> dict[str, float]:
+    """1-step and multi-step predicate accuracy/F1 over trajectories ``ids``."""
+    model.eval()
+    one, multi = PredicateCounter(), PredicateCounter()
+    for i in ids:
+        T = int(trajs.length[i])
+        frames, acts = trajs.window_batch(np.asarray([[i, 0]]), T, device)
+        xs = [model.encode(f) for f in frames]
+        x_roll = xs[0]
+        for t in range(T):
+            args = (acts["skill"][:, t], acts["target"][:, t], _param(model, acts, t))
+            one.update(*model.decode_symbols(model.transition(xs[t], *args, frames[t]["valid"])), frames[t + 1])
+            x_roll = model.transition(x_roll, *args, frames[t]["valid"])
+            multi.update(*model.decode_symbols(x_roll), frames[t + 1])
+    a, b = one.summary(), multi.summary()
+    return {**{f"1step/{k}": v for k, v in a.items()}, **{f"multistep/{k}": v for k, v in b.items()},
+            "pred_acc_1step": a["acc"], "pred_acc_multistep": b["acc"]}
+
+
+def run_transition(model_cfg: ModelConfig, cfg: TransitionConfig, run: TransitionRun) -> dict[str, Any]:
+    """Train one method's transition model; writes the checkpoint folder ``run.out``; returns the
+    best epoch's metrics."""
+    check_method(run.method)
+    cfg.validate()
+    model_cfg.validate()
+    if cfg.map_size < 4 or cfg.map_size & (cfg.map_size - 1):
+        raise UserError(f"--map-size must be a power of two of at least 4 (got {cfg.map_size})")
+    device = setup_device(cfg.device, cfg.threads)
+    ds = open_checked(run.data, "explore")
+    rep, rep_cfg = build_representation(run.method, run.rep, model_cfg)
+    trajs = load_trajectories(ds, rep.cfg.input_size, rep.cfg.max_objects, cfg.per_layout)
+    n_val = int(round(cfg.val_fraction * len(trajs))) if len(trajs) > 1 else 0
+    train_ids, val_ids = np.arange(len(trajs) - n_val), np.arange(len(trajs) - n_val, len(trajs))
+    val_ids = val_ids if len(val_ids) else train_ids
+    windows = trajs.windows(cfg.rollout, train_ids)
+    torch.manual_seed(cfg.seed)
+    model = build_model(run.method, rep, cfg).to(device)
+    frozen = rep_cfg is not None
+    opt = torch.optim.Adam([p for p in model.parameters() if p.requires_grad], lr=cfg.lr)
+    config = {"kind": "transition", "method": run.method, "preset": run.preset, "model": rep.cfg.to_dict(),
+              "train": cfg.to_dict(), "vocabulary": vocabulary(), "data": data_ref(run.data),
+              "representation": {"path": str(run.rep), "method": rep_cfg["method"]} if rep_cfg else None,
+              "val_trajectories": [int(i) for i in val_ids], "frozen_representation": frozen}
+    recorder = _recorder(cfg.record, run.out)
+
+    def step(idx: torch.Tensor) -> dict[str, torch.Tensor]:
+        frames, acts = trajs.window_batch(windows[idx.numpy()], cfg.rollout, device)
+        return rollout_loss(model, frames, acts, cfg, frozen)
+
+    def evaluate(epoch: int) -> tuple[dict[str, Any], float]:
+        m = evaluate_trajectories(model, trajs, val_ids, device)
+        if recorder is not None and isinstance(model, GroundedTransition):
+            recorder.effect_maps(epoch + 1, _sample_maps(model, trajs, int(val_ids[0]), device))
+        return m, m["pred_acc_1step"] + m["pred_acc_multistep"]
+
+    try:
+        best, _ = fit(Fit(Path(run.out), model, opt, cfg.epochs, len(windows), cfg.batch_size, cfg.seed, step,
+                          evaluate, config, run.resume, recorder, run.method))
+    finally:
+        if recorder is not None:
+            recorder.close()
+    return best
+
+
+@torch.no_grad()
+def _sample_maps(model: GroundedTransition, trajs: TrajectorySet, i: int, device) -> dict[str, np.ndarray]:
+    frames, acts = trajs.window_batch(np.asarray([[i, 0]]), 1, device)
+    x = model.encode(frames[0])
+    x_t = x[:, int(acts["target"][0, 0])]
+    return {s: model.effect_map(torch.tensor([k], device=device), x_t)[0].cpu().numpy() for k, s in enumerate(SKILLS)}

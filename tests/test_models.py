@@ -1,0 +1,125 @@
+"""Shapes of every model module (as documented in their docstrings) and a tiny overfit test."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from gentp_cli.models import DAFModel, GroundedTransition, Representation, TransitionModel
+from gentp_cli.models.encoder import ResNet18, SmallCNN
+from gentp_cli.models.heads import MaskDecoder, SymbolHeads
+from gentp_cli.models.observation import map_to_pixel, object_inputs, pixel_to_map
+from gentp_cli.symbols import BINARY, UNARY
+from gentp_cli.train.config import MODEL_PRESETS, TRANSITION_PRESETS
+from gentp_cli.train.frames import frames_from_arrays
+from gentp_cli.train.losses import seg_loss, symbol_loss
+from gentp_cli.train.metrics import IoUMeter, PredicateCounter
+
+torch.set_num_threads(2)
+B, K = 2, 5
+U, BN = len(UNARY), len(BINARY)
+
+
+def _batch(size=128, K=K, B=B):
+    g = torch.Generator().manual_seed(0)
+    valid = torch.ones(B, K, dtype=torch.bool)
+    valid[:, -1] = False
+    return {"rgb": torch.rand(B, 3, size, size, generator=g), "masks": torch.rand(B, K, size, size, generator=g),
+            "depth": torch.rand(B, 1, size, size, generator=g), "valid": valid}
+
+
+def test_backbones_and_heads_shapes():
+    x = torch.rand(3, 6, 32, 32)
+    assert SmallCNN(6, 8, 16)(x).shape == (3, 16)
+    assert ResNet18(6, 8, 16)(x).shape == (3, 16)
+    u, b = SymbolHeads(16, 8, U, BN)(torch.rand(B, K, 16))
+    assert u.shape == (B, K, U) and b.shape == (B, K, K, BN)
+    assert MaskDecoder(16, 8, 32)(torch.rand(B, K, 16)).shape == (B, K, 32, 32)
+
+
+def test_object_inputs_and_pixel_maps():
+    b = _batch()
+    assert object_inputs(b, 32, False).shape == (B, K, 6, 32, 32)
+    assert object_inputs(b, 32, True).shape == (B, K, 8, 32, 32)
+    px = torch.tensor([[0, 0], [127, 127], [64, 32]])
+    idx = pixel_to_map(px, 32)
+    assert idx.tolist() == [0, 32 * 32 - 1, 16 * 32 + 8]
+    assert (pixel_to_map(map_to_pixel(idx, 32), 32) == idx).all()
+
+
+@pytest.mark.parametrize("use_depth", [False, True])
+def test_representation_shapes(use_depth):
+    cfg = MODEL_PRESETS["debug"].with_overrides(use_depth=use_depth, input_size=16)
+    rep = Representation(cfg)
+    out = rep(_batch())
+    D = cfg.embed_dim
+    assert out["x"].shape == (B, K, D) and out["unary"].shape == (B, K, U)
+    assert out["binary"].shape == (B, K, K, BN) and out["mask"].shape == (B, K, 16, 16)
+    assert (out["x"][:, -1] == 0).all(), "padded slots embed to zero"
+    no_seg = Representation(cfg.with_overrides(seg=False))
+    assert no_seg.seg is None and "mask" not in no_seg(_batch())
+
+
+def test_transition_and_daf_shapes():
+    cfg = MODEL_PRESETS["debug"].with_overrides(input_size=16, max_objects=K)
+    tcfg = TRANSITION_PRESETS["debug"].with_overrides(map_size=16, effect_dim=8)
+    rep = Representation(cfg)
+    x = rep.encode(_batch())
+    skill, target, pixel = torch.tensor([0, 2]), torch.tensor([1, 3]), torch.tensor([[5, 9], [127, 0]])
+    g = GroundedTransition(rep, tcfg)
+    assert g.effect_map(skill, x[:, 0]).shape == (B, 16, 16, 8)
+    x1 = g.transition(x, skill, target, pixel)
+    assert x1.shape == (B, K, cfg.embed_dim) and (x1[:, -1] == 0).all()
+    mask = torch.zeros(16, 16, dtype=torch.bool)
+    mask[2:4, 5:8] = True
+    xs, px = g.transition_all_pixels(x[:1], 1, 2, mask=mask)
+    assert xs.shape == (6, K, cfg.embed_dim) and px.shape == (6, 2)
+    # the batched variant equals one transition per pixel
+    one = g.transition(x[:1].expand(6, -1, -1), torch.ones(6, dtype=torch.long), torch.full((6,), 2), px)
+    assert torch.allclose(one, xs, atol=1e-5)
+    d = DAFModel(rep, tcfg)
+    assert d.transition(x, skill, target, torch.rand(B, 3)).shape == (B, K, cfg.embed_dim)
+    assert d.feasibility(x, skill, target, torch.rand(B, 3)).shape == (B,)
+    assert isinstance(g, TransitionModel) and isinstance(d, TransitionModel)
+    assert g.param_kind == "pixel" and d.param_kind == "vector"
+
+
+def _toy_frames(n=4, N=4, H=64, seed=0):
+    """n frames of N coloured squares with fixed random labels."""
+    rng = np.random.default_rng(seed)
+    rgb = np.zeros((n, H, H, 3), np.uint8)
+    masks = np.zeros((n, N, H, H), bool)
+    for f in range(n):
+        for i in range(N):
+            r, c = rng.integers(0, H - 16, 2)
+            masks[f, i, r:r + 16, c:c + 16] = True
+            rgb[f][masks[f, i]] = rng.integers(0, 255, 3)
+    unary = rng.integers(0, 2, (n, N, U)).astype(np.int8)
+    binary = rng.integers(0, 2, (n, N, N, BN)).astype(np.int8)
+    for i in range(N):
+        binary[:, i, i] = -1
+    return frames_from_arrays(rgb, np.ones((n, H, H), np.float32), masks, unary, binary, 16, 6)
+
+
+def test_overfit_tiny_set_reaches_full_accuracy():
+    torch.manual_seed(0)
+    frames = _toy_frames()
+    rep = Representation(MODEL_PRESETS["debug"].with_overrides(input_size=16, max_objects=6))
+    opt = torch.optim.Adam(rep.parameters(), lr=3e-3)
+    b = frames.batch(torch.arange(len(frames)))
+    for _ in range(120):
+        x = rep.encode(b)
+        loss = symbol_loss(*rep.decode_symbols(x), b) + seg_loss(rep.decode_mask(x), b["masks"], b["valid"])
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    with torch.no_grad():
+        x = rep.encode(b)
+        c = PredicateCounter()
+        c.update(*rep.decode_symbols(x), b)
+        iou = IoUMeter()
+        iou.update(rep.decode_mask(x), b["masks"], b["valid"])
+    s = c.summary()
+    assert s["acc_all"] >= 0.99, s
+    assert iou.value() > 0.5

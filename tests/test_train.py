@@ -1,0 +1,132 @@
+"""Training end to end on tiny simulator data: checkpoints, resume equivalence, frozen
+representation, every method, and one-line errors for bad input."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+import torch
+from click.testing import CliRunner
+from safetensors.torch import load_file
+
+from gentp_cli.paths import REPO_ROOT
+from gentp_cli.train.config import METHODS, MODEL_PRESETS, PRETRAIN_PRESETS, TRANSITION_PRESETS
+from gentp_cli.train.pretrain import PretrainRun, run_pretrain
+from gentp_cli.train.transition import TransitionRun, run_transition
+
+torch.set_num_threads(2)
+MC = MODEL_PRESETS["debug"].with_overrides(input_size=16, width=8, embed_dim=16, hidden=16)
+PC = PRETRAIN_PRESETS["debug"].with_overrides(batch_size=4, threads=2, record=False)
+TC = TRANSITION_PRESETS["debug"].with_overrides(map_size=16, effect_dim=8, layers=1, threads=2, record=False,
+                                                epochs=1)
+
+
+def _gen(args, out):
+    cmd = [sys.executable, "-m", "gentp_cli.cli_data", "gen-data", *args, "--preset", "debug", "--out", str(out),
+           "--no-preview"]
+    proc = subprocess.run(cmd, cwd=REPO_ROOT, capture_output=True, text=True, timeout=600)
+    if proc.returncode != 0:
+        pytest.skip(f"data generation failed: {proc.stderr.strip().splitlines()[-1:]}")
+    return out
+
+
+@pytest.fixture(scope="session")
+def data(tmp_path_factory, built_assets):
+    """Tiny datasets: pretrain (8 train + 4 val Seen), unseen (4 frames), explore (cooking, 2 x 3 steps)."""
+    root = tmp_path_factory.mktemp("train-data")
+    return {"seen": _gen(["pretrain", "--train-frames", "8", "--val-frames", "4"], root / "seen"),
+            "unseen": _gen(["pretrain", "--train-frames", "0", "--val-frames", "4", "--objects", "unseen1"],
+                           root / "unseen"),
+            "explore": _gen(["explore", "--task", "cooking", "--layouts", "1", "--trajectories", "2", "--steps", "3"],
+                            root / "explore")}
+
+
+@pytest.fixture(scope="session")
+def reps(data, tmp_path_factory):
+    """Hybrid and symbol-only representations, 1 epoch each."""
+    root = tmp_path_factory.mktemp("reps")
+    run_pretrain(MC, PC.with_overrides(epochs=1), PretrainRun(data["seen"], root / "hybrid", data["unseen"]))
+    run_pretrain(MC.with_overrides(seg=False), PC.with_overrides(epochs=1), PretrainRun(data["seen"], root / "noseg"))
+    return {"hybrid": root / "hybrid", "no-seg": root / "noseg"}
+
+
+def test_pretrain_checkpoint_files_and_metrics(reps):
+    out = reps["hybrid"]
+    for f in ("model.safetensors", "config.json", "metrics.json", "manifest.json", "best/model.safetensors",
+              "last/model.safetensors", "last/state.pt"):
+        assert (out / f).is_file(), f
+    cfg = json.loads((out / "config.json").read_text())
+    assert cfg["kind"] == "representation" and cfg["method"] == "hybrid"
+    assert cfg["vocabulary"]["unary"] == ["Cooked", "Soaked", "InHand"] and len(cfg["data"]["manifest_sha256"]) == 64
+    best = json.loads((out / "metrics.json").read_text())["best"]
+    for k in ("seen/acc", "seen/f1", "seen/mask_iou", "unseen/acc", "unseen/mask_iou", "seen/acc/OnTop"):
+        assert k in best, k
+
+
+def test_resume_reaches_the_same_parameters(data, tmp_path):
+    straight, resumed = tmp_path / "a", tmp_path / "b"
+    run_pretrain(MC, PC.with_overrides(epochs=2), PretrainRun(data["seen"], straight))
+    run_pretrain(MC, PC.with_overrides(epochs=1), PretrainRun(data["seen"], resumed))
+    run_pretrain(MC, PC.with_overrides(epochs=2), PretrainRun(data["seen"], resumed, resume=True))
+    a = load_file(straight / "last" / "model.safetensors")
+    b = load_file(resumed / "last" / "model.safetensors")
+    assert a.keys() == b.keys()
+    for k in a:
+        assert torch.allclose(a[k], b[k], atol=1e-6), k
+    hist = json.loads((resumed / "metrics.json").read_text())["history"]
+    assert [h["epoch"] for h in hist] == [1, 2]
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_transition_methods_train_and_frozen_stays_frozen(method, data, reps, tmp_path):
+    rep = reps["no-seg"] if method == "ours-no-seg" else (reps["hybrid"] if method in ("ours", "daf") else None)
+    best = run_transition(MC, TC, TransitionRun(method, data["explore"], tmp_path / method, rep))
+    assert 0.0 <= best["pred_acc_1step"] <= 1.0 and 0.0 <= best["pred_acc_multistep"] <= 1.0
+    cfg = json.loads((tmp_path / method / "config.json").read_text())
+    assert cfg["method"] == method and cfg["frozen_representation"] == (rep is not None)
+    if rep is not None:
+        before = load_file(rep / "model.safetensors")
+        after = load_file(tmp_path / method / "model.safetensors")
+        for k, v in before.items():
+            assert torch.equal(after[f"rep.{k}"], v), f"frozen parameter {k} changed"
+
+
+def _cli(args):
+    from gentp_cli.cli import main
+    from gentp_cli.cli_train import register
+    register(main)
+    return CliRunner().invoke(main, args)
+
+
+def _one_line_error(res, *frags):
+    assert res.exit_code == 2, res.output
+    lines = [ln for ln in res.output.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("gentp: error:") and "Traceback" not in res.output, res.output
+    for f in frags:
+        assert f in lines[0], lines[0]
+
+
+def test_bad_input_is_one_line_exit_2(data, reps, tmp_path):
+    _one_line_error(_cli(["train", "pretrain", "--data", str(data["explore"]), "--out", str(tmp_path / "x")]),
+                    "explore dataset", "needs a pretrain")
+    _one_line_error(_cli(["train", "pretrain", "--data", str(tmp_path / "nope"), "--out", str(tmp_path / "x")]),
+                    "does not exist")
+    _one_line_error(_cli(["train", "transition", "--data", str(data["explore"]), "--out", str(tmp_path / "y"),
+                          "--method", "ours-no-seg", "--rep", str(reps["hybrid"])]), "hybrid", "ours-no-seg")
+    _one_line_error(_cli(["train", "transition", "--data", str(data["explore"]), "--out", str(tmp_path / "y"),
+                          "--method", "ours"]), "needs --rep")
+    _one_line_error(_cli(["train", "transition", "--data", str(data["explore"]), "--out", str(tmp_path / "y"),
+                          "--rep", str(tmp_path)]), "no checkpoint")
+    bad = tmp_path / "badvoc"
+    bad.mkdir()
+    cfg = json.loads((reps["hybrid"] / "config.json").read_text())
+    cfg["vocabulary"]["unary"] = ["Dirty"]
+    (bad / "config.json").write_text(json.dumps(cfg))
+    (bad / "model.safetensors").write_bytes((reps["hybrid"] / "model.safetensors").read_bytes())
+    _one_line_error(_cli(["train", "transition", "--data", str(data["explore"]), "--out", str(tmp_path / "y"),
+                          "--rep", str(bad)]), "Dirty")
+    _one_line_error(_cli(["train", "pretrain", "--data", str(data["seen"]), "--out", str(reps["hybrid"])]),
+                    "--resume")
