@@ -124,7 +124,8 @@ def pour_plans(env, point: np.ndarray, target: str | None = None) -> list[tuple[
         if target in bodies:
             top = bodies[target].box.hi[2]
             axis_h = p[2] - floor
-            lift = max(lift, top + radius - axis_h + 0.03 - floor)
+            outer = 0.5 * min(inst.extents[0], inst.extents[1])   # the rim swings this far below the axis
+            lift = max(lift, top + outer - axis_h + 0.03 - floor)
     plans = []
     for sign in (1.0, -1.0):
         over = np.array([point[0], point[1], 0.0]) + (p - centre) * np.array([1, 1, 0]) - sign * side * radius * RIM_OVER

@@ -88,7 +88,17 @@ def contacts(env) -> frozenset[frozenset[str]]:
     return frozenset(pairs)
 
 
+def fixture_supports(bodies: dict[str, symbols.Body]) -> set[frozenset[str]]:
+    """(fixture, counter) pairs for fixtures standing on the counter: kinematic bodies report
+    no contacts with each other, so physics cannot say that they touch."""
+    counter = bodies.get("counter")
+    if counter is None:
+        return set()
+    return {frozenset((n, "counter")) for n, b in bodies.items()
+            if b.kind == "fixture" and n != "counter" and abs(b.box.lo[2] - counter.box.hi[2]) < 1e-3}
+
+
 def gather_state(env) -> symbols.SceneState:
     """The whole symbolic scene of ``env`` right now."""
-    return symbols.SceneState(bodies={**role_bodies(env), **fixture_bodies(env)},
-                              contacts=contacts(env), held=env.held)
+    bodies = {**role_bodies(env), **fixture_bodies(env)}
+    return symbols.SceneState(bodies=bodies, contacts=contacts(env) | fixture_supports(bodies), held=env.held)

@@ -1,0 +1,208 @@
+"""Typed, frozen configs of every stage, with the presets ``debug``, ``small`` and ``paper``.
+
+Each field's docstring (the string literal under it) is its ``--help`` text: :func:`field_docs`
+reads them, and the CLI turns every field into an option. A resolved config is saved beside
+every artifact (``to_dict``) and read back with ``from_dict``.
+
+Sections: shared helpers, then one section per pipeline stage (data, ...). Later stages add
+their own section below.
+"""
+
+from __future__ import annotations
+
+import ast
+import dataclasses
+import inspect
+import textwrap
+import typing
+from dataclasses import dataclass, fields, replace
+from functools import lru_cache
+from typing import Any
+
+from .errors import UserError
+
+PRESETS = ("debug", "small", "paper")
+
+
+# ------------------------------------------------------------------------------------- helpers
+@lru_cache(maxsize=None)
+def field_docs(cls: type) -> dict[str, str]:
+    """Field name -> the docstring written under it in the class body (one line)."""
+    tree = ast.parse(textwrap.dedent(inspect.getsource(cls)))
+    body = tree.body[0].body  # type: ignore[attr-defined]
+    docs: dict[str, str] = {}
+    for prev, node in zip(body, body[1:]):
+        if (isinstance(prev, ast.AnnAssign) and isinstance(prev.target, ast.Name)
+                and isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant)
+                and isinstance(node.value.value, str)):
+            docs[prev.target.id] = " ".join(node.value.value.split())
+    return docs
+
+
+def field_types(cls: type) -> dict[str, Any]:
+    """Field name -> resolved type annotation."""
+    hints = typing.get_type_hints(cls)
+    return {f.name: hints[f.name] for f in fields(cls)}
+
+
+def _coerce(value: Any, tp: Any, name: str) -> Any:
+    """``value`` (from JSON, TOML or the command line) as type ``tp``; UserError when impossible."""
+    origin, given = typing.get_origin(tp), value
+    try:
+        if origin is tuple:
+            args = typing.get_args(tp)
+            if isinstance(value, str):
+                value = [v.strip() for v in value.split(",") if v.strip()]
+            items = list(value)
+            if len(args) == 2 and args[1] is Ellipsis:
+                return tuple(_coerce(v, args[0], name) for v in items)
+            if len(items) != len(args):
+                raise ValueError(f"needs {len(args)} values")
+            return tuple(_coerce(v, a, name) for v, a in zip(items, args))
+        if tp is bool:
+            if isinstance(value, str):
+                return value.strip().lower() in ("1", "true", "yes", "on")
+            return bool(value)
+        if tp is int and isinstance(value, float) and not value.is_integer():
+            raise ValueError("not an integer")
+        return tp(value)
+    except (TypeError, ValueError) as e:
+        kind = str(tp).replace("typing.", "") if origin else getattr(tp, "__name__", tp)
+        raise UserError(f"--{name.replace('_', '-')} (config field {name}) = {given!r} is not a valid {kind} ({e})") \
+            from None
+
+
+class ConfigMixin:
+    """``to_dict`` / ``from_dict`` / ``with_overrides`` for a frozen config dataclass."""
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON-able dict (tuples become lists)."""
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in dataclasses.asdict(self).items()}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]):
+        """Build from a dict (as saved by :meth:`to_dict`); UserError naming unknown fields."""
+        types = field_types(cls)
+        unknown = sorted(set(data) - set(types))
+        if unknown:
+            raise UserError(f"unknown {cls.__name__} field(s) {', '.join(unknown)}; valid: {', '.join(types)}")
+        return cls(**{k: _coerce(v, types[k], k) for k, v in data.items()})
+
+    def with_overrides(self, **overrides: Any):
+        """A copy with the given fields replaced (``None`` values are ignored)."""
+        types = field_types(type(self))
+        given = {k: _coerce(v, types[k], k) for k, v in overrides.items() if v is not None}
+        return replace(self, **given)
+
+
+def preset(table: dict[str, Any], name: str, what: str):
+    """The preset ``name`` of ``table``; UserError listing the valid presets."""
+    if name not in table:
+        raise UserError(f"unknown {what} preset '{name}'; valid: {', '.join(table)}")
+    return table[name]
+
+
+def check_positive(cfg: Any, names: tuple[str, ...]) -> None:
+    """UserError unless every named integer field is at least 1."""
+    for n in names:
+        v = getattr(cfg, n)
+        if v < 1:
+            raise UserError(f"--{n.replace('_', '-')} must be at least 1 (got {v})")
+
+
+def check_fraction(cfg: Any, names: tuple[str, ...]) -> None:
+    """UserError unless every named field lies in [0, 1]."""
+    for n in names:
+        v = getattr(cfg, n)
+        if not 0.0 <= v <= 1.0:
+            raise UserError(f"--{n.replace('_', '-')} must lie in [0, 1] (got {v})")
+
+
+# ---------------------------------------------------------------------------------- data stage
+@dataclass(frozen=True)
+class PretrainDataConfig(ConfigMixin):
+    """`gentp gen-data pretrain`: random static scenes for representation pretraining (Sec. IV-D)."""
+
+    train_frames: int = 24
+    """Frames in the training split."""
+    val_frames: int = 8
+    """Frames in the validation split (0 for none; a held-out run may use --train-frames 0)."""
+    shard_size: int = 8
+    """Frames per HDF5 shard (a multiple of --frames-per-scene); the unit of resume and of --workers."""
+    seed: int = 0
+    """Seed of the whole dataset; shard i draws only from (seed, split, i)."""
+    objects: str = "seen"
+    """Object set the scenes draw instances from (seen, unseen1, unseen2, unseen3)."""
+    objects_per_scene: tuple[int, int] = (3, 6)
+    """Movable objects per scene, 'lo,hi' inclusive (plus the five fixtures)."""
+    frames_per_scene: int = 4
+    """Frames per drawn instance set, each with a fresh placement and states (a rebuild costs ~0.7 s)."""
+    image_size: int = 128
+    """Camera resolution (square)."""
+    p_container: float = 0.4
+    """Chance that an object goes into a bowl or the pan of its scene (when one is there and it fits)."""
+    p_stack: float = 0.12
+    """Chance that an object is stacked on another object (a towel, box, ...) instead."""
+    p_state: float = 0.5
+    """Chance that a food is Cooked and that a towel is Soaked."""
+    p_in_hand: float = 0.15
+    """Chance that the robot picks one object (the real pick skill) before the frame is rendered."""
+
+    def validate(self) -> "PretrainDataConfig":
+        """UserError for counts below zero, an empty dataset or inconsistent sizes."""
+        for n in ("train_frames", "val_frames"):
+            if getattr(self, n) < 0:
+                raise UserError(f"--{n.replace('_', '-')} must be 0 or more (got {getattr(self, n)})")
+        if self.train_frames + self.val_frames == 0:
+            raise UserError("--train-frames and --val-frames are both 0: nothing to generate; give at least one frame")
+        check_positive(self, ("shard_size", "frames_per_scene", "image_size"))
+        lo, hi = self.objects_per_scene
+        if not 1 <= lo <= hi <= 10:
+            raise UserError(f"--objects-per-scene must be 'lo,hi' with 1 <= lo <= hi <= 10 (got {lo},{hi})")
+        if self.shard_size % self.frames_per_scene:
+            raise UserError(f"--shard-size ({self.shard_size}) must be a multiple of --frames-per-scene "
+                            f"({self.frames_per_scene})")
+        check_fraction(self, ("p_container", "p_stack", "p_state", "p_in_hand"))
+        if self.p_container + self.p_stack > 1.0:
+            raise UserError(f"--p-container + --p-stack must be at most 1 (got {self.p_container + self.p_stack})")
+        return self
+
+
+@dataclass(frozen=True)
+class ExploreDataConfig(ConfigMixin):
+    """`gentp gen-data explore`: random skill exploration for the transition model (Sec. IV-D)."""
+
+    task: str = "rearrangement"
+    """Task spec whose environment is explored (rearrangement, cleaning, cooking)."""
+    trajectories: int = 4
+    """Trajectories per layout (the per-layout count of the sample-efficiency figure)."""
+    steps: int = 5
+    """Skills per trajectory (each step stores the observation before and after)."""
+    shard_size: int = 2
+    """Trajectories per HDF5 shard; the unit of resume and of --workers."""
+    seed: int = 0
+    """Seed of the whole dataset; trajectory i draws only from (seed, i)."""
+    layouts: tuple[str, ...] = ()
+    """Layouts to explore, by name or 1-based number, e.g. '1,2,3' (empty: all of the task's)."""
+    objects: tuple[str, ...] = ()
+    """Instance names that fill the task's roles (empty: the paper's small Seen subset for the task)."""
+    image_size: int = 128
+    """Camera resolution (square)."""
+
+    def validate(self) -> "ExploreDataConfig":
+        """UserError for counts below one."""
+        check_positive(self, ("trajectories", "steps", "shard_size", "image_size"))
+        return self
+
+
+PRETRAIN_PRESETS: dict[str, PretrainDataConfig] = {
+    "debug": PretrainDataConfig(),
+    "small": PretrainDataConfig(train_frames=1500, val_frames=300, shard_size=100),
+    "paper": PretrainDataConfig(train_frames=10_000, val_frames=1_000, shard_size=200),
+}
+
+EXPLORE_PRESETS: dict[str, ExploreDataConfig] = {
+    "debug": ExploreDataConfig(),
+    "small": ExploreDataConfig(trajectories=60, steps=20, shard_size=5),
+    "paper": ExploreDataConfig(trajectories=500, steps=20, shard_size=10),
+}

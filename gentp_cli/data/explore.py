@@ -1,0 +1,157 @@
+"""One shard of the exploration (experience) dataset: random skills from the task's start states.
+
+As in the paper (Sec. IV-D): the skill is random but never the same twice in a row, the target
+is a random name of the task (role or fixture), and the pixel is uniform inside the target's
+true mask. A target with no visible pixel is recorded as the failure ``target not visible``
+without moving. Failed skills are kept: they are experience too.
+
+Trajectory ``i`` explores layout ``layouts[i % len(layouts)]`` with the seed (dataset seed, i),
+so any prefix of the dataset is balanced over layouts and shard ``k`` depends only on its range.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from ..config import ExploreDataConfig
+from ..errors import UserError
+from .h5io import put_all, write_file
+from .labels import truth_from_dense
+from .schema import NOT_VISIBLE, SKILLS
+from .snapshot import object_table, snapshot, stack
+
+#: The paper's small Seen subset (1 food, 2 household objects, 1 bowl) plus the towel and the pan
+#: the kitchen and cooking tasks need, handed to the task's roles by category in order.
+DEFAULT_OBJECTS = {"food": ("food_apple_00",), "household": ("household_can_00", "household_box_00"),
+                   "bowl": ("bowl_00",), "towel": ("towel_0",), "pan": ("pan_0",)}
+_ENV: dict = {}
+
+
+def resolve(cfg: ExploreDataConfig) -> ExploreDataConfig:
+    """The config with the task checked and ``layouts`` / ``objects`` made explicit names."""
+    from ..objects.library import load_library
+    from ..sim.scene_objects import choose_instances
+    from ..sim.spec import load_spec
+    spec = load_spec(cfg.task)
+    layouts = tuple(spec.layout(x).name for x in cfg.layouts) if cfg.layouts else tuple(l.name for l in spec.layouts)
+    if len(set(layouts)) != len(layouts):
+        raise UserError(f"--layouts names a layout twice ({', '.join(cfg.layouts)}); give each once")
+    objects = cfg.objects
+    if not objects:
+        taken = Counter()
+        objects = []
+        for cat in spec.roles.values():
+            pool = DEFAULT_OBJECTS[cat]
+            objects.append(pool[taken[cat] % len(pool)])
+            taken[cat] += 1
+    chosen = choose_instances(spec.roles, load_library(), list(objects), np.random.default_rng(0))
+    return cfg.with_overrides(layouts=layouts, objects=tuple(i.name for i in chosen.values()))
+
+
+def n_trajectories(cfg: ExploreDataConfig) -> int:
+    """Trajectories in the whole dataset: per layout times layouts."""
+    return cfg.trajectories * len(cfg.layouts)
+
+
+def _env(cfg: ExploreDataConfig):
+    key = (cfg.task, cfg.objects, cfg.image_size)
+    if key not in _ENV:
+        from ..sim.oracle_bench import make_env
+        _ENV[key] = make_env(cfg.task, list(cfg.objects), image_size=cfg.image_size)
+    return _ENV[key]
+
+
+def _choose(rng: np.random.Generator, frame, names, prev: str | None) -> tuple[str, str, tuple[int, int] | None]:
+    """Skill (not ``prev``), target name and a pixel uniform in its true mask (None if invisible)."""
+    skills = [s for s in SKILLS if s != prev]
+    skill = skills[int(rng.integers(len(skills)))]
+    target = names[int(rng.integers(len(names)))]
+    rows, cols = np.nonzero(frame.masks[target])
+    if len(rows) == 0:
+        return skill, target, None
+    j = int(rng.integers(len(rows)))
+    return skill, target, (int(rows[j]), int(cols[j]))
+
+
+def run_trajectory(env, cfg: ExploreDataConfig, i: int, rebuild: bool, tick: Callable[[int], None]) -> dict:
+    """Reset for trajectory ``i`` and explore ``cfg.steps`` skills; arrays and attributes."""
+    from ..sim.skills import execute
+    ss = np.random.SeedSequence([cfg.seed, i])
+    seed = int(ss.generate_state(1)[0] % (2**31 - 1))
+    rng = np.random.default_rng(ss.spawn(1)[0])
+    layout = cfg.layouts[i % len(cfg.layouts)]
+    env.reset(seed=seed, options={"layout": layout, **({"reconfigure": True} if rebuild else {})})
+    names = list(env.task.names)
+    frame = env.observe()
+    points, acts, prev = [snapshot(env, frame, names, len(names))], [], None
+    for _ in range(cfg.steps):
+        skill, target, pixel = _choose(rng, frame, names, prev)
+        prev = skill
+        if pixel is None:
+            acts.append((skill, target, (-1, -1), (np.nan,) * 3, False, NOT_VISIBLE, 0, ""))
+        else:
+            r = execute(env, frame, skill, pixel)
+            point = r.point if r.point is not None else (np.nan,) * 3
+            acts.append((skill, target, r.pixel, point, r.success, r.reason, r.steps,
+                         ",".join(f"{a}:{b}" for a, b in r.effects)))
+        frame = env.observe()
+        points.append(snapshot(env, frame, names, len(names)))
+        tick(1)
+    return {"arrays": _arrays(points, acts, names, env), "seed": seed, "layout": layout, "names": names}
+
+
+def _arrays(points: list[dict], acts: list[tuple], names: list[str], env) -> dict:
+    arrays = stack(points)
+    arrays.update(object_table(env, names, len(names)))
+    skill, target, pixel, point, ok, reason, steps, effects = zip(*acts)
+    arrays["actions/skill"] = np.array([SKILLS.index(s) for s in skill], dtype=np.int8)
+    arrays["actions/target"] = np.array([names.index(t) for t in target], dtype=np.int16)
+    arrays["actions/pixel"] = np.array(pixel, dtype=np.int16)
+    arrays["actions/point"] = np.array(point, dtype=np.float32)
+    arrays["success"] = np.array(ok, dtype=bool)
+    arrays["reason"] = np.array(reason, dtype="S")
+    arrays["skill_steps"] = np.array(steps, dtype=np.int32)
+    arrays["effects"] = np.array(effects, dtype="S")
+    arrays["terminated"] = np.zeros(len(acts), dtype=bool)
+    arrays["truncated"] = np.arange(len(acts)) == len(acts) - 1
+    truth = [truth_from_dense(u, b, names) for u, b in zip(arrays["labels/unary"], arrays["labels/binary"])]
+    arrays["predicates"] = np.array([list(t.values()) for t in truth], dtype=bool)
+    arrays["_atoms"] = np.array(list(truth[0]), dtype="S")
+    return arrays
+
+
+def generate_shard(cfg: ExploreDataConfig, split: str, start: int, stop: int, path: Path,
+                   tick: Callable[[int], None]) -> dict:
+    """Trajectories ``start:stop`` into the HDF5 file ``path`` as ``traj_<i>`` groups; the stats."""
+    env = _env(cfg)
+    trajs = [run_trajectory(env, cfg, i, rebuild=(i == start), tick=tick) for i in range(start, stop)]
+
+    def fill(h5):
+        h5.attrs.update({"kind": "explore", "split": split, "start": start, "stop": stop, "task": cfg.task})
+        for i, t in zip(range(start, stop), trajs):
+            g = h5.create_group(f"traj_{i}", track_order=True)
+            g.attrs.update({"episode_id": i, "seed": t["seed"], "layout": t["layout"], "task": cfg.task,
+                            "skills": ",".join(SKILLS)})
+            arrays = dict(t["arrays"])
+            atoms = arrays.pop("_atoms")
+            put_all(g, arrays)
+            g["predicates"].attrs["atoms"] = atoms
+    sha, size = write_file(path, fill)
+    return {"sha256": sha, "bytes": size, "items": stop - start, "steps": cfg.steps * (stop - start),
+            "stats": _stats(trajs)}
+
+
+def _stats(trajs: list[dict]) -> dict:
+    reasons, layouts, per_skill = Counter(), Counter(), {s: [0, 0] for s in SKILLS}
+    for t in trajs:
+        a = t["arrays"]
+        layouts[t["layout"]] += 1
+        for s, ok, r in zip(a["actions/skill"], a["success"], a["reason"]):
+            reasons[r.decode()] += 1
+            per_skill[SKILLS[int(s)]][0 if ok else 1] += 1
+    return {"reasons": dict(sorted(reasons.items())), "layouts": dict(sorted(layouts.items())),
+            "skills": per_skill}

@@ -1,0 +1,246 @@
+"""The data stage: ``gentp gen-data pretrain|explore`` and ``gentp data inspect|merge``.
+
+Tiny datasets (a few frames and trajectories) are made once per session in this process (one
+simulator, warm renderer) and reused; the 2-worker runs, the killed run and the bad-input runs
+go through worker processes or the command line. Checked: byte-identical shards with 1 and 2
+workers and after a kill + ``--resume``; stored labels equal the predicates recomputed from
+the stored poses; ``data inspect`` prints the balance table; merge of ``--shard i/n`` parts;
+bad input ends in one line and exit status 2.
+
+The CLI runs as ``python -m gentp_cli.cli_data`` (``gentp`` with gen-data and data registered)
+until cli.py registers the commands itself.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import assert_user_error
+from gentp_cli.config import (EXPLORE_PRESETS, PRETRAIN_PRESETS, ExploreDataConfig, PretrainDataConfig,
+                              field_docs)
+from gentp_cli.errors import UserError
+from gentp_cli.paths import REPO_ROOT
+
+TINY_PRETRAIN = ["--train-frames", "8", "--val-frames", "4", "--shard-size", "4", "--frames-per-scene", "2",
+                 "--p-in-hand", "0.3"]
+TINY_EXPLORE = ["--task", "rearrangement", "--trajectories", "2", "--steps", "3", "--shard-size", "1"]
+
+
+def cli(args: list[str], timeout: float = 240, **kw) -> subprocess.CompletedProcess:
+    """``gentp <args>`` in a subprocess (stdout/stderr as text)."""
+    return subprocess.run([sys.executable, "-m", "gentp_cli.cli_data", *args], capture_output=True, text=True,
+                          cwd=str(REPO_ROOT), timeout=timeout, **kw)
+
+
+def _config(cls, presets, args: list[str]):
+    """The config the CLI builds from debug + ``--flag value`` pairs."""
+    fields = {a[2:].replace("-", "_"): v for a, v in zip(args[::2], args[1::2])}
+    return presets["debug"].with_overrides(**fields)
+
+
+def _generate(kind: str, out: Path, args: list[str], workers: int = 1, resume: bool = False):
+    from gentp_cli.data.generate import run_gen_explore, run_gen_pretrain
+    from gentp_cli.data.shards import RunOptions
+    opts = RunOptions(out=out, workers=workers, resume=resume, preview=False, progress=False)
+    if kind == "pretrain":
+        return run_gen_pretrain(_config(PretrainDataConfig, PRETRAIN_PRESETS, args), "debug", opts)[0]
+    return run_gen_explore(_config(ExploreDataConfig, EXPLORE_PRESETS, args), "debug", opts)[0]
+
+
+def _shas(root: Path) -> dict[str, str]:
+    return {r["file"]: r["sha256"] for r in json.loads((root / "manifest.json").read_text())["shards"]}
+
+
+@pytest.fixture(scope="session")
+def pretrain_ref(built_assets, tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("data") / "pretrain"
+    _generate("pretrain", out, TINY_PRETRAIN)
+    return out
+
+
+@pytest.fixture(scope="session")
+def explore_ref(built_assets, tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("data") / "explore"
+    _generate("explore", out, TINY_EXPLORE)
+    return out
+
+
+# ------------------------------------------------------------------------------- pure, fast
+def test_every_config_field_has_help_and_round_trips():
+    for cls, presets in ((PretrainDataConfig, PRETRAIN_PRESETS), (ExploreDataConfig, EXPLORE_PRESETS)):
+        docs = field_docs(cls)
+        assert set(docs) == set(cls.__dataclass_fields__), f"{cls.__name__} fields without a docstring"
+        for cfg in presets.values():
+            assert cls.from_dict(json.loads(json.dumps(cfg.to_dict()))) == cfg
+    assert PRETRAIN_PRESETS["paper"].train_frames == 10_000 and PRETRAIN_PRESETS["paper"].val_frames == 1_000
+    assert EXPLORE_PRESETS["paper"].trajectories == 500 and EXPLORE_PRESETS["paper"].steps == 20
+    with pytest.raises(UserError, match="unknown PretrainDataConfig field"):
+        PretrainDataConfig.from_dict({"frames": 3})
+
+
+def test_dense_labels_round_trip():
+    from gentp_cli import symbols
+    from gentp_cli.data.labels import dense_labels, truth_from_dense
+    box = symbols.Box((0, 0, 0), (1, 1, 1))
+    state = symbols.SceneState({"a": symbols.Body("a", box, cooked=True), "b": symbols.Body("b", box)}, held="b")
+    truth = symbols.evaluate(state, ["a", "b"])
+    u, b = dense_labels(truth, ["a", "b"], 4)
+    assert (u[2:] == -1).all() and b[0, 0, 0] == -1 and u[0, 0] == 1 and u[1, 2] == 1
+    assert truth_from_dense(u, b, ["a", "b"]) == truth
+
+
+def test_skill_and_fixture_names_match_the_simulator():
+    from gentp_cli.data.schema import FIXTURES, SKILLS
+    from gentp_cli.sim.skills import SKILLS as SIM_SKILLS
+    from gentp_cli.sim.spec import FIXTURE_TYPES
+    assert SKILLS == SIM_SKILLS and FIXTURES == FIXTURE_TYPES
+
+
+# ------------------------------------------------------------------------------ determinism
+
+
+@pytest.mark.sim
+@pytest.mark.parametrize("kind", ["pretrain", "explore"])
+def test_two_workers_give_the_same_bytes_as_one(kind, pretrain_ref, explore_ref, tmp_path):
+    ref = pretrain_ref if kind == "pretrain" else explore_ref
+    man = _generate(kind, tmp_path / "w2", TINY_PRETRAIN if kind == "pretrain" else TINY_EXPLORE, workers=2)
+    assert man.complete
+    assert _shas(tmp_path / "w2") == _shas(ref)
+    assert len(_shas(ref)) == len(man.plan) >= 2
+
+
+@pytest.mark.sim
+def test_a_killed_run_resumes_to_the_uninterrupted_dataset(pretrain_ref, tmp_path):
+    out = tmp_path / "killed"
+    proc = subprocess.Popen([sys.executable, "-m", "gentp_cli.cli_data", "gen-data", "pretrain", *TINY_PRETRAIN,
+                             "--out", str(out), "--no-preview"], cwd=str(REPO_ROOT),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 180
+    try:
+        while time.time() < deadline and proc.poll() is None:
+            man = out / "manifest.json"
+            if man.is_file() and json.loads(man.read_text())["shards"]:
+                break
+            time.sleep(0.02)
+        os.kill(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait(timeout=30)
+    done = _shas(out)
+    assert 1 <= len(done) < len(_shas(pretrain_ref)), f"the run was not killed mid-way: {done}"
+    assert_user_error(cli(["data", "inspect", str(out)]), "unfinished")
+    assert_user_error(cli(["gen-data", "pretrain", *TINY_PRETRAIN, "--out", str(out), "--no-preview"]),
+                      "--resume")
+    _generate("pretrain", out, TINY_PRETRAIN, resume=True)
+    assert _shas(out) == _shas(pretrain_ref)
+    assert not list(out.rglob("*.partial"))
+    assert sorted(p.relative_to(out).as_posix() for p in out.rglob("*.h5")) == sorted(_shas(out))
+
+
+# ---------------------------------------------------------------------------------- content
+@pytest.mark.sim
+def test_stored_labels_equal_predicates_recomputed_from_stored_poses(pretrain_ref, explore_ref):
+    from gentp_cli.data.labels import recompute
+    from gentp_cli.data.reader import open_dataset
+    from gentp_cli.objects.library import load_library
+    lib = load_library()
+    samples = [s for split in ("train", "val") for s in open_dataset(pretrain_ref).frames(split)]
+    samples += [s for t in open_dataset(explore_ref).trajectories() for s in t["states"]]
+    positives = 0
+    for s in samples:
+        u, b = recompute(s, lib)
+        assert np.array_equal(u, s["unary"]) and np.array_equal(b, s["binary"]), s["names"]
+        positives += int((s["binary"] == 1).sum())
+    assert len(samples) == 12 + 2 * 4 and positives > 0
+
+
+@pytest.mark.sim
+def test_frames_and_steps_hold_what_the_issue_lists(pretrain_ref, explore_ref):
+    from gentp_cli.data.reader import open_dataset
+    f = next(open_dataset(pretrain_ref).frames("val"))
+    n = len(f["names"])
+    assert f["rgb"].shape == (128, 128, 3) and f["depth"].dtype == np.float32 and f["seg"].shape == (128, 128)
+    assert f["masks"].shape == (n, 128, 128) and f["unary"].shape == (n, 3) and f["binary"].shape == (n, n, 2)
+    assert {"counter", "sink", "stove", "microwave", "table"} <= set(f["names"])
+    assert all(c == "fixture" or i.startswith(c) for c, i in zip(f["categories"], f["instances"]))
+    t = next(open_dataset(explore_ref).trajectories())
+    assert len(t["states"]) == 4 and len(t["skills"]) == 3
+    assert all(a != b for a, b in zip(t["skills"], t["skills"][1:])), "the same skill twice in a row"
+    for k, (target, pixel, reason) in enumerate(zip(t["targets"], t["pixels"], t["reasons"])):
+        mask = t["states"][k]["masks"][t["states"][k]["names"].index(target)]
+        assert reason == "target not visible" or mask[pixel[0], pixel[1]], (k, target, pixel)
+    assert t["predicates"].shape == (4, len(t["atoms"]))
+
+
+@pytest.mark.sim
+def test_inspect_prints_counts_balance_and_samples(pretrain_ref, explore_ref, tmp_path):
+    proc = cli(["data", "inspect", str(pretrain_ref), "--samples", "2", "--png", str(tmp_path / "png")])
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    for word in ("train: 8 frames", "val: 4 frames", "positives", "negatives", "Cooked", "Soaked", "InHand",
+                 "OnTop", "Inside"):
+        assert word in proc.stdout, proc.stdout
+    assert len(list((tmp_path / "png").glob("*.png"))) == 2
+    proc = cli(["data", "inspect", str(explore_ref), "--samples", "0"])
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "failure reasons" in proc.stdout and "trajectories per layout: kitchen 2" in proc.stdout
+
+
+@pytest.mark.sim
+def test_shard_parts_merge_into_the_whole_dataset(explore_ref, tmp_path):
+    parts = []
+    for i in range(2):
+        parts.append(tmp_path / f"part{i}")
+        from gentp_cli.data.generate import run_gen_explore
+        from gentp_cli.data.shards import RunOptions
+        run_gen_explore(_config(ExploreDataConfig, EXPLORE_PRESETS, TINY_EXPLORE), "debug",
+                        RunOptions(out=parts[-1], shard_of=(i, 2), preview=False, progress=False))
+    assert_user_error(cli(["data", "merge", str(parts[0]), "--out", str(tmp_path / "half")]), "miss 1 of 2")
+    proc = cli(["data", "merge", *map(str, parts), "--out", str(tmp_path / "whole")])
+    assert proc.returncode == 0, proc.stderr
+    assert _shas(tmp_path / "whole") == _shas(explore_ref)
+
+
+# -------------------------------------------------------------------------------- bad input
+@pytest.mark.parametrize("args, fragment", [
+    (["gen-data", "explore", "--task", "nosuch"], "unknown task 'nosuch'"),
+    (["gen-data", "explore", "--task", "cooking", "--trajectories", "0"], "--trajectories must be at least 1"),
+    (["gen-data", "pretrain", "--train-frames", "-3"], "--train-frames must be 0 or more"),
+    (["gen-data", "pretrain", "--train-frames", "0", "--val-frames", "0"], "nothing to generate"),
+    (["gen-data", "pretrain", "--workers", "0"], "--workers must be at least 1"),
+    (["gen-data", "pretrain", "--shard", "2/2"], "--shard '2/2'"),
+    (["data", "inspect", "/nonexistent/dataset"], "does not exist"),
+])
+def test_bad_input_is_one_line_and_exit_2(args, fragment, tmp_path):
+    assert_user_error(cli(args + (["--out", str(tmp_path / "o")] if args[0] == "gen-data" else [])), fragment)
+
+
+@pytest.mark.sim
+def test_a_folder_with_another_dataset_is_refused(pretrain_ref):
+    line = assert_user_error(cli(["gen-data", "pretrain", *TINY_PRETRAIN, "--seed", "1", "--out", str(pretrain_ref)]),
+                             "already holds a different dataset")
+    assert "seed" in line
+
+
+@pytest.mark.sim
+@pytest.mark.parametrize("damage, fragment", [("truncate", "truncated"), ("flip", "corrupt"), ("delete", "missing")])
+def test_a_damaged_shard_is_named_on_read(damage, fragment, pretrain_ref, tmp_path):
+    copy = tmp_path / "copy"
+    shutil.copytree(pretrain_ref, copy)
+    shard = copy / "train" / "shard_00001.h5"
+    data = shard.read_bytes()
+    if damage == "truncate":
+        shard.write_bytes(data[: len(data) // 2])
+    elif damage == "flip":
+        shard.write_bytes(data[:-100] + bytes([data[-100] ^ 0xFF]) + data[-99:])
+    else:
+        shard.unlink()
+    assert_user_error(cli(["data", "inspect", str(copy)]), "train/shard_00001.h5", fragment)
