@@ -139,3 +139,6 @@ _register_data(main)
 from .cli_train import register as _register_train  # noqa: E402
 
 _register_train(main)
+from .cli_plan import register as _register_plan  # noqa: E402
+
+_register_plan(main)

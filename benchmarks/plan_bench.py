@@ -1,0 +1,63 @@
+"""Search time of `gentp eval search-time` (the appendix protocol) on this machine.
+
+Uses ``--model CKPT`` (a Rearrangement transition checkpoint) or trains a debug one into
+/tmp/gentp-plan-bench. Records ``search_time.pruned.<k>.{mean_s,ci95_s}`` (Alg. 1 + merge, gentp's
+default search), ``search_time.pruned_nomerge.<k>.*`` (the paper's plain BFS over Alg. 1) and
+``search_time.pixelwise.<k>.mean_s``; a variant that hits the time limit is recorded as the limit
+with ``over_limit`` in the note.
+
+    python benchmarks/plan_bench.py [--model CKPT] [--rollouts 20] [--time-limit 60]
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from results import record  # noqa: E402
+
+PAPER = {1: 0.9, 2: 2.6, 3: 8.9, 4: 21.2, 5: 79.6}
+
+
+def _debug_checkpoint() -> Path:
+    root = Path("/tmp/gentp-plan-bench")
+    ck = root / "ours"
+    if (ck / "config.json").is_file():
+        return ck
+    g = str(Path(sys.executable).with_name("gentp"))
+    for args in (["gen-data", "pretrain", "--out", root / "pre"], ["gen-data", "explore", "--task", "rearrangement",
+                 "--out", root / "exp"], ["train", "pretrain", "--data", root / "pre", "--out", root / "rep"],
+                 ["train", "transition", "--data", root / "exp", "--rep", root / "rep", "--out", ck]):
+        subprocess.run([g, *map(str, args), "--preset", "debug"] + (["--no-preview"] if args[0] == "gen-data" else []),
+                       check=True)
+    return ck
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--model", type=Path, default=None)
+    ap.add_argument("--rollouts", type=int, default=20)
+    ap.add_argument("--time-limit", type=float, default=60.0)
+    ap.add_argument("--variants", default="merged,pruned,pixelwise")
+    a = ap.parse_args()
+    from gentp_cli.plan.search_time import SearchTimeConfig, run_search_time
+    model = a.model or _debug_checkpoint()
+    res = run_search_time(SearchTimeConfig(model, a.rollouts, (1, 2, 3, 4, 5), a.time_limit,
+                                           tuple(a.variants.split(",")), Path("/tmp/gentp-plan-bench/st")))
+    cmd = f"python benchmarks/plan_bench.py --model {model} --rollouts {a.rollouts} --time-limit {a.time_limit}"
+    for variant, key in (("merged", "pruned"), ("pruned", "pruned_nomerge"), ("pixelwise", "pixelwise")):
+        for k, r in res.get(variant, {}).items():
+            over = r.get("over_limit")
+            mean = a.time_limit if r["mean_s"] is None else r["mean_s"]
+            note = (f"paper (GPU, pruned): {PAPER[k]} s; " if key == "pruned" else "") + \
+                   (f"over the {a.time_limit:.0f} s limit" if over else f"{r.get('found', 0)}/{r.get('n', 0)} found")
+            record(f"search_time.{key}.{k}.mean_s", round(mean, 4), "s", cmd, note)
+            if r["ci95_s"] is not None and not over:
+                record(f"search_time.{key}.{k}.ci95_s", round(r["ci95_s"], 4), "s", cmd)
+
+
+if __name__ == "__main__":
+    main()

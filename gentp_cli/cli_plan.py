@@ -1,0 +1,125 @@
+"""The ``gentp plan`` and ``gentp eval`` commands (thin: build a config, call one run_*).
+
+Register on the main group with :func:`register`; ``python -m gentp_cli.cli_plan ...`` runs
+``gentp`` with them registered.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from .plan.sampler import SamplerConfig
+
+_S = SamplerConfig.__dataclass_fields__
+
+
+def _doc(cls, name: str) -> str:
+    import ast
+    import inspect
+    src = inspect.getsource(cls)
+    body = ast.parse(src).body[0].body
+    for a, b in zip(body, body[1:]):
+        if isinstance(a, ast.AnnAssign) and a.target.id == name and isinstance(b, ast.Expr):
+            return str(b.value.value)
+    return ""
+
+
+def _search_options(f):
+    for o in reversed([
+        click.option("--max-pixels", type=int, default=SamplerConfig.max_pixels, show_default=True,
+                     help=_doc(SamplerConfig, "max_pixels")),
+        click.option("--threshold", type=float, default=SamplerConfig.threshold, show_default=True,
+                     help=_doc(SamplerConfig, "threshold")),
+        click.option("--pixelwise", is_flag=True,
+                     help="The unpruned variant of the appendix: every masked pixel is a node (no stride, no grouping)."),
+        click.option("--no-merge", is_flag=True,
+                     help="Expand nodes whose predicted symbolic state was already reached (the paper's plain BFS)."),
+        click.option("--time-limit", type=float, default=1000.0, show_default=True,
+                     help="Seconds after which the search stops and reports that the limit was hit."),
+    ]):
+        f = o(f)
+    return f
+
+
+def _sampler(max_pixels, threshold, pixelwise) -> SamplerConfig:
+    return SamplerConfig(max_pixels=max_pixels, threshold=threshold, pixelwise=pixelwise)
+
+
+@click.command("plan")
+@click.option("--task", required=True, help="Task spec (rearrangement, cleaning, cooking).")
+@click.option("--goal", required=True, help="Conjunction of predicates, e.g. 'Cooked(food) & OnTop(food, bowl)'.")
+@click.option("--model", type=click.Path(path_type=Path), required=True, help="Transition checkpoint folder.")
+@click.option("--objects", default="seen", show_default=True, help="Object set: seen, unseen1, unseen2, unseen3.")
+@click.option("--layout", default=None, help="Layout name or 1-based number.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Episode seed.")
+@click.option("--max-depth", type=int, default=None, help="Most skills in the plan (default: the task's).")
+@click.option("--execute", is_flag=True, help="Run the plan in the simulator; success from the true predicates.")
+@click.option("--replan", is_flag=True, help="With --execute: re-encode and search again after every skill.")
+@click.option("--record", is_flag=True, help="Write plan.rrd (search tree, effect/confidence maps, episode).")
+@click.option("--out", type=click.Path(path_type=Path), default=None, help="Output folder (default: runs/plan/...).")
+@_search_options
+def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, record, out,
+         max_pixels, threshold, pixelwise, no_merge, time_limit) -> None:
+    """Search a plan for GOAL with a learned transition model (Alg. 1 + 2), print it as a table,
+    write plan.json; --execute runs it in the simulator."""
+    from .plan.run import PlanConfig, check_goal, run_plan
+    check_goal(task, goal)                                  # before anything heavy is loaded
+    run_plan(PlanConfig(task, goal, model, objects, layout, seed, max_depth, execute or replan, replan, record, out,
+                        _sampler(max_pixels, threshold, pixelwise), not no_merge, time_limit))
+
+
+@click.group("eval", invoke_without_command=True)
+@click.option("--task", default=None, help="Task spec (rearrangement, cleaning, cooking).")
+@click.option("--model", "models", multiple=True, type=click.Path(path_type=Path),
+              help="Transition checkpoint (repeat: one per method and training seed).")
+@click.option("--objects", default="seen", show_default=True, help="Comma-separated object sets.")
+@click.option("--trials", type=int, default=30, show_default=True, help="Episodes per (model, object set).")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the first episode.")
+@click.option("--out", type=click.Path(path_type=Path), default=None, help="Results folder (resumable).")
+@click.option("--workers", type=int, default=1, show_default=True, help="Worker processes (spawned).")
+@click.option("--replan", is_flag=True, help="Closed loop: replan after every executed skill.")
+@_search_options
+@click.pass_context
+def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, max_pixels, threshold, pixelwise,
+          no_merge, time_limit) -> None:
+    """Success of methods x seeds x trials x object sets on a task's goal; per-trial JSON lines
+    (success, plan, planning time, nodes, model evaluations) and summary.json in --out."""
+    if ctx.invoked_subcommand is not None:
+        return
+    from .errors import UserError
+    from .plan.evaluate import EvalConfig, run_eval
+    if task is None or not models:
+        raise UserError("gentp eval needs --task and at least one --model (or the subcommand search-time)")
+    run_eval(EvalConfig(task, tuple(models), tuple(s.strip() for s in objects.split(",") if s.strip()), trials,
+                        seed, out, workers, replan, _sampler(max_pixels, threshold, pixelwise), not no_merge,
+                        time_limit))
+
+
+@eval_.command("search-time")
+@click.option("--model", type=click.Path(path_type=Path), required=True, help="Rearrangement transition checkpoint.")
+@click.option("--rollouts", type=int, default=20, show_default=True, help="Episodes per plan length.")
+@click.option("--steps", default="1,2,3,4,5", show_default=True, help="Plan lengths to time.")
+@click.option("--time-limit", type=float, default=1000.0, show_default=True, help="Seconds per search.")
+@click.option("--variants", default="pruned,pixelwise", show_default=True,
+              help="Comma-separated: pruned (Alg. 1, no merge), merged (pruned + merge), pixelwise.")
+@click.option("--out", type=click.Path(path_type=Path), default=None, help="Where search_time.json goes.")
+def search_time(model, rollouts, steps, time_limit, variants, out) -> None:
+    """The appendix protocol: Rearrangement goals needing 1..5 steps, pruned vs pixel-wise, mean and 95% CI."""
+    from .plan.search_time import SearchTimeConfig, run_search_time
+    run_search_time(SearchTimeConfig(model, rollouts, tuple(int(s) for s in steps.split(",")), time_limit,
+                                     tuple(v.strip() for v in variants.split(",")), out))
+
+
+def register(main: click.Group) -> None:
+    """Add ``plan`` and ``eval`` to the ``gentp`` group (idempotent)."""
+    main.add_command(plan)
+    main.add_command(eval_, "eval")
+
+
+if __name__ == "__main__":   # pragma: no cover - until cli.py registers it
+    from .cli import main as _main
+    from .cli import run as _run
+    register(_main)
+    _run()

@@ -1,0 +1,167 @@
+"""``gentp eval`` (success over methods x seeds x trials x object sets) and ``gentp eval
+search-time`` (the appendix's search-time protocol).
+
+Results folder of ``gentp eval``: ``trials.jsonl`` (one JSON line per finished trial: id, method,
+training seed, objects, episode seed, success, plan, planning time, nodes expanded, model
+evaluations; resumable: finished ids are skipped), ``summary.json`` (success mean/std over the
+training seeds, per (task, method, objects)) and ``config.json``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Iterable
+
+import click
+
+from ..errors import UserError
+from ..provenance import git_revision, now_iso, write_json
+from .planner import SearchConfig, load_planner_model, plan_from_frame, step_rows
+from .sampler import SamplerConfig
+
+#: Rearrangement goals that need 1..5 plan steps (pick / place per object; the 5th picks the towel).
+SEARCH_TIME_GOALS = {1: "InHand(A)", 2: "OnTop(A, stove)", 3: "OnTop(A, stove) & InHand(B)",
+                     4: "OnTop(A, stove) & OnTop(B, sink)", 5: "OnTop(A, stove) & OnTop(B, sink) & InHand(towel)"}
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    """`gentp eval`: success of each checkpoint (one per method and training seed) on the task's goal."""
+
+    task: str
+    models: tuple[Path, ...]
+    objects: tuple[str, ...] = ("seen",)
+    trials: int = 30
+    seed: int = 0
+    out: Path | None = None
+    workers: int = 1
+    replan: bool = False
+    sampler: SamplerConfig = field(default_factory=SamplerConfig)
+    merge: bool = True
+    time_limit: float = 1000.0
+
+
+_CACHE: dict[str, Any] = {}
+
+
+def _env(task: str, objects: str):
+    key = f"env/{task}/{objects}"
+    if key not in _CACHE:
+        from ..sim.oracle_bench import make_env
+        _CACHE[key] = make_env(task, objects)
+    return _CACHE[key]
+
+
+def run_trial(job: dict) -> dict[str, Any]:
+    """One episode: reset, plan the task's goal, execute; the trial's JSON record."""
+    from ..sim.spec import load_spec
+    from ..symbols import parse_goal
+    from .closed_loop import execute_or_replan
+    spec = load_spec(job["task"])
+    names, goal = list(spec.names), parse_goal(job["goal"], spec.names)
+    mkey = f"model/{job['model']}"
+    if mkey not in _CACHE:
+        _CACHE[mkey] = load_planner_model(Path(job["model"]), job["task"], len(names))
+    lm, env = _CACHE[mkey], _env(job["task"], job["objects"])
+    env.reset(seed=job["episode"])
+    frame = env.observe()
+    scfg, search = SamplerConfig(**job["sampler"]), SearchConfig(spec.max_plan_depth, job["merge"], job["time_limit"])
+    res, _ = plan_from_frame(lm, frame, names, goal, scfg, search, job["episode"])
+    rows = step_rows(res, names, frame, lm.model.param_kind)
+    rec = {k: job[k] for k in ("id", "task", "preset", "method", "train_seed", "objects", "episode", "model")}
+    rec.update({"found": res.found, "plan": rows, "planning_s": res.seconds, "nodes_expanded": res.nodes_expanded,
+                "model_evaluations": res.evaluations, "timed_out": res.timed_out, "success": False})
+    if res.found or job["replan"]:
+        ns = type("C", (), {"replan": job["replan"], "sampler": scfg, "seed": job["episode"]})
+        ex = execute_or_replan(env, lm, names, goal, rows, ns, search, [])
+        rec.update({"success": ex["success"], "execution": ex["steps"]})
+    return rec
+
+
+def _jobs(cfg: EvalConfig, goal: str) -> list[dict]:
+    from ..sim.spec import load_spec
+    n = len(load_spec(cfg.task).names)
+    jobs = []
+    for m in cfg.models:
+        lm = load_planner_model(m, cfg.task, n)          # fail early on a foreign checkpoint
+        tseed = int(lm.config.get("train", {}).get("seed", 0))
+        for objs in cfg.objects:
+            for t in range(cfg.trials):
+                ep = cfg.seed + t
+                jobs.append({"id": f"{lm.method}|{m}|{objs}|{ep}", "task": cfg.task,
+                             "preset": lm.config.get("preset", "unknown"), "goal": goal, "model": str(m),
+                             "method": lm.method, "train_seed": tseed, "objects": objs, "episode": ep,
+                             "sampler": asdict(cfg.sampler), "merge": cfg.merge, "time_limit": cfg.time_limit,
+                             "replan": cfg.replan})
+    return jobs
+
+
+def read_trials(path: Path) -> list[dict]:
+    """The finished trials of a results file (a torn last line is ignored)."""
+    out = []
+    if path.is_file():
+        for line in path.read_text().splitlines():
+            try:
+                out.append(json.loads(line))
+            except json.JSONDecodeError:
+                continue
+    return out
+
+
+def summarize(trials: Iterable[dict]) -> dict[str, Any]:
+    """<preset>.<task>.<method>.<objects> -> mean/std over training seeds of the per-seed success rate."""
+    groups: dict[tuple, dict[int, list[bool]]] = {}
+    for t in trials:
+        groups.setdefault((t.get("preset", "unknown"), t["task"], t["method"], t["objects"]), {}) \
+            .setdefault(t["train_seed"], []).append(t["success"])
+    out = {}
+    for (preset, task, method, objs), seeds in sorted(groups.items()):
+        rates = [sum(v) / len(v) for v in seeds.values()]
+        mean = sum(rates) / len(rates)
+        std = math.sqrt(sum((r - mean) ** 2 for r in rates) / len(rates))
+        out[f"{preset}.{task}.{method}.{objs}"] = {"mean": mean, "std": std, "seeds": len(rates),
+                                          "trials": sum(len(v) for v in seeds.values())}
+    return out
+
+
+def run_eval(cfg: EvalConfig) -> dict[str, Any]:
+    """Run every unfinished trial (``workers`` spawned processes), append to trials.jsonl, summarize."""
+    from ..sim.spec import load_spec
+    from .run import check_goal
+    if cfg.trials < 1 or cfg.workers < 1:
+        raise UserError("--trials and --workers must be at least 1")
+    spec, goal = check_goal(cfg.task, load_spec(cfg.task).goal)
+    out = Path(cfg.out or Path("runs") / "eval" / f"{cfg.task}-{time.strftime('%Y%m%d-%H%M%S')}")
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "trials.jsonl"
+    done = {t["id"] for t in read_trials(path)}
+    jobs = [j for j in _jobs(cfg, str(goal)) if j["id"] not in done]
+    write_json(out / "config.json", {"task": cfg.task, "goal": str(goal), "models": [str(m) for m in cfg.models],
+                                     "objects": list(cfg.objects), "trials": cfg.trials, "seed": cfg.seed,
+                                     "sampler": asdict(cfg.sampler), "merge": cfg.merge, "replan": cfg.replan,
+                                     "revision": git_revision(), "written_at": now_iso()})
+    click.echo(f"{len(done)} trial(s) done, {len(jobs)} to run in {out}")
+    with path.open("a") as fh:
+        for rec in _map(jobs, cfg.workers):
+            fh.write(json.dumps(rec) + "\n")
+            fh.flush()
+            click.echo(f"{rec['id']}: {'success' if rec['success'] else 'fail'} "
+                       f"({'plan' if rec['found'] else 'no plan'}, {rec['planning_s']:.2f} s)")
+    summary = summarize(read_trials(path))
+    write_json(out / "summary.json", summary)
+    for k, v in summary.items():
+        click.echo(f"success.{k}: {v['mean']:.3f} +- {v['std']:.3f} ({v['seeds']} seed(s), {v['trials']} trials)")
+    return summary
+
+
+def _map(jobs: list[dict], workers: int):
+    if workers == 1 or len(jobs) <= 1:
+        yield from map(run_trial, jobs)
+        return
+    import multiprocessing as mp
+    with mp.get_context("spawn").Pool(workers) as pool:
+        yield from pool.imap_unordered(run_trial, jobs)

@@ -1,0 +1,132 @@
+"""Load a transition checkpoint for a task and plan from one observation (Alg. 2 over Alg. 1)."""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+import torch
+
+from ..data.schema import SKILLS
+from ..errors import UserError
+from ..models.daf import DAFModel
+from ..sim.camera import project
+from ..symbols import Goal
+from ..train.checkpoint import MODEL, load_model, read_config
+from ..train.config import METHODS, ModelConfig, TransitionConfig
+from .observe import frame_batch
+from .sampler import DAFSampler, GroundedSampler, SamplerConfig
+from .search import SearchResult, bfs
+from .symbolic import GoalMask, flatten, state_key, true_atoms, truth_and_confidence
+
+
+@dataclass
+class LoadedModel:
+    model: torch.nn.Module
+    method: str
+    config: dict
+    path: Path
+
+
+def _trained_task(cfg: dict) -> str | None:
+    """The task of the exploration data a checkpoint was trained on (None when unknown)."""
+    root = (cfg.get("data") or {}).get("root")
+    man = Path(root) / "manifest.json" if root else None
+    if man is None or not man.is_file():
+        return None
+    try:
+        m = json.loads(man.read_text())
+    except (OSError, json.JSONDecodeError):
+        return None
+    return m.get("task") or (m.get("config") or {}).get("task")
+
+
+def load_planner_model(path: Path, task: str, n_names: int) -> LoadedModel:
+    """A transition checkpoint, checked against the task; UserError when it does not fit."""
+    cfg = read_config(Path(path), "transition", METHODS, "for planning")
+    trained = _trained_task(cfg)
+    if trained is not None and trained != task:
+        from ..sim.spec import list_specs, load_spec
+        if trained not in list_specs() or load_spec(trained).names != load_spec(task).names:
+            raise UserError(f"checkpoint {path} was trained on task '{trained}' exploration data, whose objects "
+                            f"differ from task '{task}'; plan with a model of a task sharing its environment")
+    mc, tc = ModelConfig.from_dict(cfg["model"]), TransitionConfig.from_dict(cfg["train"])
+    if n_names > mc.max_objects:
+        raise UserError(f"task '{task}' has {n_names} names but checkpoint {path} has {mc.max_objects} slots")
+    from ..models.representation import Representation
+    from ..train.transition import build_model
+    model = build_model(cfg["method"], Representation(mc), tc)
+    load_model(Path(path) / MODEL, model)
+    model.eval()
+    return LoadedModel(model, cfg["method"], cfg, Path(path))
+
+
+def make_sampler(lm: LoadedModel, n: int, cfg: SamplerConfig, frame, names: Sequence[str], seed: int):
+    """The method's Alg. 1 sampler (DAF: sampled points; Ours: the pixel map)."""
+    if isinstance(lm.model, DAFModel):
+        return DAFSampler(lm.model, n, SKILLS, cfg, frame, names, seed)
+    return GroundedSampler(lm.model, n, SKILLS, cfg)
+
+
+@dataclass(frozen=True)
+class SearchConfig:
+    """Alg. 2 options."""
+
+    max_depth: int = 4
+    """Most skills in a plan."""
+    merge: bool = True
+    """Do not expand a predicted symbolic state reached at the same or a smaller depth again."""
+    time_limit: float = 1000.0
+    """Seconds after which the search stops and says so (the paper's 1000 s)."""
+
+
+@torch.no_grad()
+def plan_from_frame(lm: LoadedModel, frame, names: Sequence[str], goal: Goal, scfg: SamplerConfig,
+                    search: SearchConfig, seed: int = 0, keep_tree: bool = False) -> tuple[SearchResult, dict]:
+    """Encode ``frame``, search; returns the search result and the root's info (symbols, sampler)."""
+    t0 = time.perf_counter()
+    rc = lm.model.rep.cfg
+    x = lm.model.encode(frame_batch(frame, names, rc.input_size, rc.max_objects))
+    n = len(names)
+    truth, conf = truth_and_confidence(flatten(*lm.model.decode_symbols(x), n))
+    sampler = make_sampler(lm, n, scfg, frame, names, seed)
+    sampler.record_maps = keep_tree
+    res = bfs(x, state_key(truth[0]), truth[0], GoalMask.build(goal, names), sampler, search.max_depth,
+              merge=search.merge, time_limit=search.time_limit, keep_tree=keep_tree)
+    res.seconds = time.perf_counter() - t0
+    return res, {"root_atoms": true_atoms(truth[0], names), "root_confidence": float(conf[0]), "sampler": sampler}
+
+
+def step_rows(res: SearchResult, names: Sequence[str], frame, param_kind: str) -> list[dict[str, Any]]:
+    """The plan as table rows: step, skill, target, pixel, 3D point, confidence, predicted state."""
+    rows, acc = [], 1.0
+    for i, c in enumerate(res.plan, start=1):
+        acc *= c.confidence
+        if param_kind == "pixel":
+            pixel = [int(c.param[0]), int(c.param[1])]
+            point = _point(frame, pixel)
+        else:
+            point = [float(v) for v in c.param]
+            pixel = nearest_pixel(frame, point)
+        rows.append({"step": i, "skill": c.skill, "target": names[c.target], "pixel": pixel, "point": point,
+                     "confidence": c.confidence, "accumulated": acc,
+                     "predicted": true_atoms(np.asarray(c.symbols), names)})
+    return rows
+
+
+def _point(frame, pixel) -> list[float] | None:
+    r, c = pixel
+    if not frame.depth[r, c] > 0:
+        return None
+    return [float(v) for v in frame.pixel_to_world((r, c))]
+
+
+def nearest_pixel(frame, point: Sequence[float]) -> list[int]:
+    """A 3D point -> the nearest pixel (row, col) of the frame (clamped to the image)."""
+    rc = project(np.asarray([point], dtype=np.float64), frame.K, frame.extrinsic)[0]
+    h, w = frame.shape
+    return [int(np.clip(round(rc[0]), 0, h - 1)), int(np.clip(round(rc[1]), 0, w - 1))]

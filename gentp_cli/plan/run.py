@@ -1,0 +1,115 @@
+"""``gentp plan``: search a plan for a goal with a learned model, print it, write it, execute it."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import click
+
+from ..errors import UserError
+from ..provenance import git_revision, now_iso, write_json
+from ..symbols import parse_goal
+from .execute import execute_steps
+from .planner import SearchConfig, load_planner_model, plan_from_frame, step_rows
+from .sampler import SamplerConfig
+
+
+@dataclass(frozen=True)
+class PlanConfig:
+    """`gentp plan`: one goal, one observation, one model."""
+
+    task: str
+    """Task spec (rearrangement, cleaning, cooking)."""
+    goal: str
+    """Conjunction of (optionally negated) predicates over the task's names, e.g. 'Cooked(food) & OnTop(food, bowl)'."""
+    model: Path
+    """Transition checkpoint folder (gentp train transition), any of the five methods."""
+    objects: str = "seen"
+    """Object set (seen, unseen1, unseen2, unseen3)."""
+    layout: str | None = None
+    """Layout name or 1-based number (default: drawn by the episode)."""
+    seed: int = 0
+    """Episode seed (and the DAF sampler's)."""
+    max_depth: int | None = None
+    """Most skills in the plan (default: the task's max_plan_depth)."""
+    execute: bool = False
+    """Run the plan in the simulator and report success from the ground-truth predicates."""
+    replan: bool = False
+    """Closed loop: after each executed skill re-encode the real observation and search again."""
+    record: bool = False
+    """Write plan.rrd: search tree, skill-effect and confidence maps, executed episode."""
+    out: Path | None = None
+    """Output folder (default: runs/plan/<task>-<time>)."""
+    sampler: SamplerConfig = field(default_factory=SamplerConfig)
+    merge: bool = True
+    time_limit: float = 1000.0
+
+
+def check_goal(task: str, text: str):
+    """The task spec and its parsed goal; UserError for an unknown task or a bad goal."""
+    from ..sim.spec import load_spec
+    spec = load_spec(task)
+    return spec, parse_goal(text, spec.names)
+
+
+def run_plan(cfg: PlanConfig) -> dict[str, Any]:
+    """Validate, load, observe, search, print and write (and optionally execute) one plan."""
+    spec, goal = check_goal(cfg.task, cfg.goal)
+    depth = spec.max_plan_depth if cfg.max_depth is None else cfg.max_depth
+    if depth < 1:
+        raise UserError(f"--max-depth must be at least 1 (got {depth})")
+    names = list(spec.names)
+    lm = load_planner_model(cfg.model, cfg.task, len(names))
+    from ..sim.oracle_bench import make_env
+    env = make_env(cfg.task, cfg.objects, cfg.layout)
+    env.reset(seed=cfg.seed)
+    out = cfg.out or Path("runs") / "plan" / f"{cfg.task}-{time.strftime('%Y%m%d-%H%M%S')}"
+    search = SearchConfig(depth, cfg.merge, cfg.time_limit)
+    frame = env.observe()
+    res, info = plan_from_frame(lm, frame, names, goal, cfg.sampler, search, cfg.seed, keep_tree=cfg.record)
+    rows = step_rows(res, names, frame, lm.model.param_kind)
+    report = {"task": cfg.task, "goal": str(goal), "method": lm.method, "model": str(cfg.model), "seed": cfg.seed,
+              "objects": cfg.objects, "found": res.found, "confidence": res.confidence, "plan": rows,
+              "planning_s": res.seconds, "nodes_expanded": res.nodes_expanded, "model_evaluations": res.evaluations,
+              "timed_out": res.timed_out, "depth_reached": res.depth_reached, "max_depth": depth,
+              "initial_predicted": info["root_atoms"], "revision": git_revision(), "written_at": now_iso(),
+              "config": {k: (str(v) if isinstance(v, Path) else v) for k, v in asdict(cfg).items()}}
+    click.echo(format_plan(report))
+    episode = []
+    if cfg.execute and (res.found or cfg.replan):
+        from .closed_loop import execute_or_replan
+        report["execution"] = execute_or_replan(env, lm, names, goal, rows, cfg, search, episode)
+        ex = report["execution"]
+        click.echo(f"executed {len(ex['steps'])} step(s): " + ", ".join(
+            f"{s['skill']} {s['hit'] or '-'}:{'ok' if s['success'] else s['reason']}" for s in ex["steps"]))
+        click.echo(f"goal {'reached' if ex['success'] else 'NOT reached'} (ground-truth predicates)")
+    write_json(Path(out) / "plan.json", report)
+    if cfg.record:
+        from ..viz.plan_log import log_plan
+        log_plan(Path(out) / "plan.rrd", frame, names, res, info["sampler"], rows, episode)
+    click.echo(f"wrote {Path(out) / 'plan.json'}")
+    env.close()
+    return report
+
+
+def format_plan(r: dict[str, Any]) -> str:
+    """The plan as a text table (or the reason there is none)."""
+    head = (f"{r['method']} on {r['task']}: goal {r['goal']} | {r['planning_s']:.2f} s, "
+            f"{r['nodes_expanded']} nodes, {r['model_evaluations']} model evaluations")
+    if r["timed_out"] and not r["found"]:
+        return head + f"\nno plan found: time limit hit at depth {r['depth_reached']}"
+    if not r["found"]:
+        return head + f"\nno plan found within {r['max_depth']} steps (predicted goal never reached)"
+    if not r["plan"]:
+        return head + "\nthe goal already holds in the predicted initial state: empty plan"
+    lines = [head, f"{'step':>4}  {'skill':<5}  {'target':<10}  {'pixel':<9}  {'3D point (m)':<22}  "
+                   f"{'conf':>5}  predicted state"]
+    for s in r["plan"]:
+        pt = "-" if s["point"] is None else "(" + ", ".join(f"{v:.3f}" for v in s["point"]) + ")"
+        lines.append(f"{s['step']:>4}  {s['skill']:<5}  {s['target']:<10}  {str(tuple(s['pixel'])):<9}  {pt:<22}  "
+                     f"{s['confidence']:.3f}  {' & '.join(s['predicted']) or '(none)'}")
+    lines.append(f"plan confidence {r['confidence']:.4f}" + (" (time limit hit)" if r["timed_out"] else ""))
+    return "\n".join(lines)

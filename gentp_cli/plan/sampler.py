@@ -1,0 +1,164 @@
+"""Alg. 1: the next-state candidates of one search node, for Ours and for the DAF baselines.
+
+Both samplers evaluate, for every skill and every target slot (the task's roles and fixtures),
+a set of skill parameters in **one batched forward pass per node** (chunks of ``chunk`` rows),
+decode the predicted symbols and, for every (skill, target), keep per unique predicted symbolic
+state the parameter with the highest score (``pixelwise=True``: keep every parameter).
+
+* :class:`GroundedSampler` (Ours): the parameters are the cells of the skill-effect map where the
+  predicted target mask f_seg(x_target) > ``threshold`` (every cell without f_seg). To bound the
+  cost, at most ``max_pixels`` cells per (skill, target) are kept, evenly spaced in raster order
+  (a stride); ``pixelwise`` keeps them all. When no cell passes the threshold the single most
+  probable cell is used, so a weak mask never silently drops a target. Score = symbolic confidence.
+  Symbols are decoded on the task's n slots only (the binary heads cost n^2 pairs, not K^2).
+* :class:`DAFSampler`: no pixel map; ``max_pixels`` parameters per (skill, target) are sampled
+  once per plan (seeded) from the target's **true** mask in the observed frame and back-projected
+  to 3D points with the frame's depth -- the same proposal the exploration data used, and the same
+  number of model evaluations per node as Ours. Score = confidence x sigmoid(feasibility).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+import torch
+
+from ..models.observation import map_to_pixel
+from ..models.transition import infer_valid
+from ..sim.camera import backproject
+from .search import Candidate
+from .symbolic import flatten, state_key, truth_and_confidence
+
+
+@dataclass(frozen=True)
+class SamplerConfig:
+    """How Alg. 1 turns a node into candidates."""
+
+    max_pixels: int = 48
+    """Parameters evaluated per (skill, target): mask cells (Ours, a stride over them) or sampled points (DAF)."""
+    threshold: float = 0.5
+    """Predicted-mask probability above which a skill-effect cell is a candidate pixel (Ours)."""
+    pixelwise: bool = False
+    """Keep every evaluated parameter instead of the best one per predicted symbolic state."""
+    chunk: int = 2048
+    """Rows per forward pass (bounds memory)."""
+
+
+def best_per_key(groups: np.ndarray, keys: Sequence[bytes], scores: np.ndarray) -> list[int]:
+    """Rows (P,) with group ids, state keys and scores -> the index of the best row of every
+    (group, key), in order of first appearance."""
+    best: dict[tuple[int, bytes], int] = {}
+    for i, (g, k) in enumerate(zip(groups.tolist(), keys)):
+        j = best.get((g, k))
+        if j is None or scores[i] > scores[j]:
+            best[(g, k)] = i
+    return list(best.values())
+
+
+class _Base:
+    """Shared decoding, grouping and counting; subclasses give the rows of a node."""
+
+    def __init__(self, model, n_names: int, skills: Sequence[str], cfg: SamplerConfig):
+        self.model, self.n, self.skills, self.cfg = model, n_names, tuple(skills), cfg
+        self.evaluations, self.forward_passes = 0, 0
+        self.record_maps, self.maps = False, None
+
+    def _finish(self, x_next: torch.Tensor, groups: np.ndarray, params: list, extra_score: np.ndarray | None,
+                pixels: np.ndarray) -> list[Candidate]:
+        truth, conf = truth_and_confidence(flatten(*self.model.decode_symbols(x_next[:, :self.n]), self.n))
+        score = conf * extra_score if extra_score is not None else conf
+        keys = [state_key(t) for t in truth]
+        if self.record_maps and self.maps is None:
+            self.maps = {"groups": groups, "pixels": pixels, "keys": keys, "confidence": score,
+                         "skills": self.skills, "n": self.n}
+        rows = range(len(keys)) if self.cfg.pixelwise else best_per_key(groups, keys, score)
+        out = []
+        for i in rows:
+            s, t = divmod(int(groups[i]), self.n)
+            out.append(Candidate(self.skills[s], t, params[i], x_next[i:i + 1], keys[i], truth[i], float(score[i]),
+                                 {"pixel": [int(v) for v in pixels[i]], "state_confidence": float(conf[i])}))
+        return out
+
+    def _count(self, rows: int) -> None:
+        self.evaluations += rows
+        self.forward_passes += -(-rows // self.cfg.chunk)
+
+
+class GroundedSampler(_Base):
+    """Ours: candidate pixels from the predicted mask over the skill-effect map (module docstring)."""
+
+    def _cells(self, prob: torch.Tensor) -> list[torch.Tensor]:
+        """prob (T, h*w) mask probabilities -> per target the flat cell indices to evaluate."""
+        out = []
+        for p in prob:
+            idx = torch.nonzero(p > self.cfg.threshold, as_tuple=True)[0]
+            if len(idx) == 0:
+                idx = p.argmax().reshape(1)
+            if not self.cfg.pixelwise and len(idx) > self.cfg.max_pixels:
+                idx = idx[torch.linspace(0, len(idx) - 1, self.cfg.max_pixels).round().long()]
+            out.append(idx)
+        return out
+
+    @torch.no_grad()
+    def expand(self, x: torch.Tensor) -> list[Candidate]:
+        """x (1, K, D) -> candidates (state (1, n, D), param = pixel (row, col) of the 128 frame).
+
+        Only the task's n slots are carried: f_trans masks padded slots as keys and zeroes their
+        outputs, so dropping them changes no valid slot's prediction and saves (K - n) tokens."""
+        m, n, S = self.model, self.n, len(self.skills)
+        x = x[:, :n]
+        xt = x[0, :n]                                                           # (n, D)
+        prob = m.target_mask(xt).flatten(1)                                     # (n, h*w)
+        cells = self._cells(prob)
+        sk = torch.arange(S).repeat_interleave(n)
+        tg = torch.arange(n).repeat(S)
+        fmap = m.aff(sk, xt[tg]).flatten(1, 2) * prob[tg].unsqueeze(-1)        # (S*n, h*w, d), masked by f_seg
+        g = torch.cat([torch.full((len(cells[t]),), s * n + t) for s in range(S) for t in range(n)])
+        c = torch.cat([cells[t] for s in range(S) for t in range(n)])
+        feats = fmap[g, c]                                                      # (P, d)
+        tgt = g % n
+        x_next = torch.cat([m.trans(x.expand(len(j), -1, -1), tgt[j], m.effect_in(feats[j]),
+                                    infer_valid(x.expand(len(j), -1, -1)))
+                            for j in torch.arange(len(g)).split(self.cfg.chunk)])
+        self._count(len(g))
+        pixels = map_to_pixel(c, m.cfg.map_size).numpy()
+        return self._finish(x_next, g.numpy(), [tuple(int(v) for v in p) for p in pixels], None, pixels)
+
+
+class DAFSampler(_Base):
+    """DAF: sampled 3D points per target, scored with the feasibility head (module docstring)."""
+
+    def __init__(self, model, n_names: int, skills: Sequence[str], cfg: SamplerConfig, frame, names: Sequence[str],
+                 seed: int = 0):
+        super().__init__(model, n_names, skills, cfg)
+        rng = np.random.default_rng(seed)
+        self.points, self.pixels = [], []
+        for name in names:
+            rc = np.argwhere(frame.masks[name] & (frame.depth > 0))
+            if len(rc) > cfg.max_pixels and not cfg.pixelwise:
+                rc = rc[np.sort(rng.choice(len(rc), cfg.max_pixels, replace=False))]
+            self.pixels.append(rc)
+            self.points.append(backproject(rc, frame.depth[rc[:, 0], rc[:, 1]], frame.K, frame.extrinsic)
+                               if len(rc) else np.zeros((0, 3)))
+
+    @torch.no_grad()
+    def expand(self, x: torch.Tensor) -> list[Candidate]:
+        """x (1, K, D) -> candidates (param = 3D point (x, y, z) in metres)."""
+        n, S = self.n, len(self.skills)
+        g = np.concatenate([np.full(len(self.points[t]), s * n + t) for s in range(S) for t in range(n)]).astype(int)
+        pts = np.concatenate([self.points[t] for s in range(S) for t in range(n)]).astype(np.float32)
+        pix = np.concatenate([self.pixels[t] for s in range(S) for t in range(n)]).reshape(-1, 2)
+        if len(g) == 0:
+            return []
+        gt = torch.from_numpy(g)
+        sk, tg, prm = gt // n, gt % n, torch.from_numpy(pts)
+        outs, feas = [], []
+        for j in torch.arange(len(g)).split(self.cfg.chunk):
+            xs = x.expand(len(j), -1, -1)
+            outs.append(self.model.transition(xs, sk[j], tg[j], prm[j]))
+            feas.append(torch.sigmoid(self.model.feasibility(xs, sk[j], tg[j], prm[j])))
+        self._count(len(g))
+        params = [tuple(float(v) for v in p) for p in pts]
+        return self._finish(torch.cat(outs), g, params, torch.cat(feas).numpy().astype(np.float64), pix)

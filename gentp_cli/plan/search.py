@@ -1,0 +1,139 @@
+"""Alg. 2: breadth-first search over predicted states with accumulated confidence.
+
+Pure bookkeeping: the search knows nothing of tensors or simulators. A :class:`Sampler` turns a
+state into :class:`Candidate` next states (Alg. 1); the search keeps, level by level, every
+candidate whose predicted symbols satisfy the goal and returns the one with the highest
+accumulated confidence (the product of the candidates' confidences along the plan; ties: the
+shorter plan, then the earlier found).
+
+Options beyond the paper (both default on in ``gentp plan``, off gives the paper's Alg. 2):
+
+* ``merge``: a candidate whose symbolic state key was already reached at the same or a smaller
+  depth is not expanded again (within one level only the highest-confidence one is kept). Goal
+  candidates are still recorded before merging, so merging never loses a plan of the level.
+* ``stop_at_goal_depth``: finish the level on which a goal plan was first found and stop (the
+  shallowest plans win; the paper's table grows with the plan length, so it stops too).
+
+A ``time_limit`` (seconds, checked between node expansions) ends the search with
+``timed_out=True`` and the best plan found so far.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable, Hashable, Protocol, Sequence
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One sampled next state: the skill at ``param`` on slot ``target`` gives ``state``.
+
+    ``key`` identifies the predicted symbolic state (hashable), ``symbols`` is whatever the goal
+    test reads (e.g. a bool vector), ``confidence`` in (0, 1]."""
+
+    skill: str
+    target: int
+    param: Any
+    state: Any
+    key: Hashable
+    symbols: Any
+    confidence: float
+    extra: dict = field(default_factory=dict, compare=False)
+
+
+class Sampler(Protocol):
+    """Alg. 1: ``expand(state) -> candidates``; counts its model evaluations in ``evaluations``."""
+
+    evaluations: int
+
+    def expand(self, state: Any) -> list[Candidate]:
+        ...
+
+
+@dataclass
+class Node:
+    state: Any
+    depth: int
+    plan: tuple[Candidate, ...]
+    confidence: float
+    key: Hashable
+    id: int = 0
+    parent: int = -1
+
+
+@dataclass
+class SearchResult:
+    """The best goal plan (empty with ``found=False`` when none), and what the search cost."""
+
+    plan: tuple[Candidate, ...]
+    confidence: float
+    found: bool
+    nodes_expanded: int
+    evaluations: int
+    seconds: float
+    timed_out: bool
+    depth_reached: int
+    tree: list[dict] = field(default_factory=list)
+
+
+def better(a: tuple[float, int, int], b: tuple[float, int, int] | None) -> bool:
+    """Is result a = (confidence, length, order) better than b? Higher confidence, then shorter, then earlier."""
+    if b is None:
+        return True
+    return (a[0], -a[1], -a[2]) > (b[0], -b[1], -b[2])
+
+
+def bfs(root_state: Any, root_key: Hashable, root_symbols: Any, goal: Callable[[Any], bool], sampler: Sampler,
+        max_depth: int, merge: bool = True, stop_at_goal_depth: bool = True, time_limit: float | None = None,
+        keep_tree: bool = False, clock: Callable[[], float] = time.perf_counter) -> SearchResult:
+    """Search plans of at most ``max_depth`` skills from ``root_state``; see the module docstring.
+
+    An already satisfied goal returns the empty plan with ``found=True`` and confidence 1."""
+    t0 = clock()
+    root = Node(root_state, 0, (), 1.0, root_key)
+    e0 = sampler.evaluations
+    if goal(root_symbols):
+        return SearchResult((), 1.0, True, 0, 0, 0.0, False, 0)
+    seen: dict[Hashable, int] = {root_key: 0}
+    level, best, best_rank, expanded, timed_out, depth, order = [root], None, None, 0, False, 0, 0
+    tree: list[dict] = []
+    next_id = 1
+    while level and depth < max_depth and not timed_out:
+        nxt: dict[Hashable, Node] | list[Node] = {} if merge else []
+        for node in level:
+            if time_limit is not None and clock() - t0 > time_limit:
+                timed_out = True
+                break
+            expanded += 1
+            for c in sampler.expand(node.state):
+                conf = node.confidence * c.confidence
+                child = Node(c.state, depth + 1, node.plan + (c,), conf, c.key, next_id, node.id)
+                next_id += 1
+                is_goal = goal(c.symbols)
+                if keep_tree:
+                    tree.append({"id": child.id, "parent": node.id, "depth": depth + 1, "skill": c.skill,
+                                 "target": c.target, "confidence": conf, "goal": bool(is_goal)})
+                if is_goal:
+                    rank = (conf, len(child.plan), order)
+                    order += 1
+                    if better(rank, best_rank):
+                        best, best_rank = child, rank
+                if merge:
+                    if seen.get(c.key, depth + 2) <= depth:
+                        continue                      # reached at a smaller depth already
+                    old = nxt.get(c.key)
+                    if old is None or conf > old.confidence:
+                        nxt[c.key] = child
+                else:
+                    nxt.append(child)
+        depth += 1
+        level = list(nxt.values()) if merge else nxt
+        if merge:
+            for n in level:
+                seen.setdefault(n.key, depth)
+        if best is not None and stop_at_goal_depth:
+            break
+    plan = best.plan if best is not None else ()
+    return SearchResult(plan, best.confidence if best is not None else 0.0, best is not None, expanded,
+                        sampler.evaluations - e0, clock() - t0, timed_out, depth, tree)

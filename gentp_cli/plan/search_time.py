@@ -1,0 +1,98 @@
+"""``gentp eval search-time``: the appendix protocol on Rearrangement.
+
+For every plan length k in ``steps``, the goal :data:`~.evaluate.SEARCH_TIME_GOALS` [k] is
+searched with max depth k in ``rollouts`` seeded episodes, by each variant:
+
+* ``pruned``    -- Alg. 1 (best pixel per predicted state) in the paper's plain BFS (no merge);
+* ``merged``    -- pruned + merging of states already reached (gentp's default);
+* ``pixelwise`` -- every masked pixel a node, no merge (the appendix's baseline).
+
+Search time includes encoding the observation. A search that hits ``time_limit`` counts as the
+limit and marks the variant ``>limit`` for longer plans (they are not run). The 95% interval is
+1.96 standard errors (normal approximation).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import click
+
+from ..provenance import git_revision, now_iso, write_json
+from .evaluate import SEARCH_TIME_GOALS
+from .planner import SearchConfig, load_planner_model, plan_from_frame
+from .sampler import SamplerConfig
+
+VARIANTS = {"pruned": (SamplerConfig(), False), "merged": (SamplerConfig(), True),
+            "pixelwise": (SamplerConfig(pixelwise=True), False)}
+
+
+@dataclass(frozen=True)
+class SearchTimeConfig:
+    """`gentp eval search-time`."""
+
+    model: Path
+    rollouts: int = 20
+    steps: tuple[int, ...] = (1, 2, 3, 4, 5)
+    time_limit: float = 1000.0
+    variants: tuple[str, ...] = ("pruned", "pixelwise")
+    out: Path | None = None
+
+
+def mean_ci(xs: list[float]) -> tuple[float, float]:
+    """Mean and 1.96 standard errors (0 for one sample)."""
+    m = sum(xs) / len(xs)
+    if len(xs) < 2:
+        return m, 0.0
+    sd = math.sqrt(sum((x - m) ** 2 for x in xs) / (len(xs) - 1))
+    return m, 1.96 * sd / math.sqrt(len(xs))
+
+
+def run_search_time(cfg: SearchTimeConfig) -> dict[str, Any]:
+    """Time the searches; returns {variant: {k: {mean_s, ci95_s, found, timed_out, n}}}."""
+    from ..errors import UserError
+    from ..sim.oracle_bench import make_env
+    from ..sim.spec import load_spec
+    from ..symbols import parse_goal
+    bad = [v for v in cfg.variants if v not in VARIANTS] + [str(k) for k in cfg.steps if k not in SEARCH_TIME_GOALS]
+    if bad:
+        raise UserError(f"unknown variant/step {', '.join(bad)}; valid variants: {', '.join(VARIANTS)}; steps 1..5")
+    spec = load_spec("rearrangement")
+    names = list(spec.names)
+    lm = load_planner_model(cfg.model, "rearrangement", len(names))
+    env = make_env("rearrangement", "seen")
+    frames = []
+    for r in range(cfg.rollouts):
+        env.reset(seed=r)
+        frames.append(env.observe())
+    env.close()
+    out: dict[str, Any] = {}
+    for v in cfg.variants:
+        scfg, merge = VARIANTS[v]
+        out[v], over = {}, False
+        for k in cfg.steps:
+            if over:
+                out[v][k] = {"mean_s": None, "ci95_s": None, "over_limit": True}
+                continue
+            goal = parse_goal(SEARCH_TIME_GOALS[k], names)
+            times, found, hit = [], 0, 0
+            for r, frame in enumerate(frames):
+                res, _ = plan_from_frame(lm, frame, names, goal, scfg, SearchConfig(k, merge, cfg.time_limit), r)
+                times.append(min(res.seconds, cfg.time_limit) if not res.timed_out else cfg.time_limit)
+                found, hit = found + res.found, hit + res.timed_out
+                if res.timed_out:
+                    over = True
+                    break
+            m, ci = mean_ci(times)
+            out[v][k] = {"mean_s": m, "ci95_s": ci, "found": found, "timed_out": hit, "n": len(times),
+                         "over_limit": hit > 0}
+            click.echo(f"{v} {k} step(s): {m:.3f} +- {ci:.3f} s ({found}/{len(times)} found"
+                       f"{', time limit hit' if hit else ''})")
+    write_json(Path(cfg.out or "runs/search_time") / "search_time.json",
+               {"results": out, "model": str(cfg.model), "method": lm.method, "goals": SEARCH_TIME_GOALS,
+                "rollouts": cfg.rollouts, "time_limit": cfg.time_limit, "revision": git_revision(),
+                "written_at": now_iso()})
+    return out

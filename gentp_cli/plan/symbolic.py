@@ -1,0 +1,77 @@
+"""Predicted symbols: logits -> truth vectors, state keys, confidences; goals as index masks.
+
+The atoms of a task with ``n`` names (its roles, then its fixtures: the model's first ``n``
+slots) are flattened in a fixed order: unary ``(n, U)`` row-major, then binary ``(n, n, Bn)``
+row-major without the diagonal (an atom never relates a name to itself).
+
+* truth of an atom: its logit > 0.
+* confidence of a state: the geometric mean over **all** atoms of ``max(p, 1 - p)``
+  (``exp(mean log)``), in (0.5, 1]. All atoms, not only the goal's, so that the best pixel of a
+  predicted state (Alg. 1) is the one whose whole predicted state is most certain, and the same
+  number does for every goal; the geometric mean keeps it independent of the number of atoms.
+  A plan's confidence is the product of its steps' confidences (Alg. 2).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+import torch
+
+from ..symbols import BINARY, UNARY, Goal, atom_key
+
+
+def atom_keys(names: Sequence[str]) -> list[str]:
+    """The :func:`atom_key` of every flattened atom, in the order of :func:`flatten`."""
+    n = len(names)
+    keys = [atom_key(p, (a,)) for a in names for p in UNARY]
+    keys += [atom_key(p, (names[i], names[j])) for i in range(n) for j in range(n) if i != j for p in BINARY]
+    return keys
+
+
+def _offdiag(n: int) -> torch.Tensor:
+    return ~torch.eye(n, dtype=torch.bool)
+
+
+def flatten(unary: torch.Tensor, binary: torch.Tensor, n: int) -> torch.Tensor:
+    """unary (B, K, U), binary (B, K, K, Bn) logits -> (B, A) logits of the first ``n`` slots' atoms."""
+    B = unary.shape[0]
+    u = unary[:, :n].reshape(B, -1)
+    b = binary[:, :n, :n][:, _offdiag(n)].reshape(B, -1)
+    return torch.cat([u, b], dim=1)
+
+
+def truth_and_confidence(logits: torch.Tensor) -> tuple[np.ndarray, np.ndarray]:
+    """(B, A) logits -> truth (B, A) bool and confidence (B,) (geometric mean of max(p, 1-p))."""
+    conf = torch.exp(-torch.nn.functional.softplus(-logits.abs()).mean(dim=1))   # log max(p,1-p) = -softplus(-|l|)
+    return (logits > 0).cpu().numpy(), conf.cpu().numpy().astype(np.float64)
+
+
+@dataclass(frozen=True)
+class GoalMask:
+    """A goal as positions in the flattened atom vector and the required values."""
+
+    index: np.ndarray
+    value: np.ndarray
+
+    @staticmethod
+    def build(goal: Goal, names: Sequence[str]) -> "GoalMask":
+        pos = {k: i for i, k in enumerate(atom_keys(names))}
+        idx = np.array([pos[lit.key()] for lit in goal.literals], dtype=np.int64)
+        return GoalMask(idx, np.array([lit.positive for lit in goal.literals], dtype=bool))
+
+    def __call__(self, truth: np.ndarray) -> bool:
+        """truth (A,) bool -> whether every literal holds."""
+        return bool(np.all(truth[self.index] == self.value))
+
+
+def state_key(truth: np.ndarray) -> bytes:
+    """A hashable key of a predicted symbolic state (A,) bool."""
+    return np.packbits(truth).tobytes()
+
+
+def true_atoms(truth: np.ndarray, names: Sequence[str]) -> list[str]:
+    """The keys of the atoms predicted true."""
+    return [k for k, t in zip(atom_keys(names), truth) if t]

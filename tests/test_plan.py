@@ -1,0 +1,212 @@
+"""Planning: the pure search on a known graph, symbolic decoding, goal validation, the samplers
+on an untrained model, and one end-to-end `gentp plan --execute` on the debug preset."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+from click.testing import CliRunner
+
+from gentp_cli.plan.sampler import GroundedSampler, SamplerConfig, best_per_key
+from gentp_cli.plan.search import Candidate, bfs
+from gentp_cli.plan.symbolic import GoalMask, atom_keys, flatten, state_key, truth_and_confidence
+from gentp_cli.symbols import BINARY, UNARY, parse_goal
+
+# ------------------------------------------------------------------------------ the pure search
+# A finite graph: state -> [(action, next, confidence)]; the goal is state "G".
+GRAPH = {
+    "s": [("a", "x", 0.9), ("b", "y", 0.5), ("c", "G", 0.3)],
+    "x": [("d", "G", 0.9), ("e", "s", 0.99), ("f", "y", 0.9)],
+    "y": [("g", "G", 0.99), ("h", "x", 0.9)],
+    "G": [("i", "s", 1.0)],
+}
+
+
+class GraphSampler:
+    def __init__(self, graph=GRAPH):
+        self.graph, self.evaluations, self.expanded = graph, 0, []
+
+    def expand(self, state):
+        self.expanded.append(state)
+        out = []
+        for act, nxt, conf in self.graph.get(state, []):
+            self.evaluations += 1
+            out.append(Candidate(act, 0, act, nxt, nxt, nxt, conf))
+        return out
+
+
+def _search(max_depth, **kw):
+    s = GraphSampler()
+    return bfs("s", "s", "s", lambda sym: sym == "G", s, max_depth, **kw), s
+
+
+def test_search_finds_the_most_confident_plan_at_the_shallowest_depth():
+    res, _ = _search(1)
+    assert res.found and [c.skill for c in res.plan] == ["c"] and res.confidence == pytest.approx(0.3)
+    res, _ = _search(3, stop_at_goal_depth=False)
+    assert [c.skill for c in res.plan] == ["a", "d"] and res.confidence == pytest.approx(0.81)
+
+
+def test_search_respects_the_depth_and_says_when_nothing_is_found():
+    graph = {"s": [("a", "x", 0.9)], "x": [("b", "y", 0.9)], "y": [("c", "G", 0.9)]}
+    s = GraphSampler(graph)
+    res = bfs("s", "s", "s", lambda sym: sym == "G", s, 2)
+    assert not res.found and res.plan == () and res.depth_reached == 2 and res.nodes_expanded == 2
+    res = bfs("s", "s", "s", lambda sym: sym == "G", GraphSampler(graph), 3)
+    assert [c.skill for c in res.plan] == ["a", "b", "c"] and res.confidence == pytest.approx(0.9 ** 3)
+
+
+def test_merge_dedups_states_and_keeps_the_best_plan():
+    plain, sp = _search(3, merge=False, stop_at_goal_depth=False)
+    merged, sm = _search(3, merge=True, stop_at_goal_depth=False)
+    assert [c.skill for c in merged.plan] == [c.skill for c in plain.plan] == ["a", "d"]
+    assert merged.nodes_expanded < plain.nodes_expanded
+    assert len(set(sm.expanded)) == len(sm.expanded)            # no state expanded twice
+    assert "s" not in sm.expanded[1:]                             # the root is never re-expanded
+
+
+def test_ties_prefer_the_shorter_plan_and_goal_at_root_is_the_empty_plan():
+    graph = {"s": [("a", "x", 1.0), ("b", "G", 0.9)], "x": [("c", "G", 0.9)]}
+    res = bfs("s", "s", "s", lambda sym: sym == "G", GraphSampler(graph), 3, stop_at_goal_depth=False)
+    assert [c.skill for c in res.plan] == ["b"]
+    res = bfs("G", "G", "G", lambda sym: sym == "G", GraphSampler(), 3)
+    assert res.found and res.plan == () and res.nodes_expanded == 0
+
+
+def test_time_limit_stops_the_search():
+    ticks = iter(range(1000))
+    res = bfs("s", "s", "s", lambda sym: False, GraphSampler(), 10, merge=False, time_limit=3.5,
+              clock=lambda: float(next(ticks)))
+    assert res.timed_out and not res.found and res.nodes_expanded <= 4
+
+
+def test_best_per_key_keeps_the_best_row_per_group_and_state():
+    groups = np.array([0, 0, 0, 1, 1])
+    keys = [b"a", b"a", b"b", b"a", b"a"]
+    assert best_per_key(groups, keys, np.array([0.1, 0.7, 0.2, 0.9, 0.3])) == [1, 2, 3]
+
+
+# ---------------------------------------------------------------------------- symbolic decoding
+def test_flatten_matches_the_atom_order_and_goal_mask():
+    names = ["food", "bowl", "stove"]
+    n, K = 3, 5
+    unary = torch.full((1, K, len(UNARY)), -3.0)
+    binary = torch.full((1, K, K, len(BINARY)), -3.0)
+    unary[0, 0, UNARY.index("Cooked")] = 2.0
+    binary[0, 0, 1, BINARY.index("OnTop")] = 4.0
+    logits = flatten(unary, binary, n)
+    keys = atom_keys(names)
+    assert logits.shape == (1, len(keys)) == (1, n * len(UNARY) + n * (n - 1) * len(BINARY))
+    truth, conf = truth_and_confidence(logits)
+    assert sorted(k for k, t in zip(keys, truth[0]) if t) == ["Cooked(food)", "OnTop(food,bowl)"]
+    assert 0.5 < conf[0] < 1.0
+    assert GoalMask.build(parse_goal("Cooked(food) & OnTop(food, bowl)", names), names)(truth[0])
+    assert not GoalMask.build(parse_goal("Cooked(food) & !OnTop(food, bowl)", names), names)(truth[0])
+    assert state_key(truth[0]) != state_key(~truth[0])
+    _, sure = truth_and_confidence(logits * 10)
+    assert sure[0] > conf[0]
+
+
+# --------------------------------------------------------------------- the grounded sampler
+@pytest.fixture(scope="module")
+def untrained():
+    from gentp_cli.models.representation import Representation
+    from gentp_cli.models.transition import GroundedTransition
+    from gentp_cli.train.config import ModelConfig, TransitionConfig
+    torch.manual_seed(0)
+    return GroundedTransition(Representation(ModelConfig()), TransitionConfig()).eval()
+
+
+def test_grounded_sampler_one_pixel_per_state_and_pixelwise_keeps_all(untrained):
+    torch.manual_seed(1)
+    x = torch.randn(1, 16, untrained.rep.dim)
+    x[:, 4:] = 0
+    skills = ("pick", "place")
+    pruned = GroundedSampler(untrained, 4, skills, SamplerConfig(max_pixels=8, threshold=0.0))
+    cands = pruned.expand(x)
+    assert pruned.evaluations == 2 * 4 * 8
+    seen = {(c.skill, c.target, c.key) for c in cands}
+    assert len(seen) == len(cands)                                # one pixel per (skill, target, state)
+    assert all(0 <= c.param[0] < 128 and 0 <= c.param[1] < 128 and c.state.shape[:2] == (1, 4) for c in cands)
+    full = GroundedSampler(untrained, 4, skills, SamplerConfig(max_pixels=8, threshold=0.0, pixelwise=True))
+    assert len(full.expand(x)) == full.evaluations >= pruned.evaluations
+    # the batched pass equals the model's own per-(skill, target) transition_all_pixels
+    c = cands[0]
+    xn, pix = untrained.transition_all_pixels(x, skills.index(c.skill), c.target, threshold=0.0)
+    row = [i for i, p in enumerate(pix.tolist()) if tuple(p) == c.param][0]
+    assert torch.allclose(xn[row:row + 1, :4], c.state, atol=1e-4)
+
+
+# ------------------------------------------------------------------------------- the CLI
+def _cli():
+    from gentp_cli.cli import main
+    from gentp_cli.cli_plan import register
+    register(main)
+    return main
+
+
+def _write_untrained(folder: Path, model, method="ours", **over) -> Path:
+    from gentp_cli.train.checkpoint import CONFIG, MODEL, save_model, vocabulary
+    folder.mkdir(parents=True, exist_ok=True)
+    save_model(folder / MODEL, model)
+    cfg = {"kind": "transition", "method": method, "model": model.rep.cfg.to_dict(), "train": model.cfg.to_dict(),
+           "vocabulary": vocabulary(), "data": {"root": "none"}}
+    cfg.update(over)
+    (folder / CONFIG).write_text(json.dumps(cfg))
+    return folder
+
+
+@pytest.mark.parametrize("goal, fragment", [
+    ("Burnt(A)", "valid predicates"), ("OnTop(A)", "takes 2 arguments"), ("InHand(food)", "valid names"),
+    ("InHand(A) & !InHand(A)", "contradictory"), ("  ", "goal is empty")])
+def test_bad_goals_are_one_line_exit_2(goal, fragment, tmp_path):
+    r = CliRunner().invoke(_cli(), ["plan", "--task", "rearrangement", "--goal", goal, "--model", str(tmp_path)])
+    assert r.exit_code == 2 and fragment in r.output and len(r.output.strip().splitlines()) == 1
+    assert "Traceback" not in r.output
+
+
+def test_foreign_checkpoints_are_one_line_exit_2(untrained, tmp_path):
+    bad = _write_untrained(tmp_path / "voc", untrained, vocabulary={"unary": ["Hot"], "binary": [], "skills": []})
+    r = CliRunner().invoke(_cli(), ["plan", "--task", "rearrangement", "--goal", "InHand(A)", "--model", str(bad)])
+    assert r.exit_code == 2 and "predicates" in r.output and len(r.output.strip().splitlines()) == 1
+    rep = _write_untrained(tmp_path / "rep", untrained, kind="representation")
+    r = CliRunner().invoke(_cli(), ["plan", "--task", "rearrangement", "--goal", "InHand(A)", "--model", str(rep)])
+    assert r.exit_code == 2 and "transition checkpoint" in r.output
+
+
+def test_plan_execute_end_to_end(untrained, tmp_path, built_assets):
+    ckpt = _write_untrained(tmp_path / "ours", untrained)
+    out = tmp_path / "plan"
+    r = CliRunner().invoke(_cli(), ["plan", "--task", "rearrangement", "--goal", "InHand(A)", "--model", str(ckpt),
+                                    "--max-depth", "1", "--execute", "--out", str(out), "--max-pixels", "4"])
+    assert r.exit_code == 0, r.output
+    rep = json.loads((out / "plan.json").read_text())
+    assert rep["nodes_expanded"] == 1 and rep["model_evaluations"] > 0
+    assert ("no plan found" in r.output) or ("execution" in rep and "goal" in r.output)
+
+
+def test_execute_steps_reports_ground_truth(envs):
+    from gentp_cli.plan.execute import execute_steps
+    env = envs.get("rearrangement")
+    env.reset(seed=0)
+    frame = env.observe()
+    rc = np.argwhere(frame.masks["A"] & (frame.depth > 0))
+    pixel = [int(v) for v in rc[len(rc) // 2]]
+    goal = parse_goal("InHand(A)", env.task.names)
+    ex = execute_steps(env, [{"step": 1, "skill": "pick", "target": "A", "pixel": pixel}], goal)
+    assert ex["steps"][0]["hit"] == "A"
+    assert ex["success"] == ex["steps"][0]["success"] == ("InHand(A)" in ex["final_true_atoms"])
+
+
+def test_eval_summary_is_mean_and_std_over_training_seeds(tmp_path):
+    from gentp_cli.plan.evaluate import read_trials, summarize
+    rows = [{"preset": "small", "task": "cooking", "method": "ours", "objects": "seen", "train_seed": s,
+             "success": ok} for s, ok in [(0, True), (0, True), (1, True), (1, False)]]
+    path = tmp_path / "trials.jsonl"
+    path.write_text("".join(json.dumps(r) + "\n" for r in rows) + '{"torn": ')
+    got = summarize(read_trials(path))["small.cooking.ours.seen"]
+    assert got["mean"] == pytest.approx(0.75) and got["std"] == pytest.approx(0.25) and got["trials"] == 4
