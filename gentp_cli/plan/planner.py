@@ -34,6 +34,8 @@ class LoadedModel:
 
 def _trained_task(cfg: dict) -> str | None:
     """The task of the exploration data a checkpoint was trained on (None when unknown)."""
+    if cfg.get("task"):
+        return cfg["task"]
     root = (cfg.get("data") or {}).get("root")
     man = Path(root) / "manifest.json" if root else None
     if man is None or not man.is_file():

@@ -157,7 +157,8 @@ def run_transition(model_cfg: ModelConfig, cfg: TransitionConfig, run: Transitio
     config = {"kind": "transition", "method": run.method, "preset": run.preset, "model": rep.cfg.to_dict(),
               "train": cfg.to_dict(), "vocabulary": vocabulary(), "data": data_ref(run.data),
               "representation": {"path": str(run.rep), "method": rep_cfg["method"]} if rep_cfg else None,
-              "val_trajectories": [int(i) for i in val_ids], "frozen_representation": frozen}
+              "val_trajectories": [int(i) for i in val_ids], "frozen_representation": frozen,
+              "task": _data_task(run.data)}
     recorder = _recorder(cfg.record, run.out)
 
     def step(idx: torch.Tensor) -> dict[str, torch.Tensor]:
@@ -185,3 +186,14 @@ def _sample_maps(model: GroundedTransition, trajs: TrajectorySet, i: int, device
     x = model.encode(frames[0])
     x_t = x[:, int(acts["target"][0, 0])]
     return {s: model.effect_map(torch.tensor([k], device=device), x_t)[0].cpu().numpy() for k, s in enumerate(SKILLS)}
+
+
+def _data_task(root: Path) -> str | None:
+    """The task an exploration dataset was collected on (from its manifest), stored with the
+    checkpoint so the planner can check it without the dataset."""
+    import json
+    try:
+        m = json.loads((Path(root) / "manifest.json").read_text())
+    except (OSError, ValueError):
+        return None
+    return m.get("task") or (m.get("config") or {}).get("task")
