@@ -143,19 +143,19 @@ def check_method(method: str) -> str:
 
 MODEL_PRESETS: dict[str, ModelConfig] = {
     "debug": ModelConfig(),
-    "small": ModelConfig(input_size=64, width=32, embed_dim=128, hidden=128),
+    "small": ModelConfig(input_size=64, width=16, embed_dim=64, hidden=128),   # ~1 s per batch of 16 frames on 2 cores
     "paper": ModelConfig(encoder="resnet18", input_size=128, width=64, embed_dim=256, hidden=256),
 }
 
 PRETRAIN_PRESETS: dict[str, PretrainConfig] = {
     "debug": PretrainConfig(),
-    "small": PretrainConfig(epochs=15, batch_size=16, lr=1e-3),
+    "small": PretrainConfig(epochs=8, batch_size=16, lr=1e-3),
     "paper": PretrainConfig(epochs=60, batch_size=32, lr=3e-4, weight_decay=1e-5),
 }
 
 TRANSITION_PRESETS: dict[str, TransitionConfig] = {
     "debug": TransitionConfig(),
-    "small": TransitionConfig(epochs=20, batch_size=8, lr=1e-3, rollout=3, effect_dim=64, map_size=32),
+    "small": TransitionConfig(epochs=10, batch_size=8, lr=1e-3, rollout=3, effect_dim=64, map_size=32),
     "paper": TransitionConfig(epochs=100, batch_size=16, lr=3e-4, rollout=5, effect_dim=128, map_size=64,
                               layers=4, heads=4),
 }
