@@ -23,8 +23,13 @@ from .. import symbols
 from ..errors import UserError
 from ..objects.library import load_library
 from . import fixtures as fx
+from .effects import refresh_colors
+from .grasp import detach
+from .motion import down, hold_action, ik
+from .observation import render_frame
 from .placement import sample_layout
 from .scene_objects import build_actor, choose_instances, hull_vertices
+from .state import gather_state
 from .spec import Layout, TaskSpec, load_spec
 
 ROBOT_BASE = (-0.62, 0.0, 0.0)
@@ -121,13 +126,11 @@ class KitchenEnv(BaseEnv):
             self.actors[role].set_linear_velocity(torch.zeros(1, 3))
             self.actors[role].set_angular_velocity(torch.zeros(1, 3))
         self.flags = {role: {"cooked": False, "soaked": False} for role in self.actors}
-        from .effects import refresh_colors
         refresh_colors(self)
 
     def _home_qpos(self) -> torch.Tensor:
         """Joint angles with the TCP at HOME_TCP pointing down (IK from the rest keyframe, cached)."""
         if getattr(self, "_home_q", None) is None:
-            from .motion import down, ik
             rest = torch.tensor(self.agent.keyframes["rest"].qpos, dtype=torch.float32)[None]
             self.agent.reset(rest)
             q = ik(self, np.array(HOME_TCP), down(0.0))
@@ -153,7 +156,6 @@ class KitchenEnv(BaseEnv):
             self.assignment = assignment
             options["reconfigure"] = True
         out = super().reset(seed=seed, options=options)
-        from .motion import hold_action
         self.agent.set_action(hold_action(self)[None])     # drive targets = the home pose
         self.settle(SETTLE_STEPS)
         for _ in range(SETTLE_MORE):                        # e.g. an imported mesh tipping over
@@ -192,14 +194,11 @@ class KitchenEnv(BaseEnv):
     # ------------------------------------------------------------------ gentp API
     def symbolic_state(self) -> symbols.SceneState:
         """The current symbolic scene: boxes, contacts, flags and the held object."""
-        from .state import gather_state
         return gather_state(self)
 
     def observe(self):
         """Render the fixed camera now: a :class:`~gentp_cli.sim.camera.Frame`."""
-        from .observation import render_frame
         return render_frame(self)
 
     def _detach(self) -> None:
-        from .grasp import detach
         detach(self)
