@@ -142,3 +142,6 @@ _register_train(main)
 from .cli_plan import register as _register_plan  # noqa: E402
 
 _register_plan(main)
+from .cli_report import register as _register_report  # noqa: E402
+
+_register_report(main)

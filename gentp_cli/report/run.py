@@ -1,0 +1,96 @@
+"""``run_report_tables`` and ``run_report_figures``: read results, write tables / figures."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import click
+
+from ..errors import UserError
+from ..paths import runs_dir
+from ..provenance import atomic_write_text, ensure_dir
+from .commands import layout_commands, search_time_command
+from .figures import layout_points, plot_layout, plot_search_time
+from .paper_values import METHODS
+from .render import FORMATS, render
+from .results import load_results
+from .tables import STEPS, all_tables
+
+#: The sample sizes of the Fig. 6 commands suggested when none exist (trajectories per layout).
+FIG6_PER_LAYOUT = (20, 40, 60, 80, 100)
+
+
+@dataclass(frozen=True)
+class ReportTablesConfig:
+    """`gentp report tables`."""
+
+    results: tuple[Path, ...] = ()
+    """Results folders (or parents of them); default: runs/eval and runs/search_time."""
+    fmt: str = "markdown"
+    """markdown, latex or csv."""
+    vs_paper: bool = False
+    """Put the paper's value beside each cell."""
+    out: Path | None = None
+    """File to write (default: print)."""
+
+
+@dataclass(frozen=True)
+class ReportFiguresConfig:
+    """`gentp report figures`."""
+
+    results: tuple[Path, ...] = ()
+    """Results folders (or parents of them); default: runs/eval and runs/search_time."""
+    out: Path | None = None
+    """Folder for the PNG and SVG files (default: <runs>/report/figures)."""
+
+
+def _roots(results: tuple[Path, ...]) -> tuple[Path, ...]:
+    """``--results`` or, by default, where `gentp eval` and `gentp eval search-time` write (the
+    ``runs`` folder of the repository and of the working directory)."""
+    if results:
+        return results
+    found = {p.resolve() for base in (runs_dir(), Path("runs")) for p in (base / "eval", base / "search_time")
+             if p.is_dir()}
+    if not found:
+        raise UserError(f"no results folder given and none at {runs_dir()}/eval or {runs_dir()}/search_time; "
+                        "pass --results DIR (written by `gentp eval --out DIR`)")
+    return tuple(sorted(found))
+
+
+def run_report_tables(cfg: ReportTablesConfig) -> str:
+    """Tables I-IV from the results on disk, printed or written to ``cfg.out``; returns the text."""
+    if cfg.fmt not in FORMATS:
+        raise UserError(f"unknown format '{cfg.fmt}'; valid: {', '.join(FORMATS)}")
+    text = render(all_tables(load_results(_roots(cfg.results)), cfg.vs_paper), cfg.fmt)
+    if cfg.out is None:
+        click.echo(text, nl=False)
+    else:
+        if Path(cfg.out).is_dir():
+            raise UserError(f"--out {cfg.out} is a folder; give a file name, e.g. {Path(cfg.out) / 'tables.md'}")
+        atomic_write_text(Path(cfg.out), text)
+        click.echo(f"wrote {cfg.out}")
+    return text
+
+
+def run_report_figures(cfg: ReportFiguresConfig) -> list[Path]:
+    """Fig. 6 and the search-time plot where their results exist; a skip line naming the command
+    that would produce them otherwise. Returns the files written."""
+    res = load_results(_roots(cfg.results))
+    out = ensure_dir(Path(cfg.out or runs_dir() / "report" / "figures"))
+    written: list[Path] = []
+    points = layout_points(res.trials)
+    if len({n for p in points.values() for n in p}) >= 2:
+        written += plot_layout(points, out)
+    else:
+        click.echo("skipped Fig. 6: needs Cooking results (seen objects) from checkpoints trained with at least "
+                   "two --per-layout sizes; e.g. " + layout_commands(METHODS[-1:], FIG6_PER_LAYOUT[:1])[0]
+                   + f" (repeat per method and --per-layout in {','.join(map(str, FIG6_PER_LAYOUT))})")
+    if res.search_time is not None:
+        written += plot_search_time(res.search_time, out)
+    else:
+        click.echo("skipped the search-time plot: no search_time.json; run "
+                   + search_time_command(("pruned", "pixelwise"), STEPS))
+    for p in written:
+        click.echo(f"wrote {p}")
+    return written

@@ -1,0 +1,184 @@
+"""`gentp report`: tables and figures from synthetic results folders in the exact format that
+`gentp eval` (trials.jsonl, summary.json) and `gentp eval search-time` (search_time.json) write.
+No simulator, no model: milliseconds to a few seconds."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from gentp_cli.cli import main
+from gentp_cli.cli_report import register
+from gentp_cli.report.paper_values import METHODS, SUCCESS
+from gentp_cli.report.results import load_results, parse_summary
+from gentp_cli.report.tables import mean_unseen, search_time_table, success_table
+
+register(main)
+
+
+def _trial(task, method, objs, seed, ep, success, model="ck"):
+    return {"id": f"{method}|{model}|{objs}|{ep}", "task": task, "preset": "debug", "method": method,
+            "train_seed": seed, "objects": objs, "episode": ep, "model": model, "found": True, "plan": [],
+            "planning_s": 0.1, "nodes_expanded": 3, "model_evaluations": 2, "timed_out": False, "success": success}
+
+
+def _summary(trials):
+    """The summary `gentp eval` writes (the same grouping as gentp_cli.plan.evaluate.summarize)."""
+    groups = {}
+    for t in trials:
+        groups.setdefault(f"{t['preset']}.{t['task']}.{t['method']}.{t['objects']}", {}) \
+            .setdefault(t["train_seed"], []).append(t["success"])
+    out = {}
+    for k, seeds in sorted(groups.items()):
+        rates = [sum(v) / len(v) for v in seeds.values()]
+        m = sum(rates) / len(rates)
+        out[k] = {"mean": m, "std": (sum((r - m) ** 2 for r in rates) / len(rates)) ** 0.5, "seeds": len(rates),
+                  "trials": sum(len(v) for v in seeds.values())}
+    return out
+
+
+def write_eval(folder: Path, trials: list[dict]) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "trials.jsonl").write_text("".join(json.dumps(t) + "\n" for t in trials))
+    (folder / "summary.json").write_text(json.dumps(_summary(trials), indent=2, sort_keys=True))
+    return folder
+
+
+def write_search_time(folder: Path) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    res = {"pruned": {"1": {"mean_s": 0.5, "ci95_s": 0.1, "found": 2, "timed_out": 0, "n": 2, "over_limit": False},
+                      "2": {"mean_s": 2.0, "ci95_s": 0.3, "found": 2, "timed_out": 0, "n": 2, "over_limit": False}},
+           "pixelwise": {"1": {"mean_s": 20.0, "ci95_s": 5.0, "found": 2, "timed_out": 0, "n": 2, "over_limit": False},
+                         "2": {"mean_s": 1000.0, "ci95_s": 0.0, "found": 0, "timed_out": 1, "n": 1,
+                               "over_limit": True}}}
+    (folder / "search_time.json").write_text(json.dumps(
+        {"results": res, "model": "ck", "method": "ours", "rollouts": 2, "time_limit": 1000.0,
+         "revision": "x", "written_at": "2024-01-01T00:00:00+00:00"}))
+    return folder
+
+
+@pytest.fixture()
+def results(tmp_path) -> Path:
+    """Rearrangement: ours on all object sets (2 seeds x 2 trials), daf on seen only; cooking: ours seen."""
+    trials = []
+    for objs in ("seen", "unseen1", "unseen2", "unseen3"):
+        for seed in (0, 1):
+            trials += [_trial("rearrangement", "ours", objs, seed, ep, ep == 0 or seed == 0) for ep in range(2)]
+    trials += [_trial("rearrangement", "daf", "seen", 0, ep, True) for ep in range(2)]
+    write_eval(tmp_path / "runs" / "eval" / "rearr", trials)
+    write_eval(tmp_path / "runs" / "eval" / "cook", [_trial("cooking", "ours", "seen", 0, 0, True)])
+    write_search_time(tmp_path / "runs" / "search_time")
+    return tmp_path / "runs"
+
+
+def _run(*args):
+    return CliRunner().invoke(main, ["report", *map(str, args)])
+
+
+def test_parse_summary_keys():
+    cells = parse_summary({"debug.cooking.ours-no-seg.unseen2": {"mean": 0.5, "std": 0.1, "seeds": 3, "trials": 90}})
+    c = cells[("cooking", "ours-no-seg", "unseen2")]
+    assert (c.mean, c.trials, c.preset) == (0.5, 90, "debug")
+
+
+def test_success_table_layout(results):
+    res = load_results([results])
+    t = success_table(res, "I", "rearrangement", "R", "Switching", ("seen", "unseen1", "unseen2", "unseen3",
+                                                                     "mean-unseen"))
+    assert [r[0] for r in t.rows] == ["Seen", "Unseen 1", "Unseen 2", "Unseen 3", "Mean unseen"]
+    assert t.columns == ["DAF w.o. pre", "DAF", "Ours w.o. seg", "Ours w.o. pre", "Ours"]
+    seen = dict(zip(METHODS, t.rows[0][1]))
+    assert seen["ours"] == "0.75 ± 0.25 (4)"          # seed 0: 2/2, seed 1: 1/2
+    assert seen["daf"] == "1.00 ± 0.00 (2)"
+    assert seen["daf-no-pre"] == "—"
+    assert dict(zip(METHODS, t.rows[4][1]))["ours"] == "0.75 ± 0.25 (12)"
+    assert dict(zip(METHODS, t.rows[4][1]))["daf"] == "—"
+    cmds = "\n".join(t.commands)
+    assert "gentp eval --task rearrangement --model <rearrangement-daf-seed0>" in cmds
+    assert "--objects unseen1,unseen2,unseen3" in cmds            # daf lacks all unseen sets
+    assert "--objects seen,unseen1,unseen2,unseen3" in cmds       # daf-no-pre lacks everything
+    assert not any("-ours " in c or "-ours-seed" in c for c in t.commands)
+
+
+def test_mean_unseen_needs_all_three(results):
+    res = load_results([results])
+    assert mean_unseen(res.cells, "rearrangement", "ours").mean == pytest.approx(0.75)
+    del res.cells[("rearrangement", "ours", "unseen2")]
+    assert mean_unseen(res.cells, "rearrangement", "ours") is None
+
+
+def test_search_time_table(results):
+    t = search_time_table(load_results([results]), vs_paper=True)
+    pix, ours = t.rows[0][1], t.rows[1][1]
+    assert pix[0] == "20.0 ± 5.0 [paper 23.9 ± 6.0]" and pix[1].startswith(">1000 [paper >1000]")
+    assert ours[1] == "2.0 ± 0.3 [paper 2.6 ± 0.2]" and ours[2].startswith("—")
+    assert t.commands and "gentp eval search-time" in t.commands[0] and "--steps 3,4,5" in t.commands[0]
+
+
+def test_tables_markdown_cli(results):
+    r = _run("tables", "--results", results)
+    assert r.exit_code == 0, r.output
+    for title in ("Table I:", "Table II:", "Table III:", "Table IV:"):
+        assert title in r.output
+    assert "| Switching | DAF w.o. pre | DAF | Ours w.o. seg | Ours w.o. pre | Ours |" in r.output
+    assert "gentp eval --task cleaning --model <rearrangement-ours-seed0>" in r.output   # cleaning uses rearr models
+    assert "gentp eval --task cooking" in r.output and "```sh" in r.output
+
+
+def test_tables_vs_paper(results):
+    r = _run("tables", "--results", results, "--vs-paper")
+    assert r.exit_code == 0, r.output
+    assert f"0.75 ± 0.25 (4) [paper {SUCCESS['rearrangement']['seen'][4]:.2f}]" in r.output
+    assert "— [paper 0.16]" in r.output                            # cleaning, DAF w.o. pre
+
+
+def test_tables_latex_and_csv(results, tmp_path):
+    out = tmp_path / "t.tex"
+    r = _run("tables", "--results", results, "--format", "latex", "--out", out)
+    assert r.exit_code == 0, r.output
+    tex = out.read_text()
+    assert tex.count(r"\begin{tabular}") == 4 and r"0.75 $\pm$ 0.25 (4)" in tex and "% fill: gentp eval" in tex
+    r = _run("tables", "--results", results, "--format", "csv")
+    assert r.exit_code == 0, r.output
+    lines = r.output.splitlines()
+    assert lines[0] == "table,Switching,DAF w.o. pre,DAF,Ours w.o. seg,Ours w.o. pre,Ours"
+    assert "I,Seen,—,1.00 ± 0.00 (2),—,—,0.75 ± 0.25 (4)" in lines
+    rows = list(csv.reader(lines))
+    assert any(row[:2] == ["I", "fill"] and row[2].startswith("gentp eval --task rearrangement") for row in rows)
+
+
+def test_figures_written(results, tmp_path):
+    out = tmp_path / "figs"
+    r = _run("figures", "--results", results, "--out", out)
+    assert r.exit_code == 0, r.output
+    assert "skipped Fig. 6" in r.output and "--per-layout" in r.output
+    for name in ("search_time.png", "search_time.svg"):
+        assert (out / name).stat().st_size > 1000
+
+
+def test_fig6_from_checkpoint_per_layout(tmp_path):
+    trials = []
+    for n, rate in ((20, 0), (0, 1)):
+        ck = tmp_path / f"ck{n}"
+        ck.mkdir()
+        (ck / "config.json").write_text(json.dumps({"train": {"per_layout": n}}))
+        trials += [_trial("cooking", "ours", "seen", 0, ep, bool(rate), model=str(ck)) for ep in range(2)]
+    write_eval(tmp_path / "ev", trials)
+    r = _run("figures", "--results", tmp_path / "ev", "--out", tmp_path / "figs")
+    assert r.exit_code == 0, r.output
+    assert (tmp_path / "figs" / "fig6_layouts.png").stat().st_size > 1000
+    assert (tmp_path / "figs" / "fig6_layouts.svg").stat().st_size > 1000
+    assert "skipped the search-time plot" in r.output and "gentp eval search-time" in r.output
+
+
+@pytest.mark.parametrize("cmd", ["tables", "figures"])
+def test_bad_results_one_line_exit_2(tmp_path, cmd):
+    r = CliRunner().invoke(main, ["report", cmd, "--results", str(tmp_path / "nope")])
+    assert r.exit_code == 2 and "does not exist" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    (tmp_path / "empty").mkdir()
+    r = CliRunner().invoke(main, ["report", cmd, "--results", str(tmp_path / "empty")])
+    assert r.exit_code == 2 and "no results under" in r.stderr and len(r.stderr.strip().splitlines()) == 1
