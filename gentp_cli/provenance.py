@@ -79,3 +79,16 @@ def ensure_dir(path: Path) -> Path:
     except (FileExistsError, NotADirectoryError, PermissionError) as e:
         raise UserError(f"cannot create output folder {path}: {e.strerror or e}") from None
     return path
+
+
+def read_jsonl(path: Path) -> list[dict]:
+    """The records of a JSON-lines file, skipping a torn (half-written) line; [] if missing."""
+    path = Path(path)
+    out = []
+    if path.is_file():
+        for line in path.read_text().splitlines():
+            try:
+                out.append(json.loads(line))
+            except json.JSONDecodeError:
+                continue
+    return out

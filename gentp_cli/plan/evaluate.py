@@ -19,7 +19,7 @@ from typing import Any, Iterable
 import click
 
 from ..errors import UserError
-from ..provenance import git_revision, now_iso, write_json
+from ..provenance import git_revision, now_iso, read_jsonl, write_json
 from .planner import SearchConfig, load_planner_model, plan_from_frame, step_rows
 from .sampler import SamplerConfig
 
@@ -101,15 +101,8 @@ def _jobs(cfg: EvalConfig, goal: str) -> list[dict]:
 
 
 def read_trials(path: Path) -> list[dict]:
-    """The finished trials of a results file (a torn last line is ignored)."""
-    out = []
-    if path.is_file():
-        for line in path.read_text().splitlines():
-            try:
-                out.append(json.loads(line))
-            except json.JSONDecodeError:
-                continue
-    return out
+    """The finished trials of a ``trials.jsonl`` (a torn last line is ignored)."""
+    return read_jsonl(path)
 
 
 def summarize(trials: Iterable[dict]) -> dict[str, Any]:

@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any, Iterable
 
 from ..errors import UserError
+from ..provenance import read_jsonl
 
 SUMMARY, TRIALS, SEARCH_TIME = "summary.json", "trials.jsonl", "search_time.json"
 
@@ -47,14 +48,8 @@ def _read_json(path: Path) -> Any:
 
 
 def read_trials(path: Path) -> list[dict]:
-    """The trial records of a ``trials.jsonl`` (a torn last line is ignored)."""
-    out = []
-    for line in path.read_text().splitlines():
-        try:
-            out.append(json.loads(line))
-        except json.JSONDecodeError:
-            continue
-    return out
+    """The finished trials of a ``trials.jsonl`` (a torn last line is ignored)."""
+    return read_jsonl(path)
 
 
 def parse_summary(summary: dict[str, Any], source: str = "") -> dict[tuple[str, str, str], Cell]:
