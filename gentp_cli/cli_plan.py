@@ -10,7 +10,7 @@ from pathlib import Path
 
 import click
 
-from .plan.sampler import SamplerConfig
+from .plan.sampler_config import SamplerConfig
 
 _S = SamplerConfig.__dataclass_fields__
 

@@ -19,7 +19,6 @@ state the parameter with the highest score (``pixelwise=True``: keep every param
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
@@ -28,22 +27,9 @@ import torch
 from ..models.observation import map_to_pixel
 from ..models.transition import infer_valid
 from ..sim.camera import backproject
+from .sampler_config import SamplerConfig
 from .search import Candidate
 from .symbolic import flatten, state_key, truth_and_confidence
-
-
-@dataclass(frozen=True)
-class SamplerConfig:
-    """How Alg. 1 turns a node into candidates."""
-
-    max_pixels: int = 48
-    """Parameters evaluated per (skill, target): mask cells (Ours, a stride over them) or sampled points (DAF)."""
-    threshold: float = 0.5
-    """Predicted-mask probability above which a skill-effect cell is a candidate pixel (Ours)."""
-    pixelwise: bool = False
-    """Keep every evaluated parameter instead of the best one per predicted symbolic state."""
-    chunk: int = 2048
-    """Rows per forward pass (bounds memory)."""
 
 
 def best_per_key(groups: np.ndarray, keys: Sequence[bytes], scores: np.ndarray) -> list[int]:

@@ -1,0 +1,19 @@
+"""The sampler's settings, in a module light enough for the CLI to import at start-up."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class SamplerConfig:
+    """How Alg. 1 turns a node into candidates."""
+
+    max_pixels: int = 48
+    """Parameters evaluated per (skill, target): mask cells (Ours, a stride over them) or sampled points (DAF)."""
+    threshold: float = 0.5
+    """Predicted-mask probability above which a skill-effect cell is a candidate pixel (Ours)."""
+    pixelwise: bool = False
+    """Keep every evaluated parameter instead of the best one per predicted symbolic state."""
+    chunk: int = 2048
+    """Rows per forward pass (bounds memory)."""
