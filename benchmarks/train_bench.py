@@ -65,6 +65,9 @@ def main() -> None:
     reps = {}
     for name, extra in (("hybrid", []), ("no-seg", ["--no-seg"])):
         out = root / f"rep-{name}"
+        reps[name] = out
+        if (out / "metrics.json").is_file():      # finished earlier: keep its recorded figures
+            continue
         cmd = ["gentp_cli.cli_train", "train", "pretrain", "--preset", p, "--data", str(seen), "--unseen", str(unseen),
                "--out", str(out), *extra, *(["--resume"] if (out / "last").exists() else [])]
         wall = sh(cmd)
@@ -84,6 +87,8 @@ def main() -> None:
     for method in a.methods.split(","):
         rep = {"ours": reps["hybrid"], "daf": reps["hybrid"], "ours-no-seg": reps["no-seg"]}.get(method)
         out = root / f"trans-{method}-{a.task}"
+        if (out / "metrics.json").is_file():      # finished earlier: keep its recorded figures
+            continue
         cmd = ["gentp_cli.cli_train", "train", "transition", "--preset", p, "--data", str(explore), "--method", method,
                "--out", str(out), *(["--rep", str(rep)] if rep else []),
                *(["--resume"] if (out / "last").exists() else [])]
