@@ -71,7 +71,6 @@ def main() -> None:
         cmd = ["gentp_cli.cli_train", "train", "pretrain", "--preset", p, "--data", str(seen), "--unseen", str(unseen),
                "--out", str(out), *extra, *(["--resume"] if (out / "last").exists() else [])]
         wall = sh(cmd)
-        reps[name] = out
         m = best(out)
         tag = "pretrain" if name == "hybrid" else "pretrain_noseg"
         command = "python " + " ".join(["-m"] + cmd)
