@@ -16,6 +16,7 @@ import numpy as np
 import rerun as rr
 
 from ..data.labels import truth_from_dense
+from .stream import open_rrd
 
 
 def _objects_image(s: dict) -> np.ndarray:
@@ -78,9 +79,7 @@ def _explore(rec: rr.RecordingStream, ds, n: int) -> None:
 def write_preview(ds, path: Path, samples: int = 16) -> Path:
     """Log up to ``samples`` frames (pretrain) or the states of a few trajectories (explore)."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    rec = rr.RecordingStream(f"gentp-data-{ds.kind}", recording_id=f"{ds.kind}-{path.parent.name}")
-    rec.save(str(path))
+    rec = open_rrd(path, f"gentp-data-{ds.kind}", recording_id=f"{ds.kind}-{path.parent.name}")
     (_pretrain if ds.kind == "pretrain" else _explore)(rec, ds, samples)
     rec.flush()
     rec.disconnect()

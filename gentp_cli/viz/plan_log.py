@@ -15,6 +15,8 @@ from pathlib import Path
 import numpy as np
 import rerun as rr
 
+from .stream import open_rrd
+
 _PALETTE = np.array([[230, 25, 75], [60, 180, 75], [255, 225, 25], [0, 130, 200], [245, 130, 48], [145, 30, 180],
                      [70, 240, 240], [240, 50, 230], [210, 245, 60], [250, 190, 212], [0, 128, 128],
                      [220, 190, 255]], dtype=np.uint8)
@@ -59,9 +61,7 @@ def log_plan(path: Path, frame, names, result, sampler, rows: list[dict], episod
     """Write ``path`` (.rrd) for one search ``result`` (with its tree) and the executed ``episode``
     ((rgb, SkillResult) per step)."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    rec = rr.RecordingStream("gentp-plan", recording_id=path.stem)
-    rec.save(str(path))
+    rec = open_rrd(path, "gentp-plan")
     rec.log("world/camera/rgb", rr.Image(frame.rgb), static=True)
     _tree(rec, result.tree)
     _maps(rec, getattr(sampler, "maps", None), names)

@@ -12,7 +12,9 @@ from pathlib import Path
 import numpy as np
 import rerun as rr
 
+
 from ..sim.camera import Frame
+from .stream import open_rrd
 
 
 class EpisodeRecorder:
@@ -20,9 +22,7 @@ class EpisodeRecorder:
 
     def __init__(self, path: Path, application: str = "gentp"):
         self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.rec = rr.RecordingStream(application, recording_id=self.path.stem)
-        self.rec.save(str(self.path))
+        self.rec = open_rrd(self.path, application)
         self.rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
 
     def _time(self, episode: int, step: int) -> None:

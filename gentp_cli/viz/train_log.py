@@ -14,15 +14,15 @@ from typing import Any
 import numpy as np
 import rerun as rr
 
+from .stream import open_rrd
+
 
 class TrainRecorder:
     """Streams a training run to ``path`` (an ``.rrd`` file)."""
 
     def __init__(self, path: Path, application: str = "gentp-train"):
         self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.rec = rr.RecordingStream(application, recording_id=self.path.stem)
-        self.rec.save(str(self.path))
+        self.rec = open_rrd(self.path, application)
 
     def losses(self, step: int, values: dict[str, float]) -> None:
         self.rec.set_time("step", sequence=step)
