@@ -155,7 +155,7 @@ PRETRAIN_PRESETS: dict[str, PretrainConfig] = {
 
 TRANSITION_PRESETS: dict[str, TransitionConfig] = {
     "debug": TransitionConfig(),
-    "small": TransitionConfig(epochs=10, batch_size=8, lr=1e-3, rollout=3, effect_dim=64, map_size=32),
+    "small": TransitionConfig(epochs=4, batch_size=8, lr=1e-3, rollout=2, effect_dim=64, map_size=32),
     "paper": TransitionConfig(epochs=100, batch_size=16, lr=3e-4, rollout=5, effect_dim=128, map_size=64,
                               layers=4, heads=4),
 }

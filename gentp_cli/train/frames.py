@@ -125,6 +125,11 @@ class TrajectorySet:
                 for t in range(max(1, int(self.length[i]) - L + 1))]
         return np.asarray(rows, dtype=np.int64).reshape(-1, 2)
 
+    def window_states(self, win: np.ndarray, L: int) -> np.ndarray:
+        """Windows (W, 2) -> (W, L' + 1) state indices, L' = L clipped to the shortest trajectory."""
+        L = min(L, int(self.length[win[:, 0]].min()))
+        return (self.state_start[win[:, 0]] + win[:, 1])[:, None] + np.arange(L + 1)[None]
+
     def window_batch(self, win: np.ndarray, L: int, device) -> tuple[list[dict], dict[str, torch.Tensor]]:
         """Windows (W, 2) -> L + 1 frame batches (each of W frames) and the actions (W, L) per key."""
         L = min(L, int(self.length[win[:, 0]].min()))
@@ -134,6 +139,16 @@ class TrajectorySet:
         aidx = torch.as_tensor(a0[:, None] + np.arange(L)[None], dtype=torch.long)
         acts = {k: getattr(self, k)[aidx].to(device) for k in ("skill", "target", "pixel", "point", "success")}
         return frames, acts
+
+
+@torch.no_grad()
+def encode_states(encode, states: FrameSet, device, batch: int = 64) -> torch.Tensor:
+    """Every state through a frozen encoder ``encode(batch) -> (B, K, D)``, once: (S, K, D) on ``device``.
+
+    A frozen f_enc gives the same embedding of a frame in every epoch, so transition training on a
+    pretrained representation reads these instead of re-encoding each window's frames."""
+    return torch.cat([encode(states.batch(torch.arange(i, min(i + batch, len(states))), device))
+                      for i in range(0, len(states), batch)])
 
 
 def load_trajectories(ds: Dataset, size: int, K: int, per_layout: int = 0) -> TrajectorySet:

@@ -37,7 +37,7 @@ from ..models.transition import GroundedTransition
 from .checkpoint import MODEL, data_ref, load_model, read_config, vocabulary
 from .config import ModelConfig, TransitionConfig, check_method
 from .device import setup_device
-from .frames import TrajectorySet, load_trajectories, open_checked
+from .frames import TrajectorySet, encode_states, load_trajectories, open_checked
 from .loop import Fit, fit
 from .losses import reg_loss, seg_loss, symbol_loss
 from .metrics import PredicateCounter
@@ -84,11 +84,13 @@ def _param(model, acts: dict[str, torch.Tensor], t: int) -> torch.Tensor:
 
 
 def rollout_loss(model, frames: list[dict], acts: dict[str, torch.Tensor], cfg: TransitionConfig,
-                 frozen: bool) -> dict[str, torch.Tensor]:
-    """Losses of one batch of windows: L frame batches + 1, actions (W, L)."""
+                 frozen: bool, xs: list[torch.Tensor] | None = None) -> dict[str, torch.Tensor]:
+    """Losses of one batch of windows: L frame batches + 1, actions (W, L). ``xs`` (L + 1 tensors
+    (W, K, D)): the frames' embeddings when the representation is frozen and they are cached."""
     rep = model.rep
-    with torch.set_grad_enabled(not frozen):
-        xs = [rep.encode(f) for f in frames]
+    if xs is None:
+        with torch.set_grad_enabled(not frozen):
+            xs = [rep.encode(f) for f in frames]
     out: dict[str, torch.Tensor] = {}
     if not frozen:
         w = cfg.seg_weight if rep.seg is not None else 0.0
@@ -115,14 +117,18 @@ def rollout_loss(model, frames: list[dict], acts: dict[str, torch.Tensor], cfg: 
 
 
 @torch.no_grad()
-def evaluate_trajectories(model, trajs: TrajectorySet, ids: np.ndarray, device) -> dict[str, float]:
-    """1-step and multi-step predicate accuracy/F1 over trajectories ``ids``."""
+def evaluate_trajectories(model, trajs: TrajectorySet, ids: np.ndarray, device,
+                          cache: torch.Tensor | None = None) -> dict[str, float]:
+    """1-step and multi-step predicate accuracy/F1 over trajectories ``ids`` (``cache``: the
+    states' embeddings (S, K, D) of a frozen encoder, else each frame is encoded)."""
     model.eval()
     one, multi = PredicateCounter(), PredicateCounter()
     for i in ids:
         T = int(trajs.length[i])
-        frames, acts = trajs.window_batch(np.asarray([[i, 0]]), T, device)
-        xs = [model.encode(f) for f in frames]
+        win = np.asarray([[i, 0]])
+        frames, acts = trajs.window_batch(win, T, device)
+        xs = ([model.encode(f) for f in frames] if cache is None
+              else [cache[j][None] for j in trajs.window_states(win, T)[0]])
         x_roll = xs[0]
         for t in range(T):
             args = (acts["skill"][:, t], acts["target"][:, t], _param(model, acts, t))
@@ -153,6 +159,7 @@ def run_transition(model_cfg: ModelConfig, cfg: TransitionConfig, run: Transitio
     torch.manual_seed(cfg.seed)
     model = build_model(run.method, rep, cfg).to(device)
     frozen = rep_cfg is not None
+    cache = encode_states(model.encode, trajs.states, device) if frozen else None
     opt = torch.optim.Adam([p for p in model.parameters() if p.requires_grad], lr=cfg.lr)
     config = {"kind": "transition", "method": run.method, "preset": run.preset, "model": rep.cfg.to_dict(),
               "train": cfg.to_dict(), "vocabulary": vocabulary(), "data": data_ref(run.data),
@@ -162,11 +169,13 @@ def run_transition(model_cfg: ModelConfig, cfg: TransitionConfig, run: Transitio
     recorder = _recorder(cfg.record, run.out)
 
     def step(idx: torch.Tensor) -> dict[str, torch.Tensor]:
-        frames, acts = trajs.window_batch(windows[idx.numpy()], cfg.rollout, device)
-        return rollout_loss(model, frames, acts, cfg, frozen)
+        win = windows[idx.numpy()]
+        frames, acts = trajs.window_batch(win, cfg.rollout, device)
+        xs = None if cache is None else list(cache[torch.from_numpy(trajs.window_states(win, cfg.rollout))].unbind(1))
+        return rollout_loss(model, frames, acts, cfg, frozen, xs)
 
     def evaluate(epoch: int) -> tuple[dict[str, Any], float]:
-        m = evaluate_trajectories(model, trajs, val_ids, device)
+        m = evaluate_trajectories(model, trajs, val_ids, device, cache)
         if recorder is not None and isinstance(model, GroundedTransition):
             recorder.effect_maps(epoch + 1, _sample_maps(model, trajs, int(val_ids[0]), device))
         return m, m["pred_acc_1step"] + m["pred_acc_multistep"]
