@@ -145,3 +145,6 @@ _register_plan(main)
 from .cli_report import register as _register_report  # noqa: E402
 
 _register_report(main)
+from .cli_experiment import register as _register_experiment  # noqa: E402
+
+_register_experiment(main)

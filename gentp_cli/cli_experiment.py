@@ -1,0 +1,81 @@
+"""The ``gentp experiment`` and ``gentp quickstart`` commands (thin: build a config, call one run_*)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from .paths import runs_dir
+
+PRESET_HELP = "debug (minutes, for checks), small (this 2-core machine), paper (a GPU machine)."
+
+
+def _ints(text: str | None) -> tuple[int, ...] | None:
+    from .errors import UserError
+    if text is None:
+        return None
+    try:
+        return tuple(int(s) for s in text.split(",") if s.strip())
+    except ValueError:
+        raise UserError(f"--seeds must be comma-separated integers, e.g. 0,1,2 (got '{text}')") from None
+
+
+def _names(text: str | None) -> tuple[str, ...] | None:
+    return None if text is None else tuple(s.strip() for s in text.split(",") if s.strip())
+
+
+@click.group("experiment")
+def experiment() -> None:
+    """Whole-paper experiments as resumable chains of gentp commands."""
+
+
+@experiment.command("reproduce")
+@click.option("--preset", type=click.Choice(("debug", "small", "paper")), default="small", show_default=True,
+              help=PRESET_HELP)
+@click.option("--root", type=click.Path(path_type=Path), default=None,
+              help="Folder of the whole experiment (default: runs/reproduce-<preset>).")
+@click.option("--tasks", default=None, help="Comma-separated tasks (default: rearrangement,cleaning,cooking).")
+@click.option("--methods", default=None, help="Comma-separated methods (default: all five).")
+@click.option("--seeds", default=None, help="Comma-separated training seeds (default: small 0; paper 0,1,2).")
+@click.option("--objects", default=None, help="Comma-separated object sets to evaluate (default: seen,unseen1-3).")
+@click.option("--trials", type=int, default=None, help="Eval episodes per model and object set "
+              "(default: debug 2, small 10, paper 30).")
+@click.option("--workers", type=int, default=1, show_default=True, help="Worker processes for data and eval.")
+@click.option("--no-search-time", is_flag=True, help="Skip the search-time protocol (Table IV).")
+@click.option("--dry-run", is_flag=True, help="List the steps and which are done; run nothing.")
+def reproduce(preset, root, tasks, methods, seeds, objects, trials, workers, no_search_time, dry_run) -> None:
+    """Assets, datasets, pretraining, every method x seed, eval, search time and the report, in order.
+
+    Rerunning skips the steps whose outputs' manifests say they are finished (and match this
+    preset); a killed step resumes. Ends by printing where the tables are."""
+    from .experiment.chain import EXPERIMENT_PRESETS, ExperimentConfig, plan_chain, run_chain
+    d = EXPERIMENT_PRESETS[preset]
+    kw = {k: v for k, v in (("tasks", _names(tasks)), ("methods", _names(methods)), ("seeds", _ints(seeds)),
+                            ("objects", _names(objects)), ("trials", trials)) if v is not None}
+    cfg = ExperimentConfig(preset, Path(root or runs_dir() / f"reproduce-{preset}"), workers=workers,
+                           search_time=not no_search_time,
+                           **{**{k: d[k] for k in ("seeds", "trials", "search_rollouts", "search_time_limit")}, **kw})
+    run_chain(plan_chain(cfg), cfg.root, dry_run)
+    if not dry_run:
+        click.echo(f"results: {cfg.root}/eval, tables: {cfg.root}/report/tables.md, figures: "
+                   f"{cfg.root}/report/figures, log: {cfg.root}/chain.json")
+
+
+@click.command("quickstart")
+@click.option("--root", type=click.Path(path_type=Path), default=None,
+              help="Folder of the quickstart run (default: runs/quickstart).")
+@click.option("--workers", type=int, default=1, show_default=True, help="Worker processes for data and eval.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Episode seed of the demonstrated plan.")
+def quickstart(root, workers, seed) -> None:
+    """The whole pipeline on the debug preset for Cooking (a few minutes on 2 cores): data,
+    pretraining, the transition model, eval, then a plan for 'Cooked(food) & OnTop(food, bowl)'
+    executed in the simulator, the tables so far, and the rerun recording's path."""
+    from .experiment.quickstart import run_quickstart
+    run_quickstart(root, workers, seed)
+
+
+def register(main: click.Group) -> None:
+    """Add ``experiment`` and ``quickstart`` to the ``gentp`` group."""
+    main.add_command(experiment)
+    main.add_command(quickstart)

@@ -1,0 +1,219 @@
+"""The experiment chain: which steps the paper's protocol needs, and running them in order.
+
+:func:`plan_chain` turns an :class:`ExperimentConfig` into steps (assets, datasets, pretraining,
+every method x seed x training task, eval per task, search time, report); :func:`run_chain` runs
+the unfinished ones as ``gentp`` subprocesses (each its own process: memory is returned, a crash
+stops the chain with the failing command line) and skips finished ones (:func:`~.steps.is_done`).
+Its log is ``<root>/chain.json`` (per step: done/ran/failed, wall time, command).
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import click
+
+from ..errors import UserError
+from ..paths import assets_dir
+from ..provenance import git_revision, now_iso, write_json
+from .steps import Step, is_done
+
+#: Methods in the paper's table order, and the representation each one starts from.
+METHODS = ("ours", "ours-no-pre", "ours-no-seg", "daf", "daf-no-pre")
+REPRESENTATION = {"ours": "hybrid", "daf": "hybrid", "ours-no-seg": "no-seg"}
+TASKS = ("rearrangement", "cleaning", "cooking")
+#: Cleaning is planned with the models trained on the Rearrangement exploration data (same kitchen).
+TRAIN_TASK = {"cleaning": "rearrangement"}
+OBJECT_SETS = ("seen", "unseen1", "unseen2", "unseen3")
+
+
+@dataclass(frozen=True)
+class ExperimentConfig:
+    """What one reproduction runs (defaults per preset in :data:`EXPERIMENT_PRESETS`)."""
+
+    preset: str
+    root: Path
+    tasks: tuple[str, ...] = TASKS
+    methods: tuple[str, ...] = METHODS
+    seeds: tuple[int, ...] = (0,)
+    objects: tuple[str, ...] = OBJECT_SETS
+    trials: int = 30
+    workers: int = 1
+    search_time: bool = True
+    search_rollouts: int = 20
+    search_time_limit: float = 1000.0
+
+
+#: Per preset: training seeds, eval trials per (model, object set), search-time rollouts.
+EXPERIMENT_PRESETS = {
+    "debug": {"seeds": (0,), "trials": 2, "search_rollouts": 2, "search_time_limit": 60.0},
+    "small": {"seeds": (0,), "trials": 10, "search_rollouts": 10, "search_time_limit": 120.0},
+    "paper": {"seeds": (0, 1, 2), "trials": 30, "search_rollouts": 20, "search_time_limit": 1000.0},
+}
+
+
+def _gentp(*args: object) -> tuple[str, ...]:
+    return tuple(str(a) for a in args)
+
+
+def train_tasks(cfg: ExperimentConfig) -> list[str]:
+    """The tasks whose exploration data the chosen tasks need (cleaning -> rearrangement)."""
+    out: list[str] = []
+    for t in cfg.tasks:
+        d = TRAIN_TASK.get(t, t)
+        if d not in out:
+            out.append(d)
+    if cfg.search_time and "rearrangement" not in out:
+        out.append("rearrangement")
+    return out
+
+
+def model_dir(cfg: ExperimentConfig, task: str, method: str, seed: int) -> Path:
+    """Where the chain trains ``method`` (seed ``seed``) on ``task``'s exploration data."""
+    return cfg.root / "train" / f"{task}-{method}-s{seed}"
+
+
+def _data_steps(cfg: ExperimentConfig, p: str, w: int) -> list[Step]:
+    d = cfg.root / "data"
+    steps = [Step("data: pretraining frames (seen)", "data", _gentp("gen-data", "pretrain", "--preset", p, "--out",
+                  d / "pretrain", "--workers", w, "--no-preview"), d / "pretrain", {"kind": "pretrain", "preset": p},
+                  resume_flag=True),
+             Step("data: pretraining frames (unseen1, validation)", "data",
+                  _gentp("gen-data", "pretrain", "--preset", p, "--objects", "unseen1", "--train-frames", 0, "--out",
+                         d / "pretrain-unseen1", "--workers", w, "--no-preview"), d / "pretrain-unseen1",
+                  {"kind": "pretrain", "preset": p, "objects": "unseen1"}, resume_flag=True)]
+    for t in train_tasks(cfg):
+        steps.append(Step(f"data: exploration ({t})", "data", _gentp("gen-data", "explore", "--preset", p, "--task", t,
+                          "--out", d / f"explore-{t}", "--workers", w, "--no-preview"), d / f"explore-{t}",
+                          {"kind": "explore", "preset": p, "task": t}, resume_flag=True))
+    return steps
+
+
+def _rep_dir(cfg: ExperimentConfig, kind: str, seed: int) -> Path:
+    return cfg.root / "train" / f"rep-{kind}-s{seed}"
+
+
+def _train_steps(cfg: ExperimentConfig, p: str) -> list[Step]:
+    d = cfg.root / "data"
+    steps = []
+    reps = sorted({REPRESENTATION[m] for m in cfg.methods if m in REPRESENTATION})
+    for seed in cfg.seeds:
+        for kind in reps:
+            out = _rep_dir(cfg, kind, seed)
+            steps.append(Step(f"train: representation {kind} (seed {seed})", "model",
+                              _gentp("train", "pretrain", "--preset", p, "--data", d / "pretrain", "--unseen",
+                                     d / "pretrain-unseen1", "--seed", seed, "--out", out,
+                                     *(["--no-seg"] if kind == "no-seg" else [])), out,
+                              {"kind": "representation", "method": kind, "preset": p, "seed": seed},
+                              resume_flag=True))
+    for task in train_tasks(cfg):
+        for method in cfg.methods:
+            for seed in cfg.seeds:
+                out = model_dir(cfg, task, method, seed)
+                rep = (["--rep", _rep_dir(cfg, REPRESENTATION[method], seed)] if method in REPRESENTATION else [])
+                steps.append(Step(f"train: {method} on {task} (seed {seed})", "model",
+                                  _gentp("train", "transition", "--preset", p, "--data", d / f"explore-{task}",
+                                         "--method", method, "--seed", seed, *rep, "--out", out), out,
+                                  {"kind": "transition", "method": method, "preset": p, "seed": seed, "task": task},
+                                  resume_flag=True))
+    return steps
+
+
+def _eval_steps(cfg: ExperimentConfig) -> list[Step]:
+    steps = []
+    for task in cfg.tasks:
+        models = [model_dir(cfg, TRAIN_TASK.get(task, task), m, s) for m in cfg.methods for s in cfg.seeds]
+        out = cfg.root / "eval" / task
+        ids = [f"{m}|{ck}|{o}|{ep}" for m in cfg.methods for s in cfg.seeds
+               for ck in [model_dir(cfg, TRAIN_TASK.get(task, task), m, s)] for o in cfg.objects
+               for ep in range(cfg.trials)]
+        args = ["eval", "--task", task, *[a for ck in models for a in ("--model", ck)], "--objects",
+                ",".join(cfg.objects), "--trials", cfg.trials, "--workers", cfg.workers, "--out", out]
+        steps.append(Step(f"eval: {task} ({len(models)} model(s) x {len(cfg.objects)} object set(s) x "
+                          f"{cfg.trials} trials)", "eval", _gentp(*args), out, {"ids": ids}))
+    return steps
+
+
+def _search_time_step(cfg: ExperimentConfig) -> list[Step]:
+    if not cfg.search_time or "ours" not in cfg.methods:
+        return []
+    out = cfg.root / "search_time"
+    ck = model_dir(cfg, "rearrangement", "ours", cfg.seeds[0])
+    return [Step("eval: search time (rearrangement, pruned vs pixel-wise)", "search_time",
+                 _gentp("eval", "search-time", "--model", ck, "--rollouts", cfg.search_rollouts, "--time-limit",
+                        cfg.search_time_limit, "--out", out), out,
+                 {"rollouts": cfg.search_rollouts, "time_limit": cfg.search_time_limit, "model": str(ck)})]
+
+
+def _report_steps(cfg: ExperimentConfig) -> list[Step]:
+    rep = cfg.root / "report"
+    results = [a for r in ("eval", "search_time") for a in ("--results", cfg.root / r)
+               if r == "eval" or (cfg.search_time and "ours" in cfg.methods)]
+    return [Step("report: tables I-IV", "report", _gentp("report", "tables", *results, "--vs-paper", "--out",
+                                                          rep / "tables.md"), rep),
+            Step("report: figures", "report", _gentp("report", "figures", *results, "--out", rep / "figures"), rep)]
+
+
+def plan_chain(cfg: ExperimentConfig) -> list[Step]:
+    """Every step of the experiment, in the order they must run."""
+    unknown = [t for t in cfg.tasks if t not in TASKS] + [m for m in cfg.methods if m not in METHODS]
+    if unknown:
+        raise UserError(f"unknown task/method {', '.join(unknown)}; tasks: {', '.join(TASKS)}; "
+                        f"methods: {', '.join(METHODS)}")
+    bad = [o for o in cfg.objects if o not in OBJECT_SETS]
+    if bad:
+        raise UserError(f"unknown object set {', '.join(bad)}; valid: {', '.join(OBJECT_SETS)}")
+    if not cfg.seeds or cfg.trials < 1 or cfg.workers < 1:
+        raise UserError("--seeds needs at least one seed, --trials and --workers at least 1")
+    p, w = cfg.preset, cfg.workers
+    assets = [Step("assets: object library", "assets", ("assets", "build"), assets_dir())]
+    return (assets + _data_steps(cfg, p, w) + _train_steps(cfg, p) + _eval_steps(cfg) + _search_time_step(cfg)
+            + _report_steps(cfg))
+
+
+def gentp_command(args: list[str]) -> list[str]:
+    """The argv that runs ``gentp <args>`` with this interpreter (works without the console script)."""
+    return [sys.executable, "-c", "from gentp_cli.cli import run; run()", *args]
+
+
+def run_chain(steps: list[Step], root: Path, dry_run: bool = False) -> list[dict]:
+    """Run the unfinished steps in order; returns (and writes to ``root/chain.json``) one record per step.
+
+    A failing step stops the chain with a UserError naming the command to rerun by hand."""
+    log: list[dict] = []
+    t_all = time.perf_counter()
+
+    def save() -> None:
+        if not dry_run:
+            write_json(Path(root) / "chain.json", {"revision": git_revision(), "updated_at": now_iso(),
+                                                   "wall_s": round(time.perf_counter() - t_all, 1), "steps": log})
+
+    for i, step in enumerate(steps, 1):
+        head = f"[{i}/{len(steps)}] {step.name}"
+        if is_done(step):
+            click.echo(f"{head}: done (skipped; {step.out})")
+            log.append({"step": step.name, "status": "done", "out": str(step.out)})
+            continue
+        argv = step.argv()
+        click.echo(f"{head}: {'would run' if dry_run else 'running'}: gentp {' '.join(argv)}", err=False)
+        if dry_run:
+            log.append({"step": step.name, "status": "todo", "command": ["gentp", *argv]})
+            continue
+        t0 = time.perf_counter()
+        proc = subprocess.run(gentp_command(argv))
+        rec = {"step": step.name, "status": "ran" if proc.returncode == 0 else "failed", "out": str(step.out),
+               "command": ["gentp", *argv], "wall_s": round(time.perf_counter() - t0, 1)}
+        log.append(rec)
+        save()
+        if proc.returncode:
+            raise UserError(f"step '{step.name}' failed (exit {proc.returncode}); rerun it alone with: "
+                            f"gentp {' '.join(argv)}  (then rerun this command to continue the chain)")
+        if step.kind != "report" and not is_done(step):
+            raise UserError(f"step '{step.name}' ended but {step.out} does not hold what it should; "
+                            f"see its output above")
+    save()
+    return log

@@ -1,0 +1,93 @@
+"""One step of an experiment chain and the manifest check that says it is finished.
+
+A step is a ``gentp`` command line and the folder it writes. It counts as done only when that
+folder's own manifest says so *and* matches what the step asks for (preset, method, seed, task,
+trial count...): a folder left by another preset, a killed run or a damaged file is redone, not
+skipped. Checks read manifests and checksums, never re-run anything.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..provenance import read_jsonl, sha256_file
+
+#: What a step writes, which decides how "done" is checked.
+KINDS = ("assets", "data", "model", "eval", "search_time", "report")
+
+
+@dataclass(frozen=True)
+class Step:
+    """``gentp <args>`` writing ``out``; ``expect`` holds the manifest fields it must find there."""
+
+    name: str
+    kind: str
+    args: tuple[str, ...]
+    out: Path
+    expect: dict[str, Any] = field(default_factory=dict)
+    resume_flag: bool = False
+    """Add ``--resume`` when ``out`` already holds a started run (data and training steps)."""
+
+    def argv(self) -> list[str]:
+        """The command line to run now (``--resume`` added when there is something to continue)."""
+        started = self.out.exists() and any(self.out.iterdir())
+        return [*self.args, *(["--resume"] if self.resume_flag and started else [])]
+
+
+def _json(path: Path) -> Any:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def _assets_done(step: Step) -> bool:
+    m = _json(step.out / "manifest.json")
+    return isinstance(m, dict) and bool(m.get("instances"))
+
+
+def _data_done(step: Step) -> bool:
+    """Complete manifest of the right kind/preset/task, every shard present with its recorded size."""
+    m = _json(step.out / "manifest.json")
+    if not isinstance(m, dict) or not m.get("complete"):
+        return False
+    cfg = m.get("config") or {}
+    for k, v in step.expect.items():
+        if m.get(k, cfg.get(k)) != v:
+            return False
+    return all((step.out / s["file"]).is_file() and (step.out / s["file"]).stat().st_size == s["bytes"]
+               for s in m.get("shards", []))
+
+
+def _model_done(step: Step) -> bool:
+    """A finished checkpoint: manifest checksums hold, and its config has the expected fields."""
+    m, c = _json(step.out / "manifest.json"), _json(step.out / "config.json")
+    if not isinstance(m, dict) or not isinstance(c, dict):
+        return False
+    for name, digest in (m.get("files") or {}).items():
+        if not (step.out / name).is_file() or sha256_file(step.out / name) != digest:
+            return False
+    flat = {**(c.get("train") or {}), **c}
+    return bool(m.get("files")) and all(flat.get(k) == v for k, v in step.expect.items())
+
+
+def _eval_done(step: Step) -> bool:
+    """Every expected trial id is in trials.jsonl and summary.json was written after them."""
+    want = set(step.expect.get("ids", ()))
+    got = {t.get("id") for t in read_jsonl(step.out / "trials.jsonl")} if (step.out / "trials.jsonl").is_file() \
+        else set()
+    return (step.out / "summary.json").is_file() and want <= got
+
+
+def _search_time_done(step: Step) -> bool:
+    d = _json(step.out / "search_time.json")
+    return isinstance(d, dict) and all(d.get(k) == v for k, v in step.expect.items())
+
+
+def is_done(step: Step) -> bool:
+    """True when ``step``'s output is finished and matches it (reports are always rewritten)."""
+    return {"assets": _assets_done, "data": _data_done, "model": _model_done, "eval": _eval_done,
+            "search_time": _search_time_done, "report": lambda s: False}[step.kind](step)
