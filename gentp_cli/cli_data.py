@@ -55,6 +55,7 @@ def run_options(kind: str):
                          help="Continue a killed run in --out: finished shards are kept, the rest are made."),
             click.option("--preview/--no-preview", default=True, show_default=True,
                          help="Write <out>/preview.rrd (a rerun recording of a few samples) when complete."),
+            *backend_options(),
         ]
         for o in reversed(opts):
             f = o(f)
@@ -62,9 +63,21 @@ def run_options(kind: str):
     return deco
 
 
-def _opts(out, workers, shard, resume, preview):
+def backend_options() -> list:
+    """``--backend`` and ``--ray-address`` (gen-data, eval, experiment reproduce)."""
+    return [click.option("--backend", default="local", show_default=True, type=click.Choice(("local", "ray")),
+                         help="Run the work units (shards, trials) as local processes or as Ray tasks "
+                              "(pip install 'gentp[ray]'); results are the same either way."),
+            click.option("--ray-address", default=None, metavar="auto|HOST:PORT",
+                         help="Join this Ray cluster (auto: the one `ray start` runs here); "
+                              "default: start a local one with --workers CPUs.")]
+
+
+def _opts(out, workers, shard, resume, preview, backend="local", ray_address=None):
+    from .backend import Backend
     from .data.shards import RunOptions, parse_shard
-    return RunOptions(out=out, workers=workers, shard_of=parse_shard(shard), resume=resume, preview=preview)
+    return RunOptions(out=out, workers=workers, shard_of=parse_shard(shard), resume=resume, preview=preview,
+                      backend=Backend(backend, ray_address))
 
 
 @click.group("gen-data")
@@ -75,24 +88,24 @@ def gen_data() -> None:
 @gen_data.command("pretrain")
 @run_options("pretrain")
 @config_options(type(PRETRAIN_PRESETS["debug"]), PRETRAIN_PRESETS)
-def gen_data_pretrain(preset_name, out, workers, shard, resume, preview, **fields) -> None:
+def gen_data_pretrain(preset_name, out, workers, shard, resume, preview, backend, ray_address, **fields) -> None:
     """Scenes with random Seen instances on fixtures, in containers and stacked, random Cooked /
     Soaked states; each frame stores RGB, depth, segmentation, masks, poses and every label."""
     from .data.generate import run_gen_pretrain, with_out
     cfg = preset(PRETRAIN_PRESETS, preset_name, "gen-data pretrain").with_overrides(**fields)
-    opts = with_out(_opts(out, workers, shard, resume, preview), "pretrain", f"{preset_name}-{cfg.objects}")
+    opts = with_out(_opts(out, workers, shard, resume, preview, backend, ray_address), "pretrain", f"{preset_name}-{cfg.objects}")
     run_gen_pretrain(cfg, preset_name, opts)
 
 
 @gen_data.command("explore")
 @run_options("explore")
 @config_options(type(EXPLORE_PRESETS["debug"]), EXPLORE_PRESETS, required=("task",))
-def gen_data_explore(preset_name, out, workers, shard, resume, preview, **fields) -> None:
+def gen_data_explore(preset_name, out, workers, shard, resume, preview, backend, ray_address, **fields) -> None:
     """Random exploration with pick, place and pour (never the same twice in a row) at a random
     pixel of a random target's true mask; failures are kept. Trajectories as traj_<i> groups."""
     from .data.generate import run_gen_explore, with_out
     cfg = preset(EXPLORE_PRESETS, preset_name, "gen-data explore").with_overrides(**fields)
-    opts = with_out(_opts(out, workers, shard, resume, preview), "explore", f"{cfg.task}-{preset_name}")
+    opts = with_out(_opts(out, workers, shard, resume, preview, backend, ray_address), "explore", f"{cfg.task}-{preset_name}")
     run_gen_explore(cfg, preset_name, opts)
 
 

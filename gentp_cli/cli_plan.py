@@ -47,6 +47,13 @@ def _sampler(max_pixels, threshold, pixelwise) -> SamplerConfig:
     return SamplerConfig(max_pixels=max_pixels, threshold=threshold, pixelwise=pixelwise)
 
 
+def _backend_options(f):
+    from .cli_data import backend_options
+    for o in reversed(backend_options()):
+        f = o(f)
+    return f
+
+
 @click.command("plan")
 @click.option("--task", required=True, help="Task spec (rearrangement, cleaning, cooking).")
 @click.option("--goal", required=True, help="Conjunction of predicates, e.g. 'Cooked(food) & OnTop(food, bowl)'.")
@@ -80,21 +87,23 @@ def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, r
 @click.option("--out", type=click.Path(path_type=Path), default=None, help="Results folder (resumable).")
 @click.option("--workers", type=int, default=1, show_default=True, help="Worker processes (spawned).")
 @click.option("--replan", is_flag=True, help="Closed loop: replan after every executed skill.")
+@_backend_options
 @_search_options
 @click.pass_context
-def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, max_pixels, threshold, pixelwise,
-          no_merge, time_limit) -> None:
+def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, backend, ray_address, max_pixels,
+          threshold, pixelwise, no_merge, time_limit) -> None:
     """Success of methods x seeds x trials x object sets on a task's goal; per-trial JSON lines
     (success, plan, planning time, nodes, model evaluations) and summary.json in --out."""
     if ctx.invoked_subcommand is not None:
         return
     from .errors import UserError
+    from .backend import Backend
     from .plan.evaluate import EvalConfig, run_eval
     if task is None or not models:
         raise UserError("gentp eval needs --task and at least one --model (or the subcommand search-time)")
     run_eval(EvalConfig(task, tuple(models), tuple(s.strip() for s in objects.split(",") if s.strip()), trials,
                         seed, out, workers, replan, _sampler(max_pixels, threshold, pixelwise), not no_merge,
-                        time_limit))
+                        time_limit, Backend(backend, ray_address)))
 
 
 @eval_.command("search-time")

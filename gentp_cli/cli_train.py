@@ -30,6 +30,9 @@ def _common(f):
                      help="Size preset: debug (seconds), small (a CPU hour for one task's methods), paper (GPU)."),
         click.option("--out", type=click.Path(path_type=Path), required=True, help="Checkpoint folder to write."),
         click.option("--resume", is_flag=True, help="Continue a killed run in --out from its last epoch."),
+        click.option("--devices", type=int, default=1, show_default=True,
+                     help="Data-parallel processes (PyTorch DDP: one GPU each with CUDA, else gloo on the CPU); "
+                          "under torchrun the launcher's WORLD_SIZE is used."),
     ]):
         f = o(f)
     return f
@@ -50,13 +53,15 @@ def train() -> None:
 @click.option("--no-seg", is_flag=True, help="Train the symbol-only representation (the 'Ours w.o. seg' baseline).")
 @config_options(PretrainConfig, PRETRAIN_PRESETS)
 @config_options(ModelConfig, MODEL_PRESETS)
-def train_pretrain(preset_name, out, resume, data, unseen, no_seg, **fields) -> None:
+def train_pretrain(preset_name, out, resume, devices, data, unseen, no_seg, **fields) -> None:
     """f_enc + f_syb (+ f_seg): predicate cross-entropy + class-balanced mask reconstruction (Sec. III-B)."""
+    from .train.distributed import launch
     from .train.pretrain import PretrainRun, run_pretrain
     mc, pc, _ = presets_for(preset_name)
     mfields = _split(fields, ModelConfig)
     mc = mc.with_overrides(**mfields).with_overrides(seg=False if no_seg else None)
-    run_pretrain(mc, pc.with_overrides(**fields), PretrainRun(data, out, unseen, preset_name, resume))
+    pc = pc.with_overrides(**fields)
+    launch(run_pretrain, (mc, pc, PretrainRun(data, out, unseen, preset_name, resume)), devices, pc.device)
 
 
 @train.command("transition")
@@ -68,11 +73,13 @@ def train_pretrain(preset_name, out, resume, data, unseen, no_seg, **fields) -> 
               help="Representation checkpoint (train pretrain; --no-seg for ours-no-seg). The no-pre methods take "
                    "only its architecture (default: the preset's).")
 @config_options(TransitionConfig, TRANSITION_PRESETS)
-def train_transition(preset_name, out, resume, data, method, rep, **fields) -> None:
+def train_transition(preset_name, out, resume, devices, data, method, rep, **fields) -> None:
     """The spatially-grounded transition model (f_aff + f_trans) or a baseline (Sec. III-C, IV-E)."""
+    from .train.distributed import launch
     from .train.transition import TransitionRun, run_transition
     mc, _, tc = presets_for(preset_name)
-    run_transition(mc, tc.with_overrides(**fields), TransitionRun(method, data, out, rep, preset_name, resume))
+    tc = tc.with_overrides(**fields)
+    launch(run_transition, (mc, tc, TransitionRun(method, data, out, rep, preset_name, resume)), devices, tc.device)
 
 
 def register(main: click.Group) -> None:

@@ -53,7 +53,7 @@ if ! "$VENV/bin/python" -c "import torch" 2>/dev/null; then
   $PIP install torch==2.13.0 2>/dev/null || $PIP install torch
 fi
 say "installing gentp and its dependencies"
-$PIP install -e ".[dev]" 2>&1 | grep -v "^WARNING: Location" || true
+$PIP install -e ".[dev,ray]" 2>&1 | grep -v "^WARNING: Location" || true
 "$VENV/bin/python" -c "import gentp_cli, mani_skill, sapien" 
 
 if ! probe_vulkan; then

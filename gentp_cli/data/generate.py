@@ -59,7 +59,8 @@ def _finish(man: Manifest, opts: RunOptions, timing: dict) -> None:
     if timing["units"]:
         what = "frames" if man.kind == "pretrain" else "steps"
         click.echo(f"made {timing['units']} {what} in {timing['wall_s']:.1f} s "
-                   f"({timing['units_per_s']:.2f} {what}/s, {opts.workers} worker{'s' * (opts.workers > 1)})")
+                   f"({timing['units_per_s']:.2f} {what}/s, {opts.workers} worker{'s' * (opts.workers > 1)}"
+                   f"{', Ray' if opts.backend.name == 'ray' else ''})")
     else:
         click.echo("nothing to do: every shard is already there")
     if man.complete and opts.preview and man.shard_of is None and (timing["units"] or not (out / PREVIEW).exists()):

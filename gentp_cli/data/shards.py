@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from ..config import ExploreDataConfig, PretrainDataConfig
+from ..backend import Backend, ray_map
 from ..errors import UserError
 from ..provenance import git_revision, sha256_file
 from .manifest import Manifest, ShardJob, load_manifest
@@ -41,12 +42,15 @@ class RunOptions:
     resume: bool = False
     preview: bool = True
     progress: bool = True
+    backend: Backend = Backend()
+    """local processes or a Ray cluster (:mod:`gentp_cli.backend`); the shards' bytes are the same."""
 
 
 def check_options(opts: RunOptions) -> None:
     """UserError for a worker count below one."""
     if opts.workers < 1:
         raise UserError(f"--workers must be at least 1 (got {opts.workers})")
+    opts.backend.validate()
 
 
 def parse_shard(text: str | None) -> tuple[int, int] | None:
@@ -145,6 +149,23 @@ def make_shard(kind: str, cfg_dict: dict, job: ShardJob, out: str, tick: Callabl
     return module.generate_shard(cfg, job.split, job.start, job.stop, Path(out) / job.file, tick)
 
 
+def _no_tick(n: int) -> None:
+    """Progress of a Ray task is reported when its shard is done, not per unit."""
+
+
+def _finish(man: Manifest, job: ShardJob, record: dict, opts: RunOptions) -> None:
+    """Record a finished shard with the backend and worker count that made it; save the manifest."""
+    man.finish(job, {**record, "backend": opts.backend.name, "workers": opts.workers})
+    man.save(opts.out)
+
+
+def _run_ray(kind: str, cfg: Any, todo: list[ShardJob], opts: RunOptions, man: Manifest, bar) -> None:
+    args = [(kind, cfg.to_dict(), job, str(opts.out), _no_tick) for job in todo]
+    for i, record in ray_map(make_shard, args, opts.workers, opts.backend.address):
+        _finish(man, todo[i], record, opts)
+        bar.update(units(kind, cfg, todo[i]))
+
+
 def _run_pool(kind: str, cfg: Any, todo: list[ShardJob], opts: RunOptions, man: Manifest, bar) -> None:
     ctx = mp.get_context("spawn")
     queue = ctx.Queue()
@@ -158,8 +179,7 @@ def _run_pool(kind: str, cfg: Any, todo: list[ShardJob], opts: RunOptions, man: 
                 while not queue.empty():
                     bar.update(queue.get())
                 for fut in sorted(done, key=lambda f: futures[f].ordinal):
-                    man.finish(futures[fut], fut.result())
-                    man.save(opts.out)
+                    _finish(man, futures[fut], fut.result(), opts)
         except BaseException:
             for fut in pending:
                 fut.cancel()
@@ -179,10 +199,11 @@ def run_plan(kind: str, cfg: Any, preset: str, opts: RunOptions) -> tuple[Manife
     t0 = time.perf_counter()
     with tqdm(total=total, initial=total - left, unit=UNITS[kind], desc=f"gen-data {kind}", file=sys.stderr,
               disable=not opts.progress or not todo, dynamic_ncols=True, smoothing=0.1) as bar:
-        if opts.workers == 1 or len(todo) <= 1:
+        if opts.backend.name == "ray":
+            _run_ray(kind, cfg, todo, opts, man, bar)
+        elif opts.workers == 1 or len(todo) <= 1:
             for job in todo:
-                man.finish(job, make_shard(kind, cfg.to_dict(), job, str(opts.out), tick=bar.update))
-                man.save(opts.out)
+                _finish(man, job, make_shard(kind, cfg.to_dict(), job, str(opts.out), tick=bar.update), opts)
         else:
             _run_pool(kind, cfg, todo, opts, man, bar)
     wall = time.perf_counter() - t0

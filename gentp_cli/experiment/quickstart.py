@@ -50,7 +50,7 @@ def run_quickstart(root: Path | None = None, workers: int = 1, seed: int = 0) ->
     if subprocess.run(gentp_command(argv)).returncode:
         raise UserError(f"the quickstart plan failed; rerun it alone with: gentp {' '.join(argv)}")
     click.echo("\n== tables so far (debug preset: tiny models, few trials) ==")
-    run_chain(tables, cfg.root)
+    run_chain(tables, cfg.root / "report")
     tables_md = cfg.root / "report" / "tables.md"
     click.echo(cooking_table(tables_md.read_text()) if tables_md.is_file() else "(no tables written)")
     click.echo(f"(all four tables: {tables_md})")

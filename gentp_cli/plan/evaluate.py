@@ -18,6 +18,7 @@ from typing import Any, Iterable
 
 import click
 
+from ..backend import Backend, ray_map
 from ..errors import UserError
 from ..provenance import git_revision, now_iso, read_jsonl, write_json
 from .planner import SearchConfig, load_planner_model, plan_from_frame, step_rows
@@ -43,6 +44,8 @@ class EvalConfig:
     sampler: SamplerConfig = field(default_factory=SamplerConfig)
     merge: bool = True
     time_limit: float = 1000.0
+    backend: Backend = field(default_factory=Backend)
+    """local processes or Ray tasks (one trial each); the trial records are the same."""
 
 
 _CACHE: dict[str, Any] = {}
@@ -127,6 +130,7 @@ def run_eval(cfg: EvalConfig) -> dict[str, Any]:
     from .run import check_goal
     if cfg.trials < 1 or cfg.workers < 1:
         raise UserError("--trials and --workers must be at least 1")
+    cfg.backend.validate()
     spec, goal = check_goal(cfg.task, load_spec(cfg.task).goal)
     out = Path(cfg.out or Path("runs") / "eval" / f"{cfg.task}-{time.strftime('%Y%m%d-%H%M%S')}")
     out.mkdir(parents=True, exist_ok=True)
@@ -136,10 +140,10 @@ def run_eval(cfg: EvalConfig) -> dict[str, Any]:
     write_json(out / "config.json", {"task": cfg.task, "goal": str(goal), "models": [str(m) for m in cfg.models],
                                      "objects": list(cfg.objects), "trials": cfg.trials, "seed": cfg.seed,
                                      "sampler": asdict(cfg.sampler), "merge": cfg.merge, "replan": cfg.replan,
-                                     "revision": git_revision(), "written_at": now_iso()})
+                                     "backend": cfg.backend.name, "workers": cfg.workers, "revision": git_revision(), "written_at": now_iso()})
     click.echo(f"{len(done)} trial(s) done, {len(jobs)} to run in {out}")
     with path.open("a") as fh:
-        for rec in _map(jobs, cfg.workers):
+        for rec in _map(jobs, cfg.workers, cfg.backend):
             fh.write(json.dumps(rec) + "\n")
             fh.flush()
             click.echo(f"{rec['id']}: {'success' if rec['success'] else 'fail'} "
@@ -151,7 +155,10 @@ def run_eval(cfg: EvalConfig) -> dict[str, Any]:
     return summary
 
 
-def _map(jobs: list[dict], workers: int):
+def _map(jobs: list[dict], workers: int, backend: Backend):
+    if backend.name == "ray":
+        yield from (rec for _, rec in ray_map(run_trial, [(j,) for j in jobs], workers, backend.address))
+        return
     if workers == 1 or len(jobs) <= 1:
         yield from map(run_trial, jobs)
         return

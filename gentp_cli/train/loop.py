@@ -20,6 +20,7 @@ from tqdm import tqdm
 from ..errors import UserError
 from ..provenance import ensure_dir, write_json
 from .checkpoint import METRICS, MODEL, load_last, save_last, save_model, write_final
+from .distributed import barrier, is_main, local_items, world, wrap_step
 
 
 @dataclass
@@ -64,9 +65,13 @@ def fit(f: Fit) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     if prepare_out(f.out, f.resume):
         start, history, best = load_last(f.out, f.model, f.opt, f.config)
     best_metrics = next((h for h in history if h.get("best")), {})
+    stepper = wrap_step(f.model, f.step)
     for epoch in range(start, f.epochs):
         t0 = time.perf_counter()
-        losses = _train_epoch(f, epoch)
+        losses = _train_epoch(f, epoch, stepper)
+        if not is_main():                 # rank 0 validates and writes; the others wait for it
+            barrier()
+            continue
         metrics, score = f.evaluate(epoch)
         row = {"epoch": epoch + 1, "wall_s": time.perf_counter() - t0, **losses, **metrics}
         if score > best:
@@ -81,20 +86,27 @@ def fit(f: Fit) -> tuple[dict[str, Any], list[dict[str, Any]]]:
             f.recorder.epoch(epoch + 1, row)
         save_last(f.out, f.model, f.opt, epoch + 1, history, best, f.config)
         tqdm.write(f"{f.desc} epoch {epoch + 1}/{f.epochs}: " + json.dumps(_short(row)))
-    metrics = {"best": best_metrics, "history": history, "epochs": f.epochs}
-    write_final(f.out, f.config, metrics, f.seed)
+        barrier()
+    metrics = {"best": best_metrics, "history": history, "epochs": f.epochs, "devices": world()[1]}
+    if is_main():
+        write_final(f.out, f.config, metrics, f.seed)
     return best_metrics, history
 
 
-def _train_epoch(f: Fit, epoch: int) -> dict[str, float]:
+def _train_epoch(f: Fit, epoch: int, stepper: Callable[[torch.Tensor], dict[str, torch.Tensor]]) -> dict[str, float]:
+    """One pass in the epoch's order; with several processes each takes its share of every batch
+    (a last batch smaller than the process count is skipped so all ranks step together)."""
     f.model.train()
     order = epoch_order(f.n_items, f.seed, epoch)
     sums: dict[str, float] = {}
     n = 0
     bar = tqdm(range(0, f.n_items, f.batch_size), desc=f"{f.desc} {epoch + 1}/{f.epochs}", unit="batch",
-               leave=False, mininterval=1.0, dynamic_ncols=True)
+               leave=False, mininterval=1.0, dynamic_ncols=True, disable=not is_main())
     for i in bar:
-        losses = f.step(order[i:i + f.batch_size])
+        idx = order[i:i + f.batch_size]
+        if len(idx) < world()[1]:
+            continue
+        losses = stepper(local_items(idx))
         f.opt.zero_grad(set_to_none=True)
         losses["loss"].backward()
         f.opt.step()

@@ -19,6 +19,7 @@ from ..models.representation import Representation
 from .checkpoint import data_ref, vocabulary
 from .config import ModelConfig, PretrainConfig
 from .device import setup_device
+from .distributed import is_main
 from .frames import FrameSet, load_frames, open_checked
 from .losses import seg_loss, symbol_loss
 from .loop import Fit, fit
@@ -83,7 +84,7 @@ def run_pretrain(model_cfg: ModelConfig, cfg: PretrainConfig, run: PretrainRun) 
     config = {"kind": "representation", "method": "hybrid" if model_cfg.seg else "no-seg", "preset": run.preset,
               "model": model_cfg.to_dict(), "train": cfg.to_dict(), "vocabulary": vocabulary(),
               "data": data_ref(run.data), "unseen": data_ref(run.unseen) if run.unseen else None}
-    recorder = _recorder(cfg.record, run.out)
+    recorder = _recorder(cfg.record and is_main(), run.out)
 
     def step(idx: torch.Tensor) -> dict[str, torch.Tensor]:
         return representation_loss(rep, train.batch(idx, device), cfg.seg_weight)

@@ -41,6 +41,7 @@ from .frames import TrajectorySet, encode_states, load_trajectories, open_checke
 from .loop import Fit, fit
 from .losses import reg_loss, seg_loss, symbol_loss
 from .metrics import PredicateCounter
+from .distributed import is_main
 from .pretrain import _recorder, representation_loss
 
 PRETRAINED = {"ours": ("hybrid",), "ours-no-seg": ("no-seg",), "daf": ("hybrid", "no-seg")}
@@ -166,7 +167,7 @@ def run_transition(model_cfg: ModelConfig, cfg: TransitionConfig, run: Transitio
               "representation": {"path": str(run.rep), "method": rep_cfg["method"]} if rep_cfg else None,
               "val_trajectories": [int(i) for i in val_ids], "frozen_representation": frozen,
               "task": _data_task(run.data)}
-    recorder = _recorder(cfg.record, run.out)
+    recorder = _recorder(cfg.record and is_main(), run.out)
 
     def step(idx: torch.Tensor) -> dict[str, torch.Tensor]:
         win = windows[idx.numpy()]

@@ -1,0 +1,137 @@
+"""``gentp experiment reproduce`` and ``gentp quickstart``: the chain's steps, its manifest checks
+(finished steps are skipped, foreign or damaged outputs are redone) and the quickstart end to end."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from conftest import assert_user_error, run_gentp
+from gentp_cli.experiment.chain import ExperimentConfig, model_dir, plan_chain, run_chain
+from gentp_cli.experiment.steps import Step, is_done
+from gentp_cli.provenance import sha256_file
+
+
+def _cfg(root: Path, **kw) -> ExperimentConfig:
+    return ExperimentConfig("small", root, **kw)
+
+
+# ---------------------------------------------------------------------------------- the plan
+def test_chain_covers_the_protocol(tmp_path):
+    steps = plan_chain(_cfg(tmp_path, trials=10))
+    names = [s.name for s in steps]
+    trains = [s for s in steps if s.args[:2] == ("train", "transition")]
+    # 5 methods x 1 seed x 2 training tasks (cleaning is planned with the rearrangement models)
+    assert len(trains) == 10
+    assert {s.expect["task"] for s in trains} == {"rearrangement", "cooking"}
+    evals = [s for s in steps if s.kind == "eval"]
+    assert [s.args[2] for s in evals] == ["rearrangement", "cleaning", "cooking"]
+    # every eval expects 5 models x 4 object sets x 10 trials
+    assert all(len(s.expect["ids"]) == 5 * 4 * 10 for s in evals)
+    # data before training before eval before search time before report
+    order = [s.kind for s in steps]
+    assert order.index("data") < order.index("model") < order.index("eval") < order.index("search_time") \
+        < order.index("report")
+    assert names[0].startswith("assets")
+
+
+def test_chain_rejects_unknown_names(tmp_path):
+    from gentp_cli.errors import UserError
+    with pytest.raises(UserError, match="valid: seen, unseen1"):
+        plan_chain(_cfg(tmp_path, objects=("unseen9",)))
+    with pytest.raises(UserError, match="methods: ours"):
+        plan_chain(_cfg(tmp_path, methods=("ours", "magic")))
+
+
+# ------------------------------------------------------------------------------ done checks
+def _data(out: Path, preset: str, complete: bool = True) -> None:
+    (out / "train").mkdir(parents=True)
+    (out / "train" / "shard_00000.h5").write_bytes(b"x" * 10)
+    (out / "manifest.json").write_text(json.dumps({
+        "kind": "explore", "preset": preset, "complete": complete, "config": {"task": "cooking"},
+        "shards": [{"file": "train/shard_00000.h5", "bytes": 10}]}))
+
+
+def test_data_step_done_only_when_manifest_matches(tmp_path):
+    step = Step("d", "data", ("gen-data",), tmp_path / "a", {"kind": "explore", "preset": "small", "task": "cooking"})
+    assert not is_done(step)                                   # nothing there
+    _data(tmp_path / "a", "small")
+    assert is_done(step)
+    other = Step("d", "data", ("gen-data",), tmp_path / "b", dict(step.expect))
+    _data(tmp_path / "b", "debug")                            # another preset's data
+    assert not is_done(other)
+    torn = Step("d", "data", ("gen-data",), tmp_path / "c", dict(step.expect))
+    _data(tmp_path / "c", "small", complete=False)           # a killed run
+    assert not is_done(torn)
+    (tmp_path / "a" / "train" / "shard_00000.h5").write_bytes(b"x" * 9)   # a truncated shard
+    assert not is_done(step)
+
+
+def test_model_step_checks_checksums_and_config(tmp_path):
+    out = tmp_path / "m"
+    out.mkdir()
+    (out / "model.safetensors").write_bytes(b"weights")
+    (out / "config.json").write_text(json.dumps({"kind": "transition", "method": "ours", "preset": "small",
+                                                 "task": "cooking", "train": {"seed": 0}}))
+    files = {n: sha256_file(out / n) for n in ("model.safetensors", "config.json")}
+    (out / "manifest.json").write_text(json.dumps({"files": files}))
+    expect = {"kind": "transition", "method": "ours", "preset": "small", "seed": 0, "task": "cooking"}
+    assert is_done(Step("t", "model", (), out, expect))
+    assert not is_done(Step("t", "model", (), out, {**expect, "seed": 1}))
+    (out / "model.safetensors").write_bytes(b"weightz")
+    assert not is_done(Step("t", "model", (), out, expect))
+
+
+def test_run_chain_skips_finished_and_stops_at_failure(tmp_path):
+    done = tmp_path / "done"
+    _data(done, "small")
+    finished = Step("finished", "data", ("no-such-command",), done, {"preset": "small"})
+    failing = Step("failing", "data", ("no-such-command",), tmp_path / "x", {"preset": "small"})
+    log = run_chain([finished], tmp_path)
+    assert log == [{"step": "finished", "status": "done", "out": str(done)}]
+    from gentp_cli.errors import UserError
+    with pytest.raises(UserError, match="step 'failing' failed"):
+        run_chain([finished, failing], tmp_path)
+    saved = json.loads((tmp_path / "chain.json").read_text())
+    assert [s["status"] for s in saved["steps"]] == ["done", "failed"]
+
+
+def test_reproduce_dry_run_lists_steps(tmp_path):
+    proc = run_gentp(["experiment", "reproduce", "--preset", "small", "--root", str(tmp_path / "r"), "--tasks",
+                      "cooking", "--methods", "ours,daf", "--no-search-time", "--dry-run"])
+    assert proc.returncode == 0, proc.stderr
+    assert "would run: gentp train transition --preset small" in proc.stdout
+    assert "--method daf" in proc.stdout and "--method ours-no-pre" not in proc.stdout
+    assert not (tmp_path / "r").exists()                       # a dry run writes nothing
+
+
+def test_reproduce_bad_input_is_one_line(tmp_path):
+    proc = run_gentp(["experiment", "reproduce", "--root", str(tmp_path), "--tasks", "baking", "--dry-run"])
+    assert_user_error(proc, "baking", "rearrangement, cleaning, cooking")
+    proc = run_gentp(["experiment", "reproduce", "--root", str(tmp_path), "--seeds", "a,b", "--dry-run"])
+    assert_user_error(proc, "--seeds")
+
+
+# ------------------------------------------------------------------------------ quickstart
+def test_quickstart_end_to_end_then_resumes(built_assets, tmp_path):
+    """The whole debug pipeline on Cooking: the plan section, Table III, the recording; a
+    second run skips every finished step (only the demonstration plan runs again)."""
+    root = tmp_path / "qs"
+    proc = run_gentp(["quickstart", "--root", str(root)], timeout=900)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    out = proc.stdout
+    assert "== plan for Cooked(food) & OnTop(food, bowl)" in out
+    assert "### Table III" in out and "### Table I:" not in out
+    assert f"rerun recording: {root / 'plan' / 'plan.rrd'}" in out
+    assert (root / "plan" / "plan.rrd").stat().st_size > 0
+    plan = json.loads((root / "plan" / "plan.json").read_text())
+    assert plan["goal"] == "Cooked(food) & OnTop(food, bowl)"
+    ck = model_dir(ExperimentConfig("debug", root), "cooking", "ours", 0)
+    assert (ck / "manifest.json").is_file()
+    again = run_gentp(["quickstart", "--root", str(root)], timeout=600)
+    assert again.returncode == 0, again.stderr[-3000:]
+    steps = json.loads((root / "chain.json").read_text())["steps"]
+    assert all(s["status"] == "done" for s in steps if not s["step"].startswith("report")), steps
+    assert "done (skipped" in again.stdout
