@@ -12,7 +12,7 @@ assets: setup
 	@$(BIN)/gentp assets build
 
 demo: setup assets
-	@$(BIN)/gentp bench oracle --task cooking --layout 1 --objects seen --episodes 2
+	@$(BIN)/gentp quickstart
 
 test: setup assets
 	@$(BIN)/python -m pytest -q -x --durations=15 tests

@@ -86,18 +86,18 @@ def main() -> None:
     for method in a.methods.split(","):
         rep = {"ours": reps["hybrid"], "daf": reps["hybrid"], "ours-no-seg": reps["no-seg"]}.get(method)
         out = root / f"trans-{method}-{a.task}"
-        if (out / "metrics.json").is_file():      # finished earlier: keep its recorded figures
-            continue
         cmd = ["gentp_cli.cli_train", "train", "transition", "--preset", p, "--data", str(explore), "--method", method,
-               "--out", str(out), *(["--rep", str(rep)] if rep else []),
-               *(["--resume"] if (out / "last").exists() else [])]
-        wall = sh(cmd)
+               "--out", str(out), *(["--rep", str(rep)] if rep else [])]
+        wall = None
+        if not (out / "metrics.json").is_file():   # finished earlier: keep its recorded wall time
+            wall = sh(cmd + (["--resume"] if (out / "last").exists() else []))
         m = best(out)
         command = "python " + " ".join(["-m"] + cmd)
-        for key in ("pred_acc_1step", "pred_acc_multistep"):
-            record(f"train.{p}.transition.{method}.{a.task}.{key}", round(float(m[key]), 4), "fraction", command)
-        record(f"train.{p}.transition.{method}.{a.task}.wall_s", round(wall, 1), "s", command)
-
+        for key, name in (("pred_acc_1step", "pred_acc_1step"), ("pred_acc_multistep", "pred_acc_multistep"),
+                          ("1step/f1", "pred_f1_1step"), ("multistep/f1", "pred_f1_multistep")):
+            record(f"train.{p}.transition.{method}.{a.task}.{name}", round(float(m[key]), 4), "fraction", command)
+        if wall is not None:
+            record(f"train.{p}.transition.{method}.{a.task}.wall_s", round(wall, 1), "s", command)
 
 if __name__ == "__main__":
     main()
