@@ -10,7 +10,7 @@ import sys
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-SCRIPTS = ["sim_bench.py", "data_bench.py"]
+SCRIPTS = ["sim_bench.py", "data_bench.py", "scale_bench.py"]
 
 
 def main() -> int:

@@ -25,6 +25,13 @@ def _names(text: str | None) -> tuple[str, ...] | None:
     return None if text is None else tuple(s.strip() for s in text.split(",") if s.strip())
 
 
+def _backend_options(f):
+    from .cli_data import backend_options
+    for o in reversed(backend_options()):
+        f = o(f)
+    return f
+
+
 @click.group("experiment")
 def experiment() -> None:
     """Whole-paper experiments as resumable chains of gentp commands."""
@@ -42,9 +49,11 @@ def experiment() -> None:
 @click.option("--trials", type=int, default=None, help="Eval episodes per model and object set "
               "(default: debug 2, small 10, paper 30).")
 @click.option("--workers", type=int, default=1, show_default=True, help="Worker processes for data and eval.")
+@_backend_options
 @click.option("--no-search-time", is_flag=True, help="Skip the search-time protocol (Table IV).")
 @click.option("--dry-run", is_flag=True, help="List the steps and which are done; run nothing.")
-def reproduce(preset, root, tasks, methods, seeds, objects, trials, workers, no_search_time, dry_run) -> None:
+def reproduce(preset, root, tasks, methods, seeds, objects, trials, workers, backend, ray_address, no_search_time,
+              dry_run) -> None:
     """Assets, datasets, pretraining, every method x seed, eval, search time and the report, in order.
 
     Rerunning skips the steps whose outputs' manifests say they are finished (and match this
@@ -54,7 +63,7 @@ def reproduce(preset, root, tasks, methods, seeds, objects, trials, workers, no_
     kw = {k: v for k, v in (("tasks", _names(tasks)), ("methods", _names(methods)), ("seeds", _ints(seeds)),
                             ("objects", _names(objects)), ("trials", trials)) if v is not None}
     cfg = ExperimentConfig(preset, Path(root or runs_dir() / f"reproduce-{preset}"), workers=workers,
-                           search_time=not no_search_time,
+                           search_time=not no_search_time, backend=backend, ray_address=ray_address,
                            **{**{k: d[k] for k in ("seeds", "trials", "search_rollouts", "search_time_limit")}, **kw})
     run_chain(plan_chain(cfg), cfg.root, dry_run)
     if not dry_run:

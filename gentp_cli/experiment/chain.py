@@ -46,6 +46,13 @@ class ExperimentConfig:
     search_time: bool = True
     search_rollouts: int = 20
     search_time_limit: float = 1000.0
+    backend: str = "local"
+    """local or ray: passed to the gen-data and eval steps (the results do not depend on it)."""
+    ray_address: str | None = None
+
+    def backend_args(self) -> list[str]:
+        """``--backend ... [--ray-address ...]`` for the steps that distribute work."""
+        return ["--backend", self.backend, *(["--ray-address", self.ray_address] if self.ray_address else [])]
 
 
 #: Per preset: training seeds, eval trials per (model, object set), search-time rollouts.
@@ -80,15 +87,17 @@ def model_dir(cfg: ExperimentConfig, task: str, method: str, seed: int) -> Path:
 def _data_steps(cfg: ExperimentConfig, p: str, w: int) -> list[Step]:
     d = cfg.root / "data"
     steps = [Step("data: pretraining frames (seen)", "data", _gentp("gen-data", "pretrain", "--preset", p, "--out",
-                  d / "pretrain", "--workers", w, "--no-preview"), d / "pretrain", {"kind": "pretrain", "preset": p},
+                  d / "pretrain", "--workers", w, "--no-preview", *cfg.backend_args()), d / "pretrain", {"kind": "pretrain", "preset": p},
                   resume_flag=True),
              Step("data: pretraining frames (unseen1, validation)", "data",
                   _gentp("gen-data", "pretrain", "--preset", p, "--objects", "unseen1", "--train-frames", 0, "--out",
-                         d / "pretrain-unseen1", "--workers", w, "--no-preview"), d / "pretrain-unseen1",
+                         d / "pretrain-unseen1", "--workers", w, "--no-preview", *cfg.backend_args()),
+                  d / "pretrain-unseen1",
                   {"kind": "pretrain", "preset": p, "objects": "unseen1"}, resume_flag=True)]
     for t in train_tasks(cfg):
         steps.append(Step(f"data: exploration ({t})", "data", _gentp("gen-data", "explore", "--preset", p, "--task", t,
-                          "--out", d / f"explore-{t}", "--workers", w, "--no-preview"), d / f"explore-{t}",
+                          "--out", d / f"explore-{t}", "--workers", w, "--no-preview", *cfg.backend_args()),
+                          d / f"explore-{t}",
                           {"kind": "explore", "preset": p, "task": t}, resume_flag=True))
     return steps
 
@@ -132,7 +141,7 @@ def _eval_steps(cfg: ExperimentConfig) -> list[Step]:
                for ck in [model_dir(cfg, TRAIN_TASK.get(task, task), m, s)] for o in cfg.objects
                for ep in range(cfg.trials)]
         args = ["eval", "--task", task, *[a for ck in models for a in ("--model", ck)], "--objects",
-                ",".join(cfg.objects), "--trials", cfg.trials, "--workers", cfg.workers, "--out", out]
+                ",".join(cfg.objects), "--trials", cfg.trials, "--workers", cfg.workers, *cfg.backend_args(), "--out", out]
         steps.append(Step(f"eval: {task} ({len(models)} model(s) x {len(cfg.objects)} object set(s) x "
                           f"{cfg.trials} trials)", "eval", _gentp(*args), out, {"ids": ids}))
     return steps
