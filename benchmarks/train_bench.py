@@ -55,6 +55,7 @@ def main() -> None:
     ap.add_argument("--unseen-frames", type=int, default=None, help="Unseen validation frames (default: preset val)")
     ap.add_argument("--skip-transition", action="store_true")
     ap.add_argument("--methods", default=",".join(METHODS))
+    ap.add_argument("--threads", type=int, default=0, help="torch CPU threads per run (0: all cores)")
     a = ap.parse_args()
     root = a.root / a.preset
     seen, unseen, explore = root / "data-pretrain", root / "data-unseen", root / f"data-explore-{a.task}"
@@ -87,7 +88,8 @@ def main() -> None:
         rep = {"ours": reps["hybrid"], "daf": reps["hybrid"], "ours-no-seg": reps["no-seg"]}.get(method)
         out = root / f"trans-{method}-{a.task}"
         cmd = ["gentp_cli.cli_train", "train", "transition", "--preset", p, "--data", str(explore), "--method", method,
-               "--out", str(out), *(["--rep", str(rep)] if rep else [])]
+               "--out", str(out), *(["--rep", str(rep)] if rep else []),
+               *(["--threads", str(a.threads)] if a.threads else [])]
         wall = None
         if not (out / "metrics.json").is_file():   # finished earlier: keep its recorded wall time
             wall = sh(cmd + (["--resume"] if (out / "last").exists() else []))

@@ -33,6 +33,8 @@ CONFIG = "config.json"
 METRICS = "metrics.json"
 MANIFEST = "manifest.json"
 STATE = "state.pt"
+#: Training fields that say how or where a run executes, not what it computes: a resumed run may change them.
+RUN_ONLY = ("epochs", "threads", "device", "record")
 
 
 def vocabulary() -> dict[str, list[str]]:
@@ -125,8 +127,9 @@ def load_last(out: Path, model: torch.nn.Module, opt: torch.optim.Optimizer,
             from None
     saved = json.loads(state["config"])
     now = json.loads(json.dumps(config, sort_keys=True, default=str))
-    for c in (saved, now):                     # more epochs may be asked for when resuming
-        c.get("train", {}).pop("epochs", None)
+    for c in (saved, now):                     # more epochs may be asked for; where it runs is free
+        for k in RUN_ONLY:
+            c.get("train", {}).pop(k, None)
     diff = sorted(k for k in set(saved) | set(now) if saved.get(k) != now.get(k) and k != "data")
     if diff:
         raise UserError(f"--resume: the run in {out} was started with a different {', '.join(diff)}; "

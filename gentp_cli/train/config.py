@@ -68,7 +68,7 @@ class PretrainConfig(ConfigMixin):
     seed: int = 0
     """Seed of initialisation and data order."""
     threads: int = 0
-    """CPU threads for torch (0: all cores, at most 8)."""
+    """CPU threads for torch (0: $GENTP_THREADS if set, else all cores, at most 8)."""
     device: str = "auto"
     """auto (CUDA when present, else CPU), cpu or cuda."""
     record: bool = True
@@ -115,7 +115,7 @@ class TransitionConfig(ConfigMixin):
     seed: int = 0
     """Seed of initialisation and data order."""
     threads: int = 0
-    """CPU threads for torch (0: all cores, at most 8)."""
+    """CPU threads for torch (0: $GENTP_THREADS if set, else all cores, at most 8)."""
     device: str = "auto"
     """auto (CUDA when present, else CPU), cpu or cuda."""
     record: bool = True

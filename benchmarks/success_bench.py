@@ -1,0 +1,60 @@
+"""Success tables of a reproduction run, recorded beside the paper's numbers.
+
+Reads the eval summaries of a ``gentp experiment reproduce`` root (default
+runs/reproduce-small), records ``success.<preset>.<task>.<method>.<objects>.{mean,std}`` with the
+paper's value in the note, and writes ``benchmarks/RESULTS.reproduce.md``: Tables I-IV from
+``gentp report tables --vs-paper`` with the revision, the chain's wall time and trial counts
+(appended to RESULTS.md by results.py). Runs nothing in the simulator.
+
+    python benchmarks/success_bench.py [--root runs/reproduce-small]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from benchmarks.results import HERE, load, record, write_markdown  # noqa: E402
+from gentp_cli.paths import REPO_ROOT  # noqa: E402
+from gentp_cli.provenance import atomic_write_text, git_revision, now_iso  # noqa: E402
+from gentp_cli.report.paper_values import paper_success  # noqa: E402
+
+OUT = HERE / "RESULTS.reproduce.md"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--root", type=Path, default=REPO_ROOT / "runs" / "reproduce-small")
+    a = ap.parse_args()
+    cmd = f"gentp experiment reproduce --root {a.root}"
+    for summary in sorted((a.root / "eval").glob("*/summary.json")):
+        for key, v in json.loads(summary.read_text()).items():
+            preset, task, method, objs = key.split(".")
+            paper = paper_success(task, objs, method)
+            note = f"{v['trials']} trials, {v['seeds']} training seed(s); paper: " + \
+                   ("none" if paper is None else f"{paper:.2f}")
+            record(f"success.{key}.mean", round(v["mean"], 4), "fraction", cmd, note)
+            record(f"success.{key}.std", round(v["std"], 4), "fraction", cmd)
+    tables = subprocess.run([sys.executable, "-c", "from gentp_cli.cli import run; run()", "report", "tables",
+                             "--results", str(a.root / "eval"),
+                             *(["--results", str(a.root / "search_time")] if (a.root / "search_time").is_dir() else []),
+                             "--vs-paper"], capture_output=True, text=True, cwd=REPO_ROOT)
+    if tables.returncode:
+        sys.exit(tables.stderr)
+    chain = json.loads((a.root / "chain.json").read_text()) if (a.root / "chain.json").is_file() else {}
+    walls = sum(s.get("wall_s", 0.0) for s in chain.get("steps", []))
+    head = [f"## Reproduction tables ({a.root.name})", "",
+            f"Written {now_iso()[:16]} at revision {git_revision()} from `{a.root}` "
+            f"(steps run by the last chain invocation: {walls / 60:.0f} min; see the issue notes for the "
+            f"whole run's wall time). `[paper x]` is the paper's value for the cell.", ""]
+    atomic_write_text(OUT, "\n".join(head) + tables.stdout + "\n")
+    write_markdown(load())
+    print(f"wrote {OUT}")
+
+
+if __name__ == "__main__":
+    main()
