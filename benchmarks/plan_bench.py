@@ -42,12 +42,21 @@ def main() -> None:
     ap.add_argument("--rollouts", type=int, default=20)
     ap.add_argument("--time-limit", type=float, default=60.0)
     ap.add_argument("--variants", default="merged,pruned,pixelwise")
+    ap.add_argument("--results", type=Path, default=None,
+                    help="Record from this search_time.json (gentp eval search-time --out) instead of searching")
     a = ap.parse_args()
-    from gentp_cli.plan.search_time import SearchTimeConfig, run_search_time
-    model = a.model or _debug_checkpoint()
-    res = run_search_time(SearchTimeConfig(model, a.rollouts, (1, 2, 3, 4, 5), a.time_limit,
-                                           tuple(a.variants.split(",")), Path("/tmp/gentp-plan-bench/st")))
-    cmd = f"python benchmarks/plan_bench.py --model {model} --rollouts {a.rollouts} --time-limit {a.time_limit}"
+    if a.results is not None:
+        import json
+        saved = json.loads(a.results.read_text())
+        res, model, a.rollouts, a.time_limit = saved["results"], saved["model"], saved["rollouts"], saved["time_limit"]
+        res = {v: {int(k): r for k, r in d.items()} for v, d in res.items()}
+        cmd = f"gentp eval search-time --model {model} --rollouts {a.rollouts} --time-limit {a.time_limit}"
+    else:
+        from gentp_cli.plan.search_time import SearchTimeConfig, run_search_time
+        model = a.model or _debug_checkpoint()
+        res = run_search_time(SearchTimeConfig(model, a.rollouts, (1, 2, 3, 4, 5), a.time_limit,
+                                               tuple(a.variants.split(",")), Path("/tmp/gentp-plan-bench/st")))
+        cmd = f"python benchmarks/plan_bench.py --model {model} --rollouts {a.rollouts} --time-limit {a.time_limit}"
     for variant, key in (("merged", "pruned"), ("pruned", "pruned_nomerge"), ("pixelwise", "pixelwise")):
         for k, r in res.get(variant, {}).items():
             over = r.get("over_limit")

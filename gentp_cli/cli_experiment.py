@@ -49,11 +49,15 @@ def experiment() -> None:
 @click.option("--trials", type=int, default=None, help="Eval episodes per model and object set "
               "(default: debug 2, small 10, paper 30).")
 @click.option("--workers", type=int, default=1, show_default=True, help="Worker processes for data and eval.")
+@click.option("--search-rollouts", type=int, default=None,
+              help="Episodes per plan length of the search-time protocol (default: debug 2, small 10, paper 20).")
+@click.option("--search-time-limit", type=float, default=None,
+              help="Seconds per search in the search-time protocol (default: debug 60, small 120, paper 1000).")
 @_backend_options
 @click.option("--no-search-time", is_flag=True, help="Skip the search-time protocol (Table IV).")
 @click.option("--dry-run", is_flag=True, help="List the steps and which are done; run nothing.")
-def reproduce(preset, root, tasks, methods, seeds, objects, trials, workers, backend, ray_address, no_search_time,
-              dry_run) -> None:
+def reproduce(preset, root, tasks, methods, seeds, objects, trials, workers, search_rollouts, search_time_limit,
+              backend, ray_address, no_search_time, dry_run) -> None:
     """Assets, datasets, pretraining, every method x seed, eval, search time and the report, in order.
 
     Rerunning skips the steps whose outputs' manifests say they are finished (and match this
@@ -61,7 +65,8 @@ def reproduce(preset, root, tasks, methods, seeds, objects, trials, workers, bac
     from .experiment.chain import EXPERIMENT_PRESETS, ExperimentConfig, plan_chain, run_chain
     d = EXPERIMENT_PRESETS[preset]
     kw = {k: v for k, v in (("tasks", _names(tasks)), ("methods", _names(methods)), ("seeds", _ints(seeds)),
-                            ("objects", _names(objects)), ("trials", trials)) if v is not None}
+                            ("objects", _names(objects)), ("trials", trials), ("search_rollouts", search_rollouts),
+                            ("search_time_limit", search_time_limit)) if v is not None}
     cfg = ExperimentConfig(preset, Path(root or runs_dir() / f"reproduce-{preset}"), workers=workers,
                            search_time=not no_search_time, backend=backend, ray_address=ray_address,
                            **{**{k: d[k] for k in ("seeds", "trials", "search_rollouts", "search_time_limit")}, **kw})
