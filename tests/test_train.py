@@ -94,6 +94,27 @@ def test_transition_methods_train_and_frozen_stays_frozen(method, data, reps, tm
             assert torch.equal(after[f"rep.{k}"], v), f"frozen parameter {k} changed"
 
 
+def test_cached_embeddings_give_the_same_losses_as_encoding(data, reps):
+    """A frozen f_enc is run once per state (encode_states); the losses must equal re-encoding."""
+    import numpy as np
+    from gentp_cli.train.frames import encode_states, load_trajectories, open_checked
+    from gentp_cli.train.transition import build_model, build_representation, rollout_loss
+    rep, _ = build_representation("ours", reps["hybrid"], MC)
+    model = build_model("ours", rep, TC).eval()
+    trajs = load_trajectories(open_checked(data["explore"], "explore"), rep.cfg.input_size, rep.cfg.max_objects)
+    cache = encode_states(model.encode, trajs.states, "cpu", batch=3)
+    assert cache.shape == (len(trajs.states), rep.cfg.max_objects, rep.dim)
+    win = trajs.windows(2)[:3]
+    frames, acts = trajs.window_batch(win, 2, "cpu")
+    xs = list(cache[torch.from_numpy(trajs.window_states(win, 2))].unbind(1))
+    with torch.no_grad():
+        a = rollout_loss(model, frames, acts, TC, True)
+        b = rollout_loss(model, frames, acts, TC, True, xs)
+    for k in a:
+        assert torch.allclose(a[k], b[k], atol=1e-5), k
+    assert np.all(trajs.window_states(win, 2)[:, 1] == trajs.window_states(win, 2)[:, 0] + 1)
+
+
 def _cli(args):
     from gentp_cli.cli import main
     from gentp_cli.cli_train import register
