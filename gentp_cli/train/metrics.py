@@ -53,6 +53,30 @@ class PredicateCounter:
         return out
 
 
+class ChangeMeter:
+    """Accuracy on the atoms whose true value changes between two states (the skill's effect).
+
+    Atoms that stay the same dominate plain accuracy, so a model that predicts "nothing changes"
+    scores high there and exactly 0 here."""
+
+    def __init__(self) -> None:
+        self.correct, self.total = 0, 0
+
+    def update(self, unary: torch.Tensor, binary: torch.Tensor, before: dict[str, torch.Tensor],
+               after: dict[str, torch.Tensor]) -> None:
+        """unary (B,K,U), binary (B,K,K,Bn) predicted logits for ``after``; labels of both states."""
+        valid = before["valid"] & after["valid"]
+        pairs = pair_mask(valid)
+        for logits, a, b, keep in ((unary, before["unary"], after["unary"], valid.unsqueeze(-1)),
+                                   (binary, before["binary"], after["binary"], pairs.unsqueeze(-1))):
+            changed = keep & (a >= 0) & (b >= 0) & (a != b)
+            self.correct += int(((logits > 0).long() == b.long())[changed].sum())
+            self.total += int(changed.sum())
+
+    def value(self) -> float:
+        return self.correct / self.total if self.total else float("nan")
+
+
 class IoUMeter:
     """Mean IoU of predicted (logit > 0) and true (soft mask >= 0.5) masks over valid slots with a
     non-empty union."""

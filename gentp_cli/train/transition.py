@@ -40,7 +40,7 @@ from .device import setup_device
 from .frames import TrajectorySet, encode_states, load_trajectories, open_checked
 from .loop import Fit, fit
 from .losses import reg_loss, seg_loss, symbol_loss
-from .metrics import PredicateCounter
+from .metrics import ChangeMeter, PredicateCounter
 from .distributed import is_main
 from .pretrain import _recorder, representation_loss
 
@@ -123,7 +123,7 @@ def evaluate_trajectories(model, trajs: TrajectorySet, ids: np.ndarray, device,
     """1-step and multi-step predicate accuracy/F1 over trajectories ``ids`` (``cache``: the
     states' embeddings (S, K, D) of a frozen encoder, else each frame is encoded)."""
     model.eval()
-    one, multi = PredicateCounter(), PredicateCounter()
+    one, multi, changed = PredicateCounter(), PredicateCounter(), ChangeMeter()
     for i in ids:
         T = int(trajs.length[i])
         win = np.asarray([[i, 0]])
@@ -133,12 +133,14 @@ def evaluate_trajectories(model, trajs: TrajectorySet, ids: np.ndarray, device,
         x_roll = xs[0]
         for t in range(T):
             args = (acts["skill"][:, t], acts["target"][:, t], _param(model, acts, t))
-            one.update(*model.decode_symbols(model.transition(xs[t], *args, frames[t]["valid"])), frames[t + 1])
+            pred = model.decode_symbols(model.transition(xs[t], *args, frames[t]["valid"]))
+            one.update(*pred, frames[t + 1])
+            changed.update(*pred, frames[t], frames[t + 1])
             x_roll = model.transition(x_roll, *args, frames[t]["valid"])
             multi.update(*model.decode_symbols(x_roll), frames[t + 1])
     a, b = one.summary(), multi.summary()
     return {**{f"1step/{k}": v for k, v in a.items()}, **{f"multistep/{k}": v for k, v in b.items()},
-            "pred_acc_1step": a["acc"], "pred_acc_multistep": b["acc"]}
+            "pred_acc_1step": a["acc"], "pred_acc_multistep": b["acc"], "changed_acc_1step": changed.value()}
 
 
 def run_transition(model_cfg: ModelConfig, cfg: TransitionConfig, run: TransitionRun) -> dict[str, Any]:
