@@ -49,6 +49,8 @@ def experiment() -> None:
 @click.option("--trials", type=int, default=None, help="Eval episodes per model and object set "
               "(default: debug 2, small 10, paper 30).")
 @click.option("--workers", type=int, default=1, show_default=True, help="Worker processes for data and eval.")
+@click.option("--plan-time-limit", type=float, default=None,
+              help="Seconds per search in eval; a trial that hits it fails (default: debug/small 60, paper 1000).")
 @click.option("--search-rollouts", type=int, default=None,
               help="Episodes per plan length of the search-time protocol (default: debug 2, small 10, paper 20).")
 @click.option("--search-time-limit", type=float, default=None,
@@ -56,20 +58,21 @@ def experiment() -> None:
 @_backend_options
 @click.option("--no-search-time", is_flag=True, help="Skip the search-time protocol (Table IV).")
 @click.option("--dry-run", is_flag=True, help="List the steps and which are done; run nothing.")
-def reproduce(preset, root, tasks, methods, seeds, objects, trials, workers, search_rollouts, search_time_limit,
-              backend, ray_address, no_search_time, dry_run) -> None:
+def reproduce(preset, root, tasks, methods, seeds, objects, trials, workers, plan_time_limit, search_rollouts,
+              search_time_limit, backend, ray_address, no_search_time, dry_run) -> None:
     """Assets, datasets, pretraining, every method x seed, eval, search time and the report, in order.
 
     Rerunning skips the steps whose outputs' manifests say they are finished (and match this
     preset); a killed step resumes. Ends by printing where the tables are."""
-    from .experiment.chain import EXPERIMENT_PRESETS, ExperimentConfig, plan_chain, run_chain
+    from .experiment.chain import EXPERIMENT_PRESETS, PRESET_FIELDS, ExperimentConfig, plan_chain, run_chain
     d = EXPERIMENT_PRESETS[preset]
     kw = {k: v for k, v in (("tasks", _names(tasks)), ("methods", _names(methods)), ("seeds", _ints(seeds)),
-                            ("objects", _names(objects)), ("trials", trials), ("search_rollouts", search_rollouts),
+                            ("objects", _names(objects)), ("trials", trials), ("plan_time_limit", plan_time_limit),
+                            ("search_rollouts", search_rollouts),
                             ("search_time_limit", search_time_limit)) if v is not None}
     cfg = ExperimentConfig(preset, Path(root or runs_dir() / f"reproduce-{preset}"), workers=workers,
                            search_time=not no_search_time, backend=backend, ray_address=ray_address,
-                           **{**{k: d[k] for k in ("seeds", "trials", "search_rollouts", "search_time_limit")}, **kw})
+                           **{**{k: d[k] for k in PRESET_FIELDS}, **kw})
     run_chain(plan_chain(cfg), cfg.root, dry_run)
     if not dry_run:
         click.echo(f"results: {cfg.root}/eval, tables: {cfg.root}/report/tables.md, figures: "

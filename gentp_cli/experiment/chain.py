@@ -46,6 +46,8 @@ class ExperimentConfig:
     search_time: bool = True
     search_rollouts: int = 20
     search_time_limit: float = 1000.0
+    plan_time_limit: float = 1000.0
+    """Seconds per search in eval (the paper's 1000 s); a search that hits it is a failed trial."""
     backend: str = "local"
     """local or ray: passed to the gen-data and eval steps (the results do not depend on it)."""
     ray_address: str | None = None
@@ -55,12 +57,18 @@ class ExperimentConfig:
         return ["--backend", self.backend, *(["--ray-address", self.ray_address] if self.ray_address else [])]
 
 
-#: Per preset: training seeds, eval trials per (model, object set), search-time rollouts.
+#: Per preset: training seeds, eval trials per (model, object set) and their search time limit,
+#: search-time rollouts and limit.
 EXPERIMENT_PRESETS = {
-    "debug": {"seeds": (0,), "trials": 2, "search_rollouts": 2, "search_time_limit": 60.0},
-    "small": {"seeds": (0,), "trials": 10, "search_rollouts": 10, "search_time_limit": 120.0},
-    "paper": {"seeds": (0, 1, 2), "trials": 30, "search_rollouts": 20, "search_time_limit": 1000.0},
+    "debug": {"seeds": (0,), "trials": 2, "search_rollouts": 2, "search_time_limit": 60.0, "plan_time_limit": 60.0},
+    "small": {"seeds": (0,), "trials": 10, "search_rollouts": 10, "search_time_limit": 120.0,
+              "plan_time_limit": 60.0},
+    "paper": {"seeds": (0, 1, 2), "trials": 30, "search_rollouts": 20, "search_time_limit": 1000.0,
+              "plan_time_limit": 1000.0},
 }
+
+
+PRESET_FIELDS = ("seeds", "trials", "search_rollouts", "search_time_limit", "plan_time_limit")
 
 
 def _gentp(*args: object) -> tuple[str, ...]:
@@ -141,7 +149,8 @@ def _eval_steps(cfg: ExperimentConfig) -> list[Step]:
                for ck in [model_dir(cfg, TRAIN_TASK.get(task, task), m, s)] for o in cfg.objects
                for ep in range(cfg.trials)]
         args = ["eval", "--task", task, *[a for ck in models for a in ("--model", ck)], "--objects",
-                ",".join(cfg.objects), "--trials", cfg.trials, "--workers", cfg.workers, *cfg.backend_args(), "--out", out]
+                ",".join(cfg.objects), "--trials", cfg.trials, "--workers", cfg.workers, "--time-limit", cfg.plan_time_limit,
+                *cfg.backend_args(), "--out", out]
         steps.append(Step(f"eval: {task} ({len(models)} model(s) x {len(cfg.objects)} object set(s) x "
                           f"{cfg.trials} trials)", "eval", _gentp(*args), out, {"ids": ids}))
     return steps
