@@ -20,8 +20,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
-from ..config import ExploreDataConfig, PretrainDataConfig
 from ..backend import Backend, ray_map
+from ..config import ExploreDataConfig, PretrainDataConfig
 from ..errors import UserError
 from ..provenance import git_revision, sha256_file
 from .manifest import Manifest, ShardJob, load_manifest
