@@ -3,8 +3,10 @@
 For each checkpoint (``gentp train transition`` output) evaluates its held-out validation
 trajectories: 1-step predicate accuracy of the model and of the copy baseline (next state =
 decoded current state), and accuracy on the atoms that actually change (the copy baseline gets
-0 there by construction). Records ``train.<preset>.transition.<method>.<task>.{changed_acc_1step,
-copy_acc_1step}``.
+0 there by construction). Records ``train.<preset>.transition.<method>.<task>.{changed_acc_1step, copy_acc_1step}`` and,
+for checkpoints not trained by train_bench.py (e.g. by ``gentp experiment reproduce``), also
+``pred_acc_1step``, ``pred_acc_multistep``, ``pred_f1_*`` and ``wall_s`` (the sum of the epochs'
+wall times in its metrics.json) with ``--all``.
 
     python benchmarks/transition_diag.py CKPT [CKPT ...]
 """
@@ -41,6 +43,7 @@ def copy_accuracy(model, trajs, ids) -> float:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("models", type=Path, nargs="+")
+    ap.add_argument("--all", action="store_true", help="also record accuracy, F1 and wall time")
     a = ap.parse_args()
     torch.set_num_threads(1)
     for ck in a.models:
@@ -61,6 +64,13 @@ def main() -> None:
                "accuracy on the atoms whose value changes in the step (the copy baseline scores 0)")
         record(f"{key}.copy_acc_1step", round(copy, 4), "fraction", cmd,
                "1-step predicate accuracy of predicting 'nothing changes' (compare pred_acc_1step)")
+        if a.all:
+            for src, name in (("pred_acc_1step", "pred_acc_1step"), ("pred_acc_multistep", "pred_acc_multistep"),
+                              ("1step/f1", "pred_f1_1step"), ("multistep/f1", "pred_f1_multistep")):
+                record(f"{key}.{name}", round(float(m[src]), 4), "fraction", cmd)
+            hist = json.loads((ck / "metrics.json").read_text())["history"]
+            record(f"{key}.wall_s", round(sum(h["wall_s"] for h in hist), 1), "s", cmd,
+                   f"sum of the {len(hist)} epochs' wall times (train + validation), from metrics.json")
 
 
 if __name__ == "__main__":
