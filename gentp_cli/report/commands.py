@@ -34,7 +34,8 @@ def fill_commands(missing: list[tuple[str, str, str]]) -> list[str]:
             lst = by.setdefault((task, method), [])
             if o not in lst:
                 lst.append(o)
-    return [eval_command(t, m, o) for (t, m), o in by.items()]
+    order = ("seen", *UNSEEN)
+    return [eval_command(t, m, sorted(o, key=order.index)) for (t, m), o in by.items()]
 
 
 def search_time_command(variants: Iterable[str], steps: Iterable[int]) -> str:
