@@ -3,10 +3,9 @@ backend and through a local Ray cluster (``--backend ray``), same config, measur
 
     python benchmarks/scale_bench.py [--frames 96]
 
-Records ``scale.gen_data.local_2w_fps``, ``scale.gen_data.ray_2w_fps`` and
-``scale.gen_data.ray_overhead_pct`` (100 * (local / ray - 1)); the local figure is the
-same measurement as ``gen_data.pretrain_fps_2w`` of data_bench.py, rerun here so both share the
-machine's state. Ray starts its own local instance (a few seconds, included, as a user sees it)
+Records ``scale.gen_data.local_2w_fps`` (also as ``gen_data.pretrain_fps_2w``: the same
+measurement as data_bench.py's, rerun here so both share the machine's state),
+``scale.gen_data.ray_2w_fps`` and ``scale.gen_data.ray_overhead_pct`` (100 * (local / ray - 1)). Ray starts its own local instance (a few seconds, included, as a user sees it)
 and runs its workers at nice 15: the figure is only meaningful on an otherwise idle machine.
 """
 
@@ -38,6 +37,9 @@ def main() -> None:
             print(f"pretrain, 2 workers, {backend}: {n} frames in {s:.1f} s = {rate:.2f} frames/s")
             record(f"scale.gen_data.{backend}_2w_fps", round(rate, 3), "frames/s", "gentp gen-data " + " ".join(cmd),
                    note=f"{n} frames, {s:.1f} s wall incl. worker start; {load}")
+            if backend == "local":      # the same measurement as data_bench.py's, taken beside Ray's
+                record("gen_data.pretrain_fps_2w", round(rate, 3), "frames/s", "gentp gen-data " + " ".join(cmd),
+                       note=f"{n} frames, {s:.1f} s wall incl. worker start; measured by scale_bench.py; {load}")
     over = 100.0 * (rates["local"] / rates["ray"] - 1.0)
     record("scale.gen_data.ray_overhead_pct", round(over, 1), "%", "python benchmarks/scale_bench.py",
            note="ray_2w_fps vs local_2w_fps (the gen_data.pretrain_fps_2w measurement), back to back")
