@@ -60,6 +60,3 @@ def run_quickstart(root: Path | None = None, workers: int = 1, seed: int = 0) ->
                f"on a machine without a display copy the file to one that has)")
     click.echo(f"quickstart finished in {wall:.0f} s; everything is under {cfg.root}")
     return {"root": str(cfg.root), "plan": str(plan_out / "plan.json"), "rrd": str(rrd), "wall_s": wall}
-
-
-
