@@ -500,3 +500,20 @@ def test_an_imported_mesh_can_be_picked(assets_copy, tmp_path, monkeypatch, caps
         assert _truth(env)["InHand(food)"]
     finally:
         env.close()
+
+
+def test_roles_get_distinct_instances_until_a_set_runs_out(built_assets):
+    """Seen has many household objects: A and B differ. Unseen 3 has one: both roles reuse it
+    rather than the episode failing (Rearrangement x Unseen 3 is part of Table I)."""
+    import numpy as np
+    from gentp_cli.objects import load_library
+    from gentp_cli.sim.scene_objects import choose_instances
+    lib = load_library(built_assets)
+    roles = {"A": "household", "B": "household", "towel": "towel"}
+    seen = choose_instances(roles, lib, "seen", np.random.default_rng(0))
+    assert seen["A"].name != seen["B"].name
+    few = lib.of_set("unseen3", "household")
+    u3 = choose_instances(roles, lib, "unseen3", np.random.default_rng(0))
+    assert {u3["A"].name, u3["B"].name} <= {i.name for i in few}
+    if len(few) == 1:
+        assert u3["A"].name == u3["B"].name

@@ -21,15 +21,18 @@ def choose_instances(roles: dict[str, str], library: Library, objects: str | lis
                      rng: np.random.Generator) -> dict[str, Instance]:
     """Assign an instance to every role.
 
-    ``objects`` is a set name (``seen``, ``unseen1`` ...), drawn from at random without reuse, or
-    a list of instance names, handed out to the roles of their category in order.
+    ``objects`` is a set name (``seen``, ``unseen1`` ...), drawn from at random without reuse
+    while the set has unused instances of the category (a set with fewer instances than roles,
+    e.g. unseen3's one household object for Rearrangement's A and B, repeats one), or a list of
+    instance names, handed out to the roles of their category in order.
     """
     if isinstance(objects, str):
         chosen, used = {}, set()
         for role, cat in roles.items():
-            pool = [i for i in library.of_set(objects, cat) if i.name not in used]
+            whole = library.of_set(objects, cat)
+            pool = [i for i in whole if i.name not in used] or list(whole)
             if not pool:
-                raise UserError(f"object set '{objects}' has no (more) {cat} instances for role '{role}'")
+                raise UserError(f"object set '{objects}' has no {cat} instances for role '{role}'")
             pick = pool[int(rng.integers(len(pool)))]
             used.add(pick.name)
             chosen[role] = pick
