@@ -73,6 +73,13 @@ def backend_options() -> list:
                               "default: start a local one with --workers CPUs.")]
 
 
+def with_backend_options(f):
+    """Decorator adding :func:`backend_options` to a command."""
+    for o in reversed(backend_options()):
+        f = o(f)
+    return f
+
+
 def _opts(out, workers, shard, resume, preview, backend="local", ray_address=None):
     from .backend import Backend
     from .data.shards import RunOptions, parse_shard

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import click
 
+from .cli_data import with_backend_options
 from .paths import runs_dir
 
 PRESET_HELP = "debug (minutes, for checks), small (this 2-core machine), paper (a GPU machine)."
@@ -23,13 +24,6 @@ def _ints(text: str | None) -> tuple[int, ...] | None:
 
 def _names(text: str | None) -> tuple[str, ...] | None:
     return None if text is None else tuple(s.strip() for s in text.split(",") if s.strip())
-
-
-def _backend_options(f):
-    from .cli_data import backend_options
-    for o in reversed(backend_options()):
-        f = o(f)
-    return f
 
 
 @click.group("experiment")
@@ -55,7 +49,7 @@ def experiment() -> None:
               help="Episodes per plan length of the search-time protocol (default: debug 2, small 10, paper 20).")
 @click.option("--search-time-limit", type=float, default=None,
               help="Seconds per search in the search-time protocol (default: debug 60, small 120, paper 1000).")
-@_backend_options
+@with_backend_options
 @click.option("--no-search-time", is_flag=True, help="Skip the search-time protocol (Table IV).")
 @click.option("--dry-run", is_flag=True, help="List the steps and which are done; run nothing.")
 def reproduce(preset, root, tasks, methods, seeds, objects, trials, workers, plan_time_limit, search_rollouts,

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import click
 
+from .cli_data import with_backend_options
 from .plan.sampler_config import SamplerConfig
 
 _S = SamplerConfig.__dataclass_fields__
@@ -47,13 +48,6 @@ def _sampler(max_pixels, threshold, pixelwise) -> SamplerConfig:
     return SamplerConfig(max_pixels=max_pixels, threshold=threshold, pixelwise=pixelwise)
 
 
-def _backend_options(f):
-    from .cli_data import backend_options
-    for o in reversed(backend_options()):
-        f = o(f)
-    return f
-
-
 @click.command("plan")
 @click.option("--task", required=True, help="Task spec (rearrangement, cleaning, cooking).")
 @click.option("--goal", required=True, help="Conjunction of predicates, e.g. 'Cooked(food) & OnTop(food, bowl)'.")
@@ -87,7 +81,7 @@ def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, r
 @click.option("--out", type=click.Path(path_type=Path), default=None, help="Results folder (resumable).")
 @click.option("--workers", type=int, default=1, show_default=True, help="Worker processes (spawned).")
 @click.option("--replan", is_flag=True, help="Closed loop: replan after every executed skill.")
-@_backend_options
+@with_backend_options
 @_search_options
 @click.pass_context
 def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, backend, ray_address, max_pixels,
