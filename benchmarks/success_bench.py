@@ -2,8 +2,8 @@
 
 Reads the eval summaries of a ``gentp experiment reproduce`` root (default
 runs/reproduce-small), records ``success.<preset>.<task>.<method>.<objects>.{mean,std}`` with the
-paper's value in the note, and writes ``benchmarks/RESULTS.reproduce.md``: Tables I-IV from
-``gentp report tables --vs-paper`` with the revision, the chain's wall time and trial counts
+paper's value in the note, and writes ``benchmarks/RESULTS.reproduce.md``: Tables I-IV as
+``gentp report tables --vs-paper`` renders them with the revision, the chain's wall time and trial counts
 (appended to RESULTS.md by results.py). Runs nothing in the simulator.
 
     python benchmarks/success_bench.py [--root runs/reproduce-small]
@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import subprocess
 import sys
 from pathlib import Path
 
@@ -22,6 +21,9 @@ from benchmarks.results import HERE, load, record, write_markdown  # noqa: E402
 from gentp_cli.paths import REPO_ROOT  # noqa: E402
 from gentp_cli.provenance import atomic_write_text, git_revision, now_iso  # noqa: E402
 from gentp_cli.report.paper_values import paper_success  # noqa: E402
+from gentp_cli.report.render import render  # noqa: E402
+from gentp_cli.report.results import load_results  # noqa: E402
+from gentp_cli.report.tables import all_tables  # noqa: E402
 
 OUT = HERE / "RESULTS.reproduce.md"
 
@@ -39,19 +41,15 @@ def main() -> None:
                    ("none" if paper is None else f"{paper:.2f}")
             record(f"success.{key}.mean", round(v["mean"], 4), "fraction", cmd, note)
             record(f"success.{key}.std", round(v["std"], 4), "fraction", cmd)
-    tables = subprocess.run([sys.executable, "-c", "from gentp_cli.cli import run; run()", "report", "tables",
-                             "--results", str(a.root / "eval"),
-                             *(["--results", str(a.root / "search_time")] if (a.root / "search_time").is_dir() else []),
-                             "--vs-paper"], capture_output=True, text=True, cwd=REPO_ROOT)
-    if tables.returncode:
-        sys.exit(tables.stderr)
+    roots = [a.root / "eval"] + ([a.root / "search_time"] if (a.root / "search_time").is_dir() else [])
+    tables = render(all_tables(load_results(roots), vs_paper=True), "markdown")
     chain = json.loads((a.root / "chain.json").read_text()) if (a.root / "chain.json").is_file() else {}
     walls = sum(s.get("wall_s", 0.0) for s in chain.get("steps", []))
     head = [f"## Reproduction tables ({a.root.name})", "",
             f"Written {now_iso()[:16]} at revision {git_revision()} from `{a.root}` "
             f"(steps run by the last chain invocation: {walls / 60:.0f} min; see the issue notes for the "
             f"whole run's wall time). `[paper x]` is the paper's value for the cell.", ""]
-    atomic_write_text(OUT, "\n".join(head) + tables.stdout + "\n")
+    atomic_write_text(OUT, "\n".join(head) + tables + "\n")
     write_markdown(load())
     print(f"wrote {OUT}")
 

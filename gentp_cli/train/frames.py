@@ -132,10 +132,10 @@ class TrajectorySet:
 
     def window_batch(self, win: np.ndarray, L: int, device) -> tuple[list[dict], dict[str, torch.Tensor]]:
         """Windows (W, 2) -> L + 1 frame batches (each of W frames) and the actions (W, L) per key."""
-        L = min(L, int(self.length[win[:, 0]].min()))
-        s0 = self.state_start[win[:, 0]] + win[:, 1]
+        states = self.window_states(win, L)                                    # (W, L' + 1)
+        L = states.shape[1] - 1
         a0 = self.action_start[win[:, 0]] + win[:, 1]
-        frames = [self.states.batch(s0 + t, device) for t in range(L + 1)]
+        frames = [self.states.batch(states[:, t], device) for t in range(L + 1)]
         aidx = torch.as_tensor(a0[:, None] + np.arange(L)[None], dtype=torch.long)
         acts = {k: getattr(self, k)[aidx].to(device) for k in ("skill", "target", "pixel", "point", "success")}
         return frames, acts
