@@ -9,8 +9,9 @@ from pathlib import Path
 import pytest
 
 from conftest import assert_user_error, run_gentp
-from gentp_cli.experiment.chain import ExperimentConfig, model_dir, plan_chain, run_chain
-from gentp_cli.experiment.steps import Step, is_done
+from gentp_cli.experiment.chain import ExperimentConfig, model_dir, plan_chain, preset_hyperparameters, run_chain
+from gentp_cli.experiment.steps import Step, is_done, model_is_stale
+from gentp_cli.plan.evaluate import current_trials
 from gentp_cli.provenance import sha256_file
 
 
@@ -82,6 +83,41 @@ def test_model_step_checks_checksums_and_config(tmp_path):
     assert not is_done(Step("t", "model", (), out, {**expect, "seed": 1}))
     (out / "model.safetensors").write_bytes(b"weightz")
     assert not is_done(Step("t", "model", (), out, expect))
+
+
+def _model(out: Path, train: dict) -> dict:
+    out.mkdir(parents=True)
+    (out / "model.safetensors").write_bytes(b"weights")
+    (out / "config.json").write_text(json.dumps({"kind": "transition", "method": "ours", "preset": "small",
+                                                 "task": "cooking", "train": train}))
+    files = {n: sha256_file(out / n) for n in ("model.safetensors", "config.json")}
+    (out / "manifest.json").write_text(json.dumps({"files": files}))
+    return files
+
+
+def test_a_model_of_older_preset_settings_is_set_aside_and_retrained(tmp_path):
+    hp = preset_hyperparameters("transition", "small")
+    assert "lr" in hp and "change_weight" in hp and "threads" not in hp
+    expect = {**hp, "kind": "transition", "method": "ours", "preset": "small", "seed": 0, "task": "cooking"}
+    _model(tmp_path / "new", {**hp, "seed": 0, "threads": 1})
+    assert is_done(Step("t", "model", (), tmp_path / "new", expect))      # run-only fields do not matter
+    old = tmp_path / "old"
+    _model(old, {**hp, "seed": 0, "lr": hp["lr"] * 2})                    # the preset has changed since
+    step = Step("t", "model", ("no-such-command", "--out", str(old)), old, expect, resume_flag=True)
+    assert not is_done(step) and model_is_stale(step)
+    assert "--resume" not in step.argv(fresh=True)
+    from gentp_cli.errors import UserError
+    with pytest.raises(UserError, match="step 't' failed"):
+        run_chain([step], tmp_path)
+    assert not old.exists() and (tmp_path / "old.stale-1" / "model.safetensors").is_file()   # kept, not deleted
+
+
+def test_trials_of_a_retrained_model_are_not_current(tmp_path):
+    files = _model(tmp_path / "m", {"seed": 0})
+    mine = {"id": "a", "model": str(tmp_path / "m"), "model_sha256": files["model.safetensors"]}
+    older = {"id": "b", "model": str(tmp_path / "m"), "model_sha256": "0" * 64}
+    legacy = {"id": "c", "model": str(tmp_path / "m")}
+    assert [t["id"] for t in current_trials([mine, older, legacy])] == ["a", "c"]
 
 
 def test_run_chain_skips_finished_and_stops_at_failure(tmp_path):

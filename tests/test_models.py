@@ -13,7 +13,7 @@ from gentp_cli.models.observation import map_to_pixel, object_inputs, pixel_to_m
 from gentp_cli.symbols import BINARY, UNARY
 from gentp_cli.train.config import MODEL_PRESETS, TRANSITION_PRESETS
 from gentp_cli.train.frames import frames_from_arrays
-from gentp_cli.train.losses import seg_loss, symbol_loss
+from gentp_cli.train.losses import change_loss, seg_loss, symbol_loss
 from gentp_cli.train.metrics import IoUMeter, PredicateCounter
 
 torch.set_num_threads(2)
@@ -123,3 +123,21 @@ def test_overfit_tiny_set_reaches_full_accuracy():
     s = c.summary()
     assert s["acc_all"] >= 0.99, s
     assert iou.value() > 0.5
+
+
+def test_change_loss_reads_only_the_atoms_a_step_changes():
+    frames = _toy_frames()
+    prev, nxt = frames.batch(torch.tensor([0])), frames.batch(torch.tensor([0]))
+    U, BN = len(UNARY), len(BINARY)
+    unary, binary = torch.zeros(1, 6, U), torch.zeros(1, 6, 6, BN)
+    assert change_loss(unary, binary, prev, nxt).item() == 0.0            # nothing changes: no term
+    nxt = {**nxt, "unary": prev["unary"].clone()}
+    nxt["unary"][0, 1, 0] = 1 - prev["unary"][0, 1, 0]                    # one atom flips
+    right, wrong = unary.clone(), unary.clone()
+    right[0, 1, 0] = 8.0 if nxt["unary"][0, 1, 0] == 1 else -8.0
+    wrong[0, 1, 0] = -right[0, 1, 0]
+    assert change_loss(right, binary, prev, nxt).item() < 1e-3
+    assert change_loss(wrong, binary, prev, nxt).item() > 7.0
+    assert change_loss(unary, binary, prev, nxt).item() == pytest.approx(np.log(2), rel=1e-4)
+    wrong[0, 2] = 50.0                                                    # unchanged atoms are not read
+    assert change_loss(wrong, binary, prev, nxt).item() == pytest.approx(change_loss(-right, binary, prev, nxt).item())

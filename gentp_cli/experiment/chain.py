@@ -20,7 +20,7 @@ import click
 from ..errors import UserError
 from ..paths import assets_dir
 from ..provenance import git_revision, now_iso, write_json
-from .steps import Step, is_done
+from .steps import Step, is_done, model_is_stale, set_aside
 
 #: Methods in the paper's table order, and the representation each one starts from.
 METHODS = ("ours", "ours-no-pre", "ours-no-seg", "daf", "daf-no-pre")
@@ -114,6 +114,14 @@ def _rep_dir(cfg: ExperimentConfig, kind: str, seed: int) -> Path:
     return cfg.root / "train" / f"rep-{kind}-s{seed}"
 
 
+def preset_hyperparameters(kind: str, preset: str) -> dict:
+    """The training fields a finished model of ``preset`` must have (``kind``: pretrain or transition);
+    run-only fields (threads, device, recording, seed) are left out."""
+    from ..train.config import PRETRAIN_PRESETS, TRANSITION_PRESETS
+    table = PRETRAIN_PRESETS if kind == "pretrain" else TRANSITION_PRESETS
+    return {k: v for k, v in table[preset].to_dict().items() if k not in ("threads", "device", "record", "seed")}
+
+
 def _train_steps(cfg: ExperimentConfig, p: str) -> list[Step]:
     d = cfg.root / "data"
     steps = []
@@ -125,7 +133,8 @@ def _train_steps(cfg: ExperimentConfig, p: str) -> list[Step]:
                               _gentp("train", "pretrain", "--preset", p, "--data", d / "pretrain", "--unseen",
                                      d / "pretrain-unseen1", "--seed", seed, "--out", out,
                                      *(["--no-seg"] if kind == "no-seg" else [])), out,
-                              {"kind": "representation", "method": kind, "preset": p, "seed": seed},
+                              {**preset_hyperparameters("pretrain", p),
+                               "kind": "representation", "method": kind, "preset": p, "seed": seed},
                               resume_flag=True))
     for task in train_tasks(cfg):
         for method in cfg.methods:
@@ -135,7 +144,8 @@ def _train_steps(cfg: ExperimentConfig, p: str) -> list[Step]:
                 steps.append(Step(f"train: {method} on {task} (seed {seed})", "model",
                                   _gentp("train", "transition", "--preset", p, "--data", d / f"explore-{task}",
                                          "--method", method, "--seed", seed, *rep, "--out", out), out,
-                                  {"kind": "transition", "method": method, "preset": p, "seed": seed, "task": task},
+                                  {**preset_hyperparameters("transition", p),
+                                   "kind": "transition", "method": method, "preset": p, "seed": seed, "task": task},
                                   resume_flag=True))
     return steps
 
@@ -216,7 +226,13 @@ def run_chain(steps: list[Step], root: Path, dry_run: bool = False) -> list[dict
             click.echo(f"{head}: done (skipped; {step.out})")
             log.append({"step": step.name, "status": "done", "out": str(step.out)})
             continue
-        argv = step.argv()
+        stale = model_is_stale(step)
+        if stale:
+            if dry_run:
+                click.echo(f"{head}: {step.out} was trained with other settings; it would be set aside")
+            else:
+                click.echo(f"{head}: {step.out} was trained with other settings; set aside as {set_aside(step.out)}")
+        argv = step.argv(fresh=stale)
         click.echo(f"{head}: {'would run' if dry_run else 'running'}: gentp {' '.join(argv)}", err=False)
         if dry_run:
             log.append({"step": step.name, "status": "todo", "command": ["gentp", *argv]})

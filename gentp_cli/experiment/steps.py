@@ -31,9 +31,10 @@ class Step:
     resume_flag: bool = False
     """Add ``--resume`` when ``out`` already holds a started run (data and training steps)."""
 
-    def argv(self) -> list[str]:
-        """The command line to run now (``--resume`` added when there is something to continue)."""
-        started = self.out.exists() and any(self.out.iterdir())
+    def argv(self, fresh: bool = False) -> list[str]:
+        """The command line to run now (``--resume`` added when there is something to continue and
+        ``fresh`` is False)."""
+        started = not fresh and self.out.exists() and any(self.out.iterdir())
         return [*self.args, *(["--resume"] if self.resume_flag and started else [])]
 
 
@@ -62,23 +63,49 @@ def _data_done(step: Step) -> bool:
                for s in m.get("shards", []))
 
 
+def _flat_config(out: Path) -> dict | None:
+    """A checkpoint folder's config.json with its training fields lifted to the top (None if absent)."""
+    c = _json(out / "config.json")
+    return {**(c.get("train") or {}), **c} if isinstance(c, dict) else None
+
+
 def _model_done(step: Step) -> bool:
-    """A finished checkpoint: manifest checksums hold, and its config has the expected fields."""
-    m, c = _json(step.out / "manifest.json"), _json(step.out / "config.json")
-    if not isinstance(m, dict) or not isinstance(c, dict):
+    """A finished checkpoint: manifest checksums hold, and its config has the expected fields
+    (method, preset, seed, task and every hyperparameter of the preset)."""
+    m, flat = _json(step.out / "manifest.json"), _flat_config(step.out)
+    if not isinstance(m, dict) or flat is None:
         return False
     for name, digest in (m.get("files") or {}).items():
         if not (step.out / name).is_file() or sha256_file(step.out / name) != digest:
             return False
-    flat = {**(c.get("train") or {}), **c}
     return bool(m.get("files")) and all(flat.get(k) == v for k, v in step.expect.items())
 
 
+def model_is_stale(step: Step) -> bool:
+    """Does ``step.out`` hold a run (finished or not) trained with other settings than the step asks for?
+
+    Such a run can neither be skipped nor resumed (e.g. after a preset's hyperparameters changed)."""
+    flat = _flat_config(step.out) if step.kind == "model" else None
+    return flat is not None and any(flat.get(k) != v for k, v in step.expect.items())
+
+
+def set_aside(out: Path) -> Path:
+    """Rename ``out`` to the first free ``<out>.stale-<n>`` (nothing is deleted); the new path."""
+    n = 1
+    while out.with_name(f"{out.name}.stale-{n}").exists():
+        n += 1
+    dest = out.with_name(f"{out.name}.stale-{n}")
+    out.rename(dest)
+    return dest
+
+
 def _eval_done(step: Step) -> bool:
-    """Every expected trial id is in trials.jsonl and summary.json was written after them."""
+    """Every expected trial id is in trials.jsonl, run on the model now in its folder (same weights
+    checksum), and summary.json was written after them."""
+    from ..plan.evaluate import current_trials
     want = set(step.expect.get("ids", ()))
-    got = {t.get("id") for t in read_jsonl(step.out / "trials.jsonl")} if (step.out / "trials.jsonl").is_file() \
-        else set()
+    path = step.out / "trials.jsonl"
+    got = {t.get("id") for t in current_trials(read_jsonl(path))} if path.is_file() else set()
     return (step.out / "summary.json").is_file() and want <= got
 
 

@@ -3,8 +3,10 @@ search-time`` (the appendix's search-time protocol).
 
 Results folder of ``gentp eval``: ``trials.jsonl`` (one JSON line per finished trial: id, method,
 training seed, objects, episode seed, success, plan, planning time, nodes expanded, model
-evaluations; resumable: finished ids are skipped), ``summary.json`` (success mean/std over the
-training seeds, per (task, method, objects)) and ``config.json``.
+evaluations, the model's weights checksum; resumable: finished ids are skipped, unless the model
+has been retrained in its folder since: those trials move to ``trials.stale.jsonl`` and rerun),
+``summary.json`` (success mean/std over the training seeds, per (task, method, objects)) and
+``config.json``.
 """
 
 from __future__ import annotations
@@ -20,7 +22,8 @@ import click
 
 from ..backend import Backend, ray_map
 from ..errors import UserError
-from ..provenance import git_revision, now_iso, read_jsonl, write_json
+from ..provenance import atomic_write_text, git_revision, now_iso, read_jsonl, write_json
+from ..train.checkpoint import model_digest
 from .planner import SearchConfig, load_planner_model, plan_from_frame, step_rows
 from .sampler import SamplerConfig
 
@@ -75,7 +78,8 @@ def run_trial(job: dict) -> dict[str, Any]:
     scfg, search = SamplerConfig(**job["sampler"]), SearchConfig(spec.max_plan_depth, job["merge"], job["time_limit"])
     res, _ = plan_from_frame(lm, frame, names, goal, scfg, search, job["episode"])
     rows = step_rows(res, names, frame, lm.model.param_kind)
-    rec = {k: job[k] for k in ("id", "task", "preset", "method", "train_seed", "objects", "episode", "model")}
+    rec = {k: job.get(k) for k in ("id", "task", "preset", "method", "train_seed", "objects", "episode", "model",
+                                    "model_sha256")}
     rec.update({"found": res.found, "plan": rows, "planning_s": res.seconds, "nodes_expanded": res.nodes_expanded,
                 "model_evaluations": res.evaluations, "timed_out": res.timed_out, "success": False})
     if res.found or job["replan"]:
@@ -92,12 +96,13 @@ def _jobs(cfg: EvalConfig, goal: str) -> list[dict]:
     for m in cfg.models:
         lm = load_planner_model(m, cfg.task, n)          # fail early on a foreign checkpoint
         tseed = int(lm.config.get("train", {}).get("seed", 0))
+        digest = model_digest(m)
         for objs in cfg.objects:
             for t in range(cfg.trials):
                 ep = cfg.seed + t
                 jobs.append({"id": f"{lm.method}|{m}|{objs}|{ep}", "task": cfg.task,
                              "preset": lm.config.get("preset", "unknown"), "goal": goal, "model": str(m),
-                             "method": lm.method, "train_seed": tseed, "objects": objs, "episode": ep,
+                             "model_sha256": digest, "method": lm.method, "train_seed": tseed, "objects": objs, "episode": ep,
                              "sampler": asdict(cfg.sampler), "merge": cfg.merge, "time_limit": cfg.time_limit,
                              "replan": cfg.replan})
     return jobs
@@ -106,6 +111,25 @@ def _jobs(cfg: EvalConfig, goal: str) -> list[dict]:
 def read_trials(path: Path) -> list[dict]:
     """The finished trials of a ``trials.jsonl`` (a torn last line is ignored)."""
     return read_jsonl(path)
+
+
+def current_trials(trials: Iterable[dict]) -> list[dict]:
+    """The trials whose model folder still holds the weights they ran with (``model_sha256``).
+
+    A model retrained in the same folder makes its old trials stale: they are neither counted as
+    done nor summarized. Trials written before the checksum was recorded are kept."""
+    digests: dict[str, str | None] = {}
+    out = []
+    for t in trials:
+        want = t.get("model_sha256")
+        if want is not None:
+            m = t.get("model", "")
+            if m not in digests:
+                digests[m] = model_digest(Path(m))
+            if digests[m] != want:
+                continue
+        out.append(t)
+    return out
 
 
 def summarize(trials: Iterable[dict]) -> dict[str, Any]:
@@ -135,7 +159,15 @@ def run_eval(cfg: EvalConfig) -> dict[str, Any]:
     out = Path(cfg.out or Path("runs") / "eval" / f"{cfg.task}-{time.strftime('%Y%m%d-%H%M%S')}")
     out.mkdir(parents=True, exist_ok=True)
     path = out / "trials.jsonl"
-    done = {t["id"] for t in read_trials(path)}
+    trials = read_trials(path)
+    kept = current_trials(trials)
+    if len(kept) < len(trials):
+        stale = [t for t in trials if t not in kept]
+        with (out / "trials.stale.jsonl").open("a") as fh:
+            fh.writelines(json.dumps(t) + "\n" for t in stale)
+        atomic_write_text(path, "".join(json.dumps(t) + "\n" for t in kept))
+        click.echo(f"{len(stale)} trial(s) of models since retrained in their folders moved to trials.stale.jsonl")
+    done = {t["id"] for t in kept}
     jobs = [j for j in _jobs(cfg, str(goal)) if j["id"] not in done]
     write_json(out / "config.json", {"task": cfg.task, "goal": str(goal), "models": [str(m) for m in cfg.models],
                                      "objects": list(cfg.objects), "trials": cfg.trials, "seed": cfg.seed,

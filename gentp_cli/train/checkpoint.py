@@ -101,6 +101,14 @@ def write_final(out: Path, config: dict[str, Any], metrics: dict[str, Any], seed
                                 "files": {f: sha256_file(out / f) for f in (MODEL, CONFIG, METRICS)}})
 
 
+def model_digest(folder: Path) -> str | None:
+    """The sha256 of a finished checkpoint's weights, as its manifest records it (None if unfinished)."""
+    try:
+        return json.loads((Path(folder) / MANIFEST).read_text())["files"][MODEL]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
 def save_last(out: Path, model: torch.nn.Module, opt: torch.optim.Optimizer, epoch: int,
               history: list[dict[str, float]], best: float, config: dict[str, Any]) -> None:
     """The resume point after ``epoch`` epochs: model, optimizer, RNG, history, best score."""

@@ -104,6 +104,8 @@ class TransitionConfig(ConfigMixin):
     """Weight of L_reg (L2 to f_enc of the next observation)."""
     syb_weight: float = 1.0
     """Weight of the predicate alignment through f_syb."""
+    change_weight: float = 0.0
+    """Weight of the extra predicate alignment on the atoms the step changes (0: off, the paper's loss)."""
     seg_weight: float = 1.0
     """Weight of the mask alignment through f_seg (methods with a segmentation head)."""
     feas_weight: float = 1.0
@@ -153,9 +155,14 @@ PRETRAIN_PRESETS: dict[str, PretrainConfig] = {
     "paper": PretrainConfig(epochs=60, batch_size=32, lr=3e-4, weight_decay=1e-5),
 }
 
+#: debug and small weigh the predicate alignment 10x and add the changed-atom term: with the paper's
+#: weights and 60 exploration trajectories per layout the models learn "nothing changes" (changed
+#: atoms predicted: Cooking Ours 0.43 -> 0.88 with them, see benchmarks/RESULTS.md). The paper preset
+#: keeps the paper's loss.
 TRANSITION_PRESETS: dict[str, TransitionConfig] = {
-    "debug": TransitionConfig(),
-    "small": TransitionConfig(epochs=4, batch_size=8, lr=1e-3, rollout=2, effect_dim=64, map_size=32),
+    "debug": TransitionConfig(syb_weight=10.0, change_weight=10.0),
+    "small": TransitionConfig(epochs=8, batch_size=8, lr=1e-3, rollout=2, effect_dim=64, map_size=32,
+                              syb_weight=10.0, change_weight=10.0),
     "paper": TransitionConfig(epochs=100, batch_size=16, lr=3e-4, rollout=5, effect_dim=128, map_size=64,
                               layers=4, heads=4),
 }

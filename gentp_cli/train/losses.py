@@ -1,4 +1,5 @@
-"""Losses: predicate cross-entropy over labelled slots and pairs, class-balanced mask BCE, L_reg."""
+"""Losses: predicate cross-entropy over labelled slots and pairs (and over changed atoms), class-balanced mask
+BCE, L_reg."""
 
 from __future__ import annotations
 
@@ -28,6 +29,25 @@ def symbol_loss(unary: torch.Tensor, binary: torch.Tensor, batch: dict[str, torc
     lu = _mean_bce(unary, batch["unary"], valid.unsqueeze(-1).expand_as(unary))
     lb = _mean_bce(binary, batch["binary"], pair_mask(valid).unsqueeze(-1).expand_as(binary))
     return lu + lb
+
+
+def change_loss(unary: torch.Tensor, binary: torch.Tensor, prev: dict[str, torch.Tensor],
+                nxt: dict[str, torch.Tensor]) -> torch.Tensor:
+    """BCE of the predicted next state on the atoms whose label the step changes (both labelled).
+
+    unary (B,K,U), binary (B,K,K,Bn) logits; ``prev`` / ``nxt``: the step's two frame batches.
+    Random exploration changes a few atoms per step among hundreds, so the plain alignment is
+    minimised by predicting "nothing changes"; this term weighs every changed atom equally and
+    is 0 for a batch without any change."""
+    valid = prev["valid"] & nxt["valid"]
+    keep_u = valid.unsqueeze(-1) & (prev["unary"] >= 0) & (nxt["unary"] >= 0) & (prev["unary"] != nxt["unary"])
+    keep_b = (pair_mask(valid).unsqueeze(-1) & (prev["binary"] >= 0) & (nxt["binary"] >= 0)
+              & (prev["binary"] != nxt["binary"]))
+    logits = torch.cat([unary[keep_u], binary[keep_b]])
+    labels = torch.cat([nxt["unary"][keep_u], nxt["binary"][keep_b]]).float()
+    if len(logits) == 0:
+        return unary.sum() * 0
+    return F.binary_cross_entropy_with_logits(logits, labels)
 
 
 def seg_loss(logits: torch.Tensor, target: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:

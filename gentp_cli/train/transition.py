@@ -39,7 +39,7 @@ from .config import ModelConfig, TransitionConfig, check_method
 from .device import setup_device
 from .frames import TrajectorySet, encode_states, load_trajectories, open_checked
 from .loop import Fit, fit
-from .losses import reg_loss, seg_loss, symbol_loss
+from .losses import change_loss, reg_loss, seg_loss, symbol_loss
 from .metrics import ChangeMeter, PredicateCounter
 from .distributed import is_main
 from .pretrain import _recorder, representation_loss
@@ -97,7 +97,7 @@ def rollout_loss(model, frames: list[dict], acts: dict[str, torch.Tensor], cfg: 
         w = cfg.seg_weight if rep.seg is not None else 0.0
         out["rep"] = sum(representation_loss(rep, f, w, x)["loss"] for f, x in zip(frames, xs)) / len(frames)
     x = xs[0]
-    terms = {"reg": 0.0, "syb": 0.0, "seg": 0.0, "feas": 0.0}
+    terms = {"reg": 0.0, "syb": 0.0, "chg": 0.0, "seg": 0.0, "feas": 0.0}
     for t in range(len(frames) - 1):
         sk, tg, prm, nxt = acts["skill"][:, t], acts["target"][:, t], _param(model, acts, t), frames[t + 1]
         if isinstance(model, DAFModel):
@@ -105,7 +105,10 @@ def rollout_loss(model, frames: list[dict], acts: dict[str, torch.Tensor], cfg: 
             terms["feas"] = terms["feas"] + F.binary_cross_entropy_with_logits(feas, acts["success"][:, t].float())
         x = model.transition(x, sk, tg, prm, frames[t]["valid"])
         terms["reg"] = terms["reg"] + reg_loss(x, xs[t + 1].detach(), nxt["valid"])
-        terms["syb"] = terms["syb"] + symbol_loss(*rep.decode_symbols(x), nxt)
+        symbols = rep.decode_symbols(x)
+        terms["syb"] = terms["syb"] + symbol_loss(*symbols, nxt)
+        if cfg.change_weight > 0:
+            terms["chg"] = terms["chg"] + change_loss(*symbols, frames[t], nxt)
         if rep.seg is not None and not isinstance(model, DAFModel):
             terms["seg"] = terms["seg"] + seg_loss(rep.decode_mask(x), nxt["masks"], nxt["valid"])
     L = len(frames) - 1
@@ -113,7 +116,8 @@ def rollout_loss(model, frames: list[dict], acts: dict[str, torch.Tensor], cfg: 
         if torch.is_tensor(v):
             out[k] = v / L
     out["loss"] = (cfg.reg_weight * out["reg"] + cfg.syb_weight * out["syb"] + cfg.seg_weight * out.get("seg", 0.0)
-                   + cfg.feas_weight * out.get("feas", 0.0) + out.get("rep", 0.0))
+                   + cfg.change_weight * out.get("chg", 0.0) + cfg.feas_weight * out.get("feas", 0.0)
+                   + out.get("rep", 0.0))
     return out
 
 
