@@ -10,7 +10,7 @@ import pytest
 
 from conftest import assert_user_error, run_gentp
 from gentp_cli.experiment.chain import ExperimentConfig, model_dir, plan_chain, preset_hyperparameters, run_chain
-from gentp_cli.experiment.steps import Step, is_done, model_is_stale
+from gentp_cli.experiment.steps import Step, is_done, is_stale
 from gentp_cli.plan.evaluate import current_trials
 from gentp_cli.provenance import sha256_file
 
@@ -104,12 +104,38 @@ def test_a_model_of_older_preset_settings_is_set_aside_and_retrained(tmp_path):
     old = tmp_path / "old"
     _model(old, {**hp, "seed": 0, "lr": hp["lr"] * 2})                    # the preset has changed since
     step = Step("t", "model", ("no-such-command", "--out", str(old)), old, expect, resume_flag=True)
-    assert not is_done(step) and model_is_stale(step)
+    assert not is_done(step) and is_stale(step)
     assert "--resume" not in step.argv(fresh=True)
     from gentp_cli.errors import UserError
     with pytest.raises(UserError, match="step 't' failed"):
         run_chain([step], tmp_path)
     assert not old.exists() and (tmp_path / "old.stale-1" / "model.safetensors").is_file()   # kept, not deleted
+
+
+def test_data_of_an_older_spec_and_models_on_regenerated_data_are_stale(tmp_path):
+    from gentp_cli.train.checkpoint import data_content_sha256
+    data = tmp_path / "explore"
+    _data(data, "small")
+    man = json.loads((data / "manifest.json").read_text())
+    man["config"]["spec_sha256"] = "old"
+    man["shards"][0]["sha256"] = "a" * 64
+    (data / "manifest.json").write_text(json.dumps(man))
+    want = {"kind": "explore", "preset": "small", "task": "cooking"}
+    assert is_done(Step("d", "data", (), data, {**want, "spec_sha256": "old"}))
+    edited = Step("d", "data", (), data, {**want, "spec_sha256": "new"})      # the task spec was edited
+    assert not is_done(edited) and is_stale(edited)
+    out = tmp_path / "m"
+    _model(out, {"seed": 0})
+    c = json.loads((out / "config.json").read_text())
+    c["data"] = {"root": str(data), "content_sha256": data_content_sha256(data)}
+    (out / "config.json").write_text(json.dumps(c))
+    files = {n: sha256_file(out / n) for n in ("model.safetensors", "config.json")}
+    (out / "manifest.json").write_text(json.dumps({"files": files}))
+    step = Step("t", "model", (), out, {"method": "ours", "seed": 0})
+    assert is_done(step) and not is_stale(step)
+    man["shards"][0]["sha256"] = "b" * 64                                     # the data was regenerated
+    (data / "manifest.json").write_text(json.dumps(man))
+    assert not is_done(step) and is_stale(step)
 
 
 def test_trials_of_a_retrained_model_are_not_current(tmp_path):

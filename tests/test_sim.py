@@ -273,6 +273,28 @@ def test_pick_holds_and_lifts_the_object(envs):
     assert env.symbolic_state().bodies["B"].box.lo[2] > before + 0.05, "picked object was not lifted"
 
 
+@pytest.mark.parametrize("task", ["rearrangement", "cooking"])
+def test_every_pickable_role_can_be_picked_where_it_starts(envs, task):
+    """Exploration data can only teach what a skill can do: a role no pick reaches at its start
+    pose (the Rearrangement towel once lay too close to the robot base) is never seen picked."""
+    env = envs.get(task, layout="l1" if task == "cooking" else None)
+    rng = np.random.default_rng(0)
+    for role in env.task.roles:
+        env.reset(seed=1)
+        frame = env.observe()
+        rows, cols = np.nonzero(frame.masks[role])
+        pixels = [oracle_pixel(env, frame, "pick", role)] + [(int(rows[j]), int(cols[j]))
+                                                           for j in rng.integers(len(rows), size=4)]
+        reasons = []
+        for pixel in pixels:
+            env.reset(seed=1)
+            r = execute(env, env.observe(), "pick", pixel)
+            reasons.append(r.reason)
+            if r.success:
+                break
+        assert env.held == role, f"no pick of {role} at {pixels} succeeded: {reasons}"
+
+
 def test_pick_while_holding_is_already_holding(envs):
     env = envs.get("rearrangement")
     env.reset(seed=0)

@@ -84,9 +84,20 @@ def units(kind: str, cfg: Any, job: ShardJob) -> int:
     return (job.stop - job.start) * (cfg.steps if kind == "explore" else 1)
 
 
+def manifest_config(kind: str, cfg: Any) -> dict[str, Any]:
+    """The config a manifest records: the dataset's config, and for exploration data the
+    checksum of the task spec it explored (``spec_sha256``)."""
+    out = cfg.to_dict()
+    if kind == "explore":
+        from ..sim.spec import spec_digest
+        out["spec_sha256"] = spec_digest(cfg.task)
+    return out
+
+
 def prepare(kind: str, cfg: Any, preset: str, opts: RunOptions) -> Manifest:
     """The manifest to continue: a new one, or the folder's own when it is this dataset."""
-    new = Manifest(kind=kind, config=cfg.to_dict(), preset=preset, plan=plan(kind, cfg), shard_of=opts.shard_of)
+    new = Manifest(kind=kind, config=manifest_config(kind, cfg), preset=preset, plan=plan(kind, cfg),
+                   shard_of=opts.shard_of)
     out = Path(opts.out)
     if out.exists() and not out.is_dir():
         raise UserError(f"--out {out} is a file; give a folder for the dataset")

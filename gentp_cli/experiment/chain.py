@@ -20,7 +20,8 @@ import click
 from ..errors import UserError
 from ..paths import assets_dir
 from ..provenance import git_revision, now_iso, write_json
-from .steps import Step, is_done, model_is_stale, set_aside
+from ..sim.spec import spec_digest
+from .steps import Step, is_done, is_stale, set_aside
 
 #: Methods in the paper's table order, and the representation each one starts from.
 METHODS = ("ours", "ours-no-pre", "ours-no-seg", "daf", "daf-no-pre")
@@ -106,7 +107,8 @@ def _data_steps(cfg: ExperimentConfig, p: str, w: int) -> list[Step]:
         steps.append(Step(f"data: exploration ({t})", "data", _gentp("gen-data", "explore", "--preset", p, "--task", t,
                           "--out", d / f"explore-{t}", "--workers", w, "--no-preview", *cfg.backend_args()),
                           d / f"explore-{t}",
-                          {"kind": "explore", "preset": p, "task": t}, resume_flag=True))
+                          {"kind": "explore", "preset": p, "task": t, "spec_sha256": spec_digest(t)},
+                          resume_flag=True))
     return steps
 
 
@@ -226,12 +228,13 @@ def run_chain(steps: list[Step], root: Path, dry_run: bool = False) -> list[dict
             click.echo(f"{head}: done (skipped; {step.out})")
             log.append({"step": step.name, "status": "done", "out": str(step.out)})
             continue
-        stale = model_is_stale(step)
+        stale = is_stale(step)
         if stale:
             if dry_run:
-                click.echo(f"{head}: {step.out} was trained with other settings; it would be set aside")
+                click.echo(f"{head}: {step.out} was made with other settings or data; it would be set aside")
             else:
-                click.echo(f"{head}: {step.out} was trained with other settings; set aside as {set_aside(step.out)}")
+                click.echo(f"{head}: {step.out} was made with other settings or data; set aside as "
+                           f"{set_aside(step.out)}")
         argv = step.argv(fresh=stale)
         click.echo(f"{head}: {'would run' if dry_run else 'running'}: gentp {' '.join(argv)}", err=False)
         if dry_run:

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from ..provenance import read_jsonl, sha256_file
+from ..train.checkpoint import data_content_sha256
 
 #: What a step writes, which decides how "done" is checked.
 KINDS = ("assets", "data", "model", "eval", "search_time", "report")
@@ -71,22 +72,41 @@ def _flat_config(out: Path) -> dict | None:
 
 def _model_done(step: Step) -> bool:
     """A finished checkpoint: manifest checksums hold, and its config has the expected fields
-    (method, preset, seed, task and every hyperparameter of the preset)."""
+    (method, preset, seed, task and every hyperparameter of the preset), and its training data
+    has not been regenerated since."""
     m, flat = _json(step.out / "manifest.json"), _flat_config(step.out)
     if not isinstance(m, dict) or flat is None:
         return False
     for name, digest in (m.get("files") or {}).items():
         if not (step.out / name).is_file() or sha256_file(step.out / name) != digest:
             return False
-    return bool(m.get("files")) and all(flat.get(k) == v for k, v in step.expect.items())
+    return bool(m.get("files")) and all(flat.get(k) == v for k, v in step.expect.items()) and not _data_changed(flat)
 
 
-def model_is_stale(step: Step) -> bool:
-    """Does ``step.out`` hold a run (finished or not) trained with other settings than the step asks for?
+def _data_changed(flat: dict) -> bool:
+    """Was the dataset a checkpoint was trained on regenerated since (its content checksum differs)?
+    Checkpoints written before the checksum was recorded are not checked."""
+    ref = flat.get("data") if isinstance(flat.get("data"), dict) else {}
+    want = ref.get("content_sha256")
+    return bool(want) and data_content_sha256(Path(ref.get("root", ""))) != want
 
-    Such a run can neither be skipped nor resumed (e.g. after a preset's hyperparameters changed)."""
-    flat = _flat_config(step.out) if step.kind == "model" else None
-    return flat is not None and any(flat.get(k) != v for k, v in step.expect.items())
+
+def is_stale(step: Step) -> bool:
+    """Does ``step.out`` hold a dataset or run (finished or not) made with other settings than the
+    step asks for, or a model trained on data regenerated since?
+
+    Such an output can neither be skipped nor resumed (e.g. after a preset's hyperparameters or a
+    task spec changed)."""
+    if step.kind == "model":
+        flat = _flat_config(step.out)
+        return flat is not None and (any(flat.get(k) != v for k, v in step.expect.items()) or _data_changed(flat))
+    if step.kind == "data":
+        m = _json(step.out / "manifest.json")
+        if not isinstance(m, dict):
+            return False
+        cfg = m.get("config") or {}
+        return any(m.get(k, cfg.get(k)) != v for k, v in step.expect.items())
+    return False
 
 
 def set_aside(out: Path) -> Path:

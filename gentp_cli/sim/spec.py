@@ -7,6 +7,8 @@ env id for it.
 
 from __future__ import annotations
 
+import hashlib
+
 import math
 import tomllib
 from dataclasses import dataclass, field
@@ -107,6 +109,16 @@ def load_spec(name_or_path: str | Path) -> TaskSpec:
     except tomllib.TOMLDecodeError as e:
         raise UserError(f"malformed task spec {path}: {e}") from None
     return _parse(raw, path)
+
+
+def spec_digest(name_or_path: str | Path) -> str:
+    """sha256 of a task spec's TOML file: exploration data records it, so that data of an older
+    version of the spec (other placements, fixtures...) is not taken for this one's."""
+    path = Path(name_or_path)
+    if not (path.suffix == ".toml" and path.exists()):
+        load_spec(name_or_path)                       # UserError for an unknown task
+        path = list_specs()[str(name_or_path)]
+    return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 def _need(raw: dict, key: str, kind: type, path: Path):

@@ -14,6 +14,7 @@ vocabulary, the skills, the full model and training configs and the data manifes
 
 from __future__ import annotations
 
+import hashlib
 import io
 import json
 from pathlib import Path
@@ -85,9 +86,21 @@ def read_config(folder: Path, kind: str | None = None, methods: tuple[str, ...] 
 
 
 def data_ref(root: Path) -> dict[str, str]:
-    """The dataset's folder and its manifest's sha256 (the provenance of a checkpoint)."""
+    """The dataset's folder, its manifest's sha256 and its content checksum (the provenance of a
+    checkpoint; see :func:`data_content_sha256`)."""
     man = Path(root) / "manifest.json"
-    return {"root": str(root), "manifest_sha256": sha256_file(man) if man.is_file() else "missing"}
+    return {"root": str(root), "manifest_sha256": sha256_file(man) if man.is_file() else "missing",
+            "content_sha256": data_content_sha256(root) or "missing"}
+
+
+def data_content_sha256(root: Path) -> str | None:
+    """sha256 over a dataset's shard checksums in manifest order (None without a manifest): it
+    changes when the data is regenerated, not when only the manifest's metadata does."""
+    try:
+        shards = json.loads((Path(root) / "manifest.json").read_text())["shards"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    return hashlib.sha256("".join(str(s.get("sha256", "")) for s in shards).encode()).hexdigest()
 
 
 def write_final(out: Path, config: dict[str, Any], metrics: dict[str, Any], seed: int) -> None:
@@ -139,6 +152,9 @@ def load_last(out: Path, model: torch.nn.Module, opt: torch.optim.Optimizer,
         for k in RUN_ONLY:
             c.get("train", {}).pop(k, None)
     diff = sorted(k for k in set(saved) | set(now) if saved.get(k) != now.get(k) and k != "data")
+    was, is_ = (saved.get("data") or {}).get("content_sha256"), (now.get("data") or {}).get("content_sha256")
+    if was and is_ and was != is_:
+        diff.append("dataset content (it was regenerated since)")
     if diff:
         raise UserError(f"--resume: the run in {out} was started with a different {', '.join(diff)}; "
                         "use the same options or another --out")
