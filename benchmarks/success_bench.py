@@ -28,17 +28,34 @@ from gentp_cli.report.tables import all_tables  # noqa: E402
 OUT = HERE / "RESULTS.reproduce.md"
 
 
+def model_settings(trials: Path) -> dict[str, str]:
+    """<preset>.<task>.<method>.<objects> -> the transition loss settings of the models its current
+    trials ran (so that a table mixing models of two versions of a preset says so)."""
+    from gentp_cli.plan.evaluate import current_trials, read_trials
+    out: dict[str, set[str]] = {}
+    for t in current_trials(read_trials(trials)):
+        try:
+            tr = json.loads((Path(t["model"]) / "config.json").read_text())["train"]
+        except (OSError, ValueError, KeyError):
+            continue
+        desc = (f"{tr.get('epochs')} epochs, syb_weight {tr.get('syb_weight')}, "
+                f"change_weight {tr.get('change_weight', 0.0)}")
+        out.setdefault(f"{t.get('preset')}.{t['task']}.{t['method']}.{t['objects']}", set()).add(desc)
+    return {k: " / ".join(sorted(v)) for k, v in out.items()}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--root", type=Path, default=REPO_ROOT / "runs" / "reproduce-small")
     a = ap.parse_args()
     cmd = f"gentp experiment reproduce --root {a.root}"
     for summary in sorted((a.root / "eval").glob("*/summary.json")):
+        settings = model_settings(summary.parent / "trials.jsonl")
         for key, v in json.loads(summary.read_text()).items():
             preset, task, method, objs = key.split(".")
             paper = paper_success(task, objs, method)
             note = f"{v['trials']} trials, {v['seeds']} training seed(s); paper: " + \
-                   ("none" if paper is None else f"{paper:.2f}")
+                   ("none" if paper is None else f"{paper:.2f}") + f"; models: {settings.get(key, '?')}"
             record(f"success.{key}.mean", round(v["mean"], 4), "fraction", cmd, note)
             record(f"success.{key}.std", round(v["std"], 4), "fraction", cmd)
     roots = [a.root / "eval"] + ([a.root / "search_time"] if (a.root / "search_time").is_dir() else [])

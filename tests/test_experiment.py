@@ -138,6 +138,18 @@ def test_data_of_an_older_spec_and_models_on_regenerated_data_are_stale(tmp_path
     assert not is_done(step) and is_stale(step)
 
 
+def test_search_time_is_redone_for_a_retrained_model(tmp_path):
+    files = _model(tmp_path / "m", {"seed": 0})
+    out = tmp_path / "st"
+    out.mkdir()
+    expect = {"rollouts": 10, "time_limit": 60.0, "model": str(tmp_path / "m")}
+    step = Step("s", "search_time", (), out, expect)
+    (out / "search_time.json").write_text(json.dumps({**expect, "model_sha256": files["model.safetensors"]}))
+    assert is_done(step)
+    (out / "search_time.json").write_text(json.dumps({**expect, "model_sha256": "0" * 64}))
+    assert not is_done(step)
+
+
 def test_trials_of_a_retrained_model_are_not_current(tmp_path):
     files = _model(tmp_path / "m", {"seed": 0})
     mine = {"id": "a", "model": str(tmp_path / "m"), "model_sha256": files["model.safetensors"]}

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from ..provenance import read_jsonl, sha256_file
-from ..train.checkpoint import data_content_sha256
+from ..train.checkpoint import data_content_sha256, model_digest
 
 #: What a step writes, which decides how "done" is checked.
 KINDS = ("assets", "data", "model", "eval", "search_time", "report")
@@ -130,8 +130,11 @@ def _eval_done(step: Step) -> bool:
 
 
 def _search_time_done(step: Step) -> bool:
+    """search_time.json has the expected rollouts, limit and model, measured on the weights now in
+    the model's folder (a measurement without the checksum is redone)."""
     d = _json(step.out / "search_time.json")
-    return isinstance(d, dict) and all(d.get(k) == v for k, v in step.expect.items())
+    return (isinstance(d, dict) and all(d.get(k) == v for k, v in step.expect.items())
+            and d.get("model_sha256") is not None and d.get("model_sha256") == model_digest(Path(d.get("model", ""))))
 
 
 def is_done(step: Step) -> bool:

@@ -22,6 +22,7 @@ from typing import Any
 import click
 
 from ..provenance import git_revision, now_iso, write_json
+from ..train.checkpoint import model_digest
 from .evaluate import SEARCH_TIME_GOALS
 from .planner import SearchConfig, load_planner_model, plan_from_frame
 from .sampler import SamplerConfig
@@ -92,7 +93,8 @@ def run_search_time(cfg: SearchTimeConfig) -> dict[str, Any]:
             click.echo(f"{v} {k} step(s): {m:.3f} +- {ci:.3f} s ({found}/{len(times)} found"
                        f"{', time limit hit' if hit else ''})")
     write_json(Path(cfg.out or "runs/search_time") / "search_time.json",
-               {"results": out, "model": str(cfg.model), "method": lm.method, "goals": SEARCH_TIME_GOALS,
+               {"results": out, "model": str(cfg.model), "model_sha256": model_digest(cfg.model),
+                "method": lm.method, "goals": SEARCH_TIME_GOALS,
                 "rollouts": cfg.rollouts, "time_limit": cfg.time_limit, "revision": git_revision(),
                 "written_at": now_iso()})
     return out
