@@ -102,7 +102,8 @@ def _jobs(cfg: EvalConfig, goal: str) -> list[dict]:
                 ep = cfg.seed + t
                 jobs.append({"id": f"{lm.method}|{m}|{objs}|{ep}", "task": cfg.task,
                              "preset": lm.config.get("preset", "unknown"), "goal": goal, "model": str(m),
-                             "model_sha256": digest, "method": lm.method, "train_seed": tseed, "objects": objs, "episode": ep,
+                             "model_sha256": digest, "method": lm.method, "train_seed": tseed, "objects": objs,
+                             "episode": ep,
                              "sampler": asdict(cfg.sampler), "merge": cfg.merge, "time_limit": cfg.time_limit,
                              "replan": cfg.replan})
     return jobs

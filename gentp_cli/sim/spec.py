@@ -8,7 +8,6 @@ env id for it.
 from __future__ import annotations
 
 import hashlib
-
 import math
 import tomllib
 from dataclasses import dataclass, field

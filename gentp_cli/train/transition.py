@@ -4,7 +4,8 @@ Methods (:data:`~gentp_cli.train.config.METHODS`):
 
 * ``ours``: the hybrid representation from ``--rep``, **frozen**; loss over L-step autoregressive
   rollouts of trajectory windows: L_reg (L2 to f_enc of the next observation) + predicate
-  alignment through frozen f_syb + mask alignment through frozen f_seg.
+  alignment through frozen f_syb + mask alignment through frozen f_seg (+ ``--change-weight``
+  times the alignment on the atoms each step changes, beyond the paper; on in debug and small).
 * ``ours-no-seg``: the same on a ``--no-seg`` representation, without mask alignment (and the
   effect map is unmasked, as there is no f_seg).
 * ``ours-no-pre``: the same model with f_enc, f_syb and f_seg trained from scratch on the
