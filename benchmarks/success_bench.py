@@ -44,14 +44,36 @@ def model_settings(trials: Path) -> dict[str, str]:
     return {k: " / ".join(sorted(v)) for k, v in out.items()}
 
 
+def current_summary(folder: Path) -> dict:
+    """The eval folder's summary over its current trials (a retrained model's old trials left out)."""
+    from gentp_cli.plan.evaluate import current_trials, read_trials, summarize
+    return summarize(current_trials(read_trials(folder / "trials.jsonl")))
+
+
+def drop_unbacked(eval_root: Path) -> None:
+    """Remove ``success.*`` keys of the tasks under ``eval_root`` that no current trial backs any more."""
+    from benchmarks.results import RESULTS
+    data = load()
+    keep = {f"success.{k}.{s}" for f in eval_root.glob("*/trials.jsonl") for k in current_summary(f.parent)
+            for s in ("mean", "std")}
+    tasks = {f.parent.name for f in eval_root.glob("*/trials.jsonl")}
+    gone = [k for k in data if k.startswith("success.") and k.split(".")[2] in tasks and k not in keep]
+    for k in gone:
+        del data[k]
+    if gone:
+        atomic_write_text(RESULTS, json.dumps(data, indent=2, sort_keys=True) + "\n")
+        print(f"dropped {len(gone)} success key(s) no current trial backs (models retrained since)")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--root", type=Path, default=REPO_ROOT / "runs" / "reproduce-small")
     a = ap.parse_args()
     cmd = f"gentp experiment reproduce --root {a.root}"
+    drop_unbacked(a.root / "eval")
     for summary in sorted((a.root / "eval").glob("*/summary.json")):
         settings = model_settings(summary.parent / "trials.jsonl")
-        for key, v in json.loads(summary.read_text()).items():
+        for key, v in current_summary(summary.parent).items():
             preset, task, method, objs = key.split(".")
             paper = paper_success(task, objs, method)
             note = f"{v['trials']} trials, {v['seeds']} training seed(s); paper: " + \

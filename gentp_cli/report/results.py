@@ -52,6 +52,19 @@ def read_trials(path: Path) -> list[dict]:
     return read_jsonl(path)
 
 
+def current_results(trials: list[dict]) -> list[dict]:
+    """The trials still backed by the weights in their model folders (see
+    :func:`gentp_cli.plan.evaluate.current_trials`): a cell never shows a retrained model's old trials."""
+    from ..plan.evaluate import current_trials
+    return current_trials(trials)
+
+
+def summarize(trials: list[dict]) -> dict[str, Any]:
+    """The summary of ``trials`` as ``gentp eval`` writes it."""
+    from ..plan.evaluate import summarize as summarize_trials
+    return summarize_trials(trials)
+
+
 def parse_summary(summary: dict[str, Any], source: str = "") -> dict[tuple[str, str, str], Cell]:
     """``<preset>.<task>.<method>.<objects>`` -> Cell, keyed ``(task, method, objects)``."""
     out = {}
@@ -94,9 +107,12 @@ def load_results(roots: Iterable[Path]) -> Results:
             raise UserError(f"results folder {r} does not exist; pass a folder written by `gentp eval --out DIR`")
     res = Results()
     for p in _files(roots, SUMMARY):
-        _merge(res.cells, parse_summary(_read_json(p), str(p.parent)))
+        summary = _read_json(p)
         if (p.parent / TRIALS).is_file():
-            res.trials += [dict(t, _folder=str(p.parent)) for t in read_trials(p.parent / TRIALS)]
+            trials = current_results(read_trials(p.parent / TRIALS))
+            summary = summarize(trials)
+            res.trials += [dict(t, _folder=str(p.parent)) for t in trials]
+        _merge(res.cells, parse_summary(summary, str(p.parent)))
         res.sources.append(p)
     for p in _files(roots, SEARCH_TIME):
         d = _read_json(p)
