@@ -155,7 +155,8 @@ def test_trials_of_a_retrained_model_are_not_current(tmp_path):
     mine = {"id": "a", "model": str(tmp_path / "m"), "model_sha256": files["model.safetensors"]}
     older = {"id": "b", "model": str(tmp_path / "m"), "model_sha256": "0" * 64}
     legacy = {"id": "c", "model": str(tmp_path / "m")}
-    assert [t["id"] for t in current_trials([mine, older, legacy])] == ["a", "c"]
+    elsewhere = {"id": "d", "model": str(tmp_path / "not-here"), "model_sha256": "0" * 64}   # copied results
+    assert [t["id"] for t in current_trials([mine, older, legacy, elsewhere])] == ["a", "c", "d"]
 
 
 def test_run_chain_skips_finished_and_stops_at_failure(tmp_path):

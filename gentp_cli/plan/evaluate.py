@@ -118,7 +118,8 @@ def current_trials(trials: Iterable[dict]) -> list[dict]:
     """The trials whose model folder still holds the weights they ran with (``model_sha256``).
 
     A model retrained in the same folder makes its old trials stale: they are neither counted as
-    done nor summarized. Trials written before the checksum was recorded are kept."""
+    done nor summarized. Trials written before the checksum was recorded, and trials whose model
+    folder is not here (results copied without their checkpoints), are kept: nothing contradicts them."""
     digests: dict[str, str | None] = {}
     out = []
     for t in trials:
@@ -127,7 +128,7 @@ def current_trials(trials: Iterable[dict]) -> list[dict]:
             m = t.get("model", "")
             if m not in digests:
                 digests[m] = model_digest(Path(m))
-            if digests[m] != want:
+            if digests[m] is not None and digests[m] != want:
                 continue
         out.append(t)
     return out
