@@ -13,7 +13,6 @@ Records ``diag.inhand_after_pick.<task>.<method>.<name>`` (validation trajectori
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -22,9 +21,9 @@ import torch
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from benchmarks.results import record  # noqa: E402
 from gentp_cli.data.schema import SKILLS  # noqa: E402
-from gentp_cli.plan.planner import load_planner_model  # noqa: E402
+from benchmarks.transition_diag import load_checkpoint  # noqa: E402
 from gentp_cli.symbols import UNARY  # noqa: E402
-from gentp_cli.train.frames import encode_states, load_trajectories, open_checked  # noqa: E402
+from gentp_cli.train.frames import encode_states  # noqa: E402
 
 IN_HAND = UNARY.index("InHand")
 
@@ -60,12 +59,8 @@ def main() -> None:
     a = ap.parse_args()
     torch.set_num_threads(1)
     for ck in a.models:
-        cfg = json.loads((ck / "config.json").read_text())
-        lm = load_planner_model(ck, cfg["task"], 0)
-        rc = lm.model.rep.cfg
-        trajs = load_trajectories(open_checked(Path(cfg["data"]["root"]), "explore"), rc.input_size, rc.max_objects,
-                                  cfg["train"].get("per_layout", 0))
-        r = inhand_rates(lm.model.eval(), trajs, cfg["val_trajectories"])
+        cfg, model, trajs = load_checkpoint(ck)
+        r = inhand_rates(model.eval(), trajs, cfg["val_trajectories"])
         key, cmd = f"diag.inhand_after_pick.{cfg['task']}.{cfg['method']}", f"python benchmarks/inhand_diag.py {ck}"
         note = (f"{r['n_ok']} successful / {r['n_fail']} failed picks of a free target (validation); "
                 f"syb_weight {cfg['train'].get('syb_weight')}, change_weight {cfg['train'].get('change_weight', 0.0)}")

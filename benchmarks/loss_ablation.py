@@ -14,7 +14,6 @@ plan was found and the success rate:
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -24,8 +23,7 @@ import torch
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from benchmarks.results import record  # noqa: E402
 from gentp_cli.plan.evaluate import current_trials, read_trials  # noqa: E402
-from gentp_cli.plan.planner import load_planner_model  # noqa: E402
-from gentp_cli.train.frames import load_trajectories, open_checked  # noqa: E402
+from benchmarks.transition_diag import load_checkpoint  # noqa: E402
 from gentp_cli.train.transition import evaluate_trajectories  # noqa: E402
 
 
@@ -47,13 +45,9 @@ def main() -> None:
         sys.exit("give one --eval folder per --model (same order) or none")
     torch.set_num_threads(1)
     for i, ck in enumerate(a.model):
-        cfg = json.loads((ck / "config.json").read_text())
+        cfg, model, trajs = load_checkpoint(ck)
         task, name = cfg["task"], variant(cfg["train"])
-        lm = load_planner_model(ck, task, 0)
-        rc = lm.model.rep.cfg
-        trajs = load_trajectories(open_checked(Path(cfg["data"]["root"]), "explore"), rc.input_size, rc.max_objects,
-                                  cfg["train"].get("per_layout", 0))
-        m = evaluate_trajectories(lm.model, trajs, np.asarray(cfg["val_trajectories"]), "cpu")
+        m = evaluate_trajectories(model, trajs, np.asarray(cfg["val_trajectories"]), "cpu")
         key, cmd = f"ablation.transition_loss.{task}.{name}", "python benchmarks/loss_ablation.py " + \
             " ".join(f"--model {p}" for p in a.model) + "".join(f" --eval {p}" for p in a.eval) + \
             f" --objects {a.objects}"

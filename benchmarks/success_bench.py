@@ -28,12 +28,11 @@ from gentp_cli.report.tables import all_tables  # noqa: E402
 OUT = HERE / "RESULTS.reproduce.md"
 
 
-def model_settings(trials: Path) -> dict[str, str]:
-    """<preset>.<task>.<method>.<objects> -> the transition loss settings of the models its current
-    trials ran (so that a table mixing models of two versions of a preset says so)."""
-    from gentp_cli.plan.evaluate import current_trials, read_trials
+def model_settings(trials: list[dict]) -> dict[str, str]:
+    """<preset>.<task>.<method>.<objects> -> the transition loss settings of the models that ran
+    ``trials`` (so that a table mixing models of two versions of a preset says so)."""
     out: dict[str, set[str]] = {}
-    for t in current_trials(read_trials(trials)):
+    for t in trials:
         try:
             tr = json.loads((Path(t["model"]) / "config.json").read_text())["train"]
         except (OSError, ValueError, KeyError):
@@ -44,20 +43,18 @@ def model_settings(trials: Path) -> dict[str, str]:
     return {k: " / ".join(sorted(v)) for k, v in out.items()}
 
 
-def current_summary(folder: Path) -> dict:
-    """The eval folder's summary over its current trials (a retrained model's old trials left out)."""
-    from gentp_cli.plan.evaluate import current_trials, read_trials, summarize
-    return summarize(current_trials(read_trials(folder / "trials.jsonl")))
+def current_folders(eval_root: Path) -> dict[str, list[dict]]:
+    """Task folder name -> its current trials (a model retrained since: its old trials left out)."""
+    from gentp_cli.plan.evaluate import current_trials, read_trials
+    return {f.parent.name: current_trials(read_trials(f)) for f in sorted(eval_root.glob("*/trials.jsonl"))}
 
 
-def drop_unbacked(eval_root: Path) -> None:
-    """Remove ``success.*`` keys of the tasks under ``eval_root`` that no current trial backs any more."""
+def drop_unbacked(summaries: dict[str, dict]) -> None:
+    """Remove ``success.*`` keys of these tasks that no current trial backs any more."""
     from benchmarks.results import RESULTS
     data = load()
-    keep = {f"success.{k}.{s}" for f in eval_root.glob("*/trials.jsonl") for k in current_summary(f.parent)
-            for s in ("mean", "std")}
-    tasks = {f.parent.name for f in eval_root.glob("*/trials.jsonl")}
-    gone = [k for k in data if k.startswith("success.") and k.split(".")[2] in tasks and k not in keep]
+    keep = {f"success.{k}.{s}" for summary in summaries.values() for k in summary for s in ("mean", "std")}
+    gone = [k for k in data if k.startswith("success.") and k.split(".")[2] in summaries and k not in keep]
     for k in gone:
         del data[k]
     if gone:
@@ -70,10 +67,13 @@ def main() -> None:
     ap.add_argument("--root", type=Path, default=REPO_ROOT / "runs" / "reproduce-small")
     a = ap.parse_args()
     cmd = f"gentp experiment reproduce --root {a.root}"
-    drop_unbacked(a.root / "eval")
-    for summary in sorted((a.root / "eval").glob("*/summary.json")):
-        settings = model_settings(summary.parent / "trials.jsonl")
-        for key, v in current_summary(summary.parent).items():
+    from gentp_cli.plan.evaluate import summarize
+    folders = current_folders(a.root / "eval")
+    summaries = {task: summarize(trials) for task, trials in folders.items()}
+    drop_unbacked(summaries)
+    for task, summary in summaries.items():
+        settings = model_settings(folders[task])
+        for key, v in summary.items():
             preset, task, method, objs = key.split(".")
             paper = paper_success(task, objs, method)
             note = f"{v['trials']} trials, {v['seeds']} training seed(s); paper: " + \

@@ -29,6 +29,16 @@ from gentp_cli.train.metrics import PredicateCounter  # noqa: E402
 from gentp_cli.train.transition import evaluate_trajectories  # noqa: E402
 
 
+def load_checkpoint(ck: Path):
+    """A transition checkpoint folder -> (its config, the loaded model, its exploration trajectories)."""
+    cfg = json.loads((ck / "config.json").read_text())
+    lm = load_planner_model(ck, cfg["task"], 0)
+    rc = lm.model.rep.cfg
+    trajs = load_trajectories(open_checked(Path(cfg["data"]["root"]), "explore"), rc.input_size, rc.max_objects,
+                              cfg["train"].get("per_layout", 0))
+    return cfg, lm.model, trajs
+
+
 @torch.no_grad()
 def copy_accuracy(model, trajs, ids) -> float:
     """1-step accuracy of predicting the next state as the decoded current one."""
@@ -47,15 +57,11 @@ def main() -> None:
     a = ap.parse_args()
     torch.set_num_threads(1)
     for ck in a.models:
-        cfg = json.loads((ck / "config.json").read_text())
+        cfg, model, trajs = load_checkpoint(ck)
         task, method, preset = cfg["task"], cfg["method"], cfg["preset"]
-        lm = load_planner_model(ck, task, 0)
-        rc = lm.model.rep.cfg
-        trajs = load_trajectories(open_checked(Path(cfg["data"]["root"]), "explore"), rc.input_size, rc.max_objects,
-                                  cfg["train"].get("per_layout", 0))
         ids = np.asarray(cfg["val_trajectories"])
-        m = evaluate_trajectories(lm.model, trajs, ids, "cpu")
-        copy = copy_accuracy(lm.model, trajs, ids)
+        m = evaluate_trajectories(model, trajs, ids, "cpu")
+        copy = copy_accuracy(model, trajs, ids)
         print(f"{method} {task}: acc {m['pred_acc_1step']:.4f} (copy baseline {copy:.4f}), "
               f"changed atoms {m['changed_acc_1step']:.4f}")
         cmd = f"python benchmarks/transition_diag.py {ck}"

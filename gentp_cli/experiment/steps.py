@@ -56,12 +56,21 @@ def _data_done(step: Step) -> bool:
     m = _json(step.out / "manifest.json")
     if not isinstance(m, dict) or not m.get("complete"):
         return False
-    cfg = m.get("config") or {}
-    for k, v in step.expect.items():
-        if m.get(k, cfg.get(k)) != v:
-            return False
+    if not _manifest_matches(m, step.expect):
+        return False
     return all((step.out / s["file"]).is_file() and (step.out / s["file"]).stat().st_size == s["bytes"]
                for s in m.get("shards", []))
+
+
+def _manifest_matches(m: dict, expect: dict) -> bool:
+    """Does a dataset manifest have every expected field (top level or in its config)?"""
+    cfg = m.get("config") or {}
+    return all(m.get(k, cfg.get(k)) == v for k, v in expect.items())
+
+
+def _config_matches(flat: dict, expect: dict) -> bool:
+    """Does a checkpoint's flattened config have every expected field?"""
+    return all(flat.get(k) == v for k, v in expect.items())
 
 
 def _flat_config(out: Path) -> dict | None:
@@ -80,7 +89,7 @@ def _model_done(step: Step) -> bool:
     for name, digest in (m.get("files") or {}).items():
         if not (step.out / name).is_file() or sha256_file(step.out / name) != digest:
             return False
-    return bool(m.get("files")) and all(flat.get(k) == v for k, v in step.expect.items()) and not _data_changed(flat)
+    return bool(m.get("files")) and _config_matches(flat, step.expect) and not _data_changed(flat)
 
 
 def _data_changed(flat: dict) -> bool:
@@ -99,13 +108,10 @@ def is_stale(step: Step) -> bool:
     task spec changed)."""
     if step.kind == "model":
         flat = _flat_config(step.out)
-        return flat is not None and (any(flat.get(k) != v for k, v in step.expect.items()) or _data_changed(flat))
+        return flat is not None and (not _config_matches(flat, step.expect) or _data_changed(flat))
     if step.kind == "data":
         m = _json(step.out / "manifest.json")
-        if not isinstance(m, dict):
-            return False
-        cfg = m.get("config") or {}
-        return any(m.get(k, cfg.get(k)) != v for k, v in step.expect.items())
+        return isinstance(m, dict) and not _manifest_matches(m, step.expect)
     return False
 
 

@@ -164,7 +164,8 @@ def run_eval(cfg: EvalConfig) -> dict[str, Any]:
     trials = read_trials(path)
     kept = current_trials(trials)
     if len(kept) < len(trials):
-        stale = [t for t in trials if t not in kept]
+        kept_ids = {id(t) for t in kept}
+        stale = [t for t in trials if id(t) not in kept_ids]
         with (out / "trials.stale.jsonl").open("a") as fh:
             fh.writelines(json.dumps(t) + "\n" for t in stale)
         atomic_write_text(path, "".join(json.dumps(t) + "\n" for t in kept))

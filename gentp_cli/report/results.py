@@ -52,19 +52,6 @@ def read_trials(path: Path) -> list[dict]:
     return read_jsonl(path)
 
 
-def current_results(trials: list[dict]) -> list[dict]:
-    """The trials still backed by the weights in their model folders (see
-    :func:`gentp_cli.plan.evaluate.current_trials`): a cell never shows a retrained model's old trials."""
-    from ..plan.evaluate import current_trials
-    return current_trials(trials)
-
-
-def summarize(trials: list[dict]) -> dict[str, Any]:
-    """The summary of ``trials`` as ``gentp eval`` writes it."""
-    from ..plan.evaluate import summarize as summarize_trials
-    return summarize_trials(trials)
-
-
 def parse_summary(summary: dict[str, Any], source: str = "") -> dict[tuple[str, str, str], Cell]:
     """``<preset>.<task>.<method>.<objects>`` -> Cell, keyed ``(task, method, objects)``."""
     out = {}
@@ -109,7 +96,8 @@ def load_results(roots: Iterable[Path]) -> Results:
     for p in _files(roots, SUMMARY):
         summary = _read_json(p)
         if (p.parent / TRIALS).is_file():
-            trials = current_results(read_trials(p.parent / TRIALS))
+            from ..plan.evaluate import current_trials, summarize     # a retrained model's old trials never count
+            trials = current_trials(read_trials(p.parent / TRIALS))
             summary = summarize(trials)
             res.trials += [dict(t, _folder=str(p.parent)) for t in trials]
         _merge(res.cells, parse_summary(summary, str(p.parent)))
