@@ -2,11 +2,11 @@
 
 Uses ``--model CKPT`` (a Rearrangement transition checkpoint) or trains a debug one into
 /tmp/gentp-plan-bench. Records ``search_time.pruned.<k>.{mean_s,ci95_s}`` (Alg. 1 + merge, gentp's
-default search), ``search_time.pruned_nomerge.<k>.*`` (the paper's plain BFS over Alg. 1) and
-``search_time.pixelwise.<k>.mean_s``; a variant that hits the time limit is recorded as the limit
+default search), ``search_time.pruned_nomerge.<k>.*`` (the paper's plain BFS over Alg. 1),
+``search_time.beam.<k>.*`` (merged + ``--beam`` nodes per level) and ``search_time.pixelwise.<k>.mean_s``; a variant that hits the time limit is recorded as the limit
 with ``over_limit`` in the note.
 
-    python benchmarks/plan_bench.py [--model CKPT] [--rollouts 20] [--time-limit 60]
+    python benchmarks/plan_bench.py [--model CKPT] [--rollouts 20] [--time-limit 60] [--variants merged,beam]
 """
 
 from __future__ import annotations
@@ -41,7 +41,8 @@ def main() -> None:
     ap.add_argument("--model", type=Path, default=None)
     ap.add_argument("--rollouts", type=int, default=20)
     ap.add_argument("--time-limit", type=float, default=60.0)
-    ap.add_argument("--variants", default="merged,pruned,pixelwise")
+    ap.add_argument("--variants", default="merged,beam,pruned,pixelwise")
+    ap.add_argument("--beam", type=int, default=8, help="Nodes per level of the beam variant")
     ap.add_argument("--results", type=Path, default=None,
                     help="Record from this search_time.json (gentp eval search-time --out) instead of searching")
     a = ap.parse_args()
@@ -49,19 +50,23 @@ def main() -> None:
         import json
         saved = json.loads(a.results.read_text())
         res, model, a.rollouts, a.time_limit = saved["results"], saved["model"], saved["rollouts"], saved["time_limit"]
+        a.beam = saved.get("beam", a.beam)
         res = {v: {int(k): r for k, r in d.items()} for v, d in res.items()}
         cmd = f"gentp eval search-time --model {model} --rollouts {a.rollouts} --time-limit {a.time_limit}"
     else:
         from gentp_cli.plan.search_time import SearchTimeConfig, run_search_time
         model = a.model or _debug_checkpoint()
         res = run_search_time(SearchTimeConfig(model, a.rollouts, (1, 2, 3, 4, 5), a.time_limit,
-                                               tuple(a.variants.split(",")), Path("/tmp/gentp-plan-bench/st")))
-        cmd = f"python benchmarks/plan_bench.py --model {model} --rollouts {a.rollouts} --time-limit {a.time_limit}"
-    for variant, key in (("merged", "pruned"), ("pruned", "pruned_nomerge"), ("pixelwise", "pixelwise")):
+                                               tuple(a.variants.split(",")), Path("/tmp/gentp-plan-bench/st"), a.beam))
+        cmd = (f"python benchmarks/plan_bench.py --model {model} --rollouts {a.rollouts} --time-limit {a.time_limit}"
+               f" --variants {a.variants} --beam {a.beam}")
+    for variant, key in (("merged", "pruned"), ("beam", "beam"), ("pruned", "pruned_nomerge"),
+                         ("pixelwise", "pixelwise")):
         for k, r in res.get(variant, {}).items():
             over = r.get("over_limit")
             mean = a.time_limit if r["mean_s"] is None else r["mean_s"]
             note = (f"paper (GPU, pruned): {PAPER[k]} s; " if key == "pruned" else "") + \
+                   (f"{a.beam} nodes per level; " if key == "beam" else "") + \
                    (f"over the {a.time_limit:.0f} s limit" if over else f"{r.get('found', 0)}/{r.get('n', 0)} found")
             record(f"search_time.{key}.{k}.mean_s", round(mean, 4), "s", cmd, note)
             if r["ci95_s"] is not None and not over:

@@ -39,13 +39,21 @@ def _search_options(f):
                      help="Expand nodes whose predicted symbolic state was already reached (the paper's plain BFS)."),
         click.option("--time-limit", type=float, default=1000.0, show_default=True,
                      help="Seconds after which the search stops and reports that the limit was hit."),
+        click.option("--beam", type=int, default=0, show_default=True,
+                     help="Keep only the N most confident nodes of each search level (0: all, the paper's "
+                          "breadth-first search); faster, but a plan through a pruned node is not found."),
+        click.option("--no-static-fixtures", is_flag=True,
+                     help="Let the model change atoms between two fixtures, e.g. OnTop(sink, counter). By "
+                          "default they keep their observed values: no skill moves a fixture, and a predicted "
+                          "change there is noise that splits one state into several search nodes."),
     ]):
         f = o(f)
     return f
 
 
-def _sampler(max_pixels, threshold, pixelwise) -> SamplerConfig:
-    return SamplerConfig(max_pixels=max_pixels, threshold=threshold, pixelwise=pixelwise)
+def _sampler(max_pixels, threshold, pixelwise, no_static_fixtures) -> SamplerConfig:
+    return SamplerConfig(max_pixels=max_pixels, threshold=threshold, pixelwise=pixelwise,
+                         static_fixtures=not no_static_fixtures)
 
 
 @click.command("plan")
@@ -62,13 +70,14 @@ def _sampler(max_pixels, threshold, pixelwise) -> SamplerConfig:
 @click.option("--out", type=click.Path(path_type=Path), default=None, help="Output folder (default: runs/plan/...).")
 @_search_options
 def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, record, out,
-         max_pixels, threshold, pixelwise, no_merge, time_limit) -> None:
+         max_pixels, threshold, pixelwise, no_merge, time_limit, beam, no_static_fixtures) -> None:
     """Search a plan for GOAL with a learned transition model (Alg. 1 + 2), print it as a table,
     write plan.json; --execute runs it in the simulator."""
     from .plan.run import PlanConfig, check_goal, run_plan
     check_goal(task, goal)                                  # before anything heavy is loaded
     run_plan(PlanConfig(task, goal, model, objects, layout, seed, max_depth, execute or replan, replan, record, out,
-                        _sampler(max_pixels, threshold, pixelwise), not no_merge, time_limit))
+                        _sampler(max_pixels, threshold, pixelwise, no_static_fixtures), not no_merge, time_limit,
+                        beam))
 
 
 @click.group("eval", invoke_without_command=True)
@@ -85,7 +94,7 @@ def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, r
 @_search_options
 @click.pass_context
 def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, backend, ray_address, max_pixels,
-          threshold, pixelwise, no_merge, time_limit) -> None:
+          threshold, pixelwise, no_merge, time_limit, beam, no_static_fixtures) -> None:
     """Success of methods x seeds x trials x object sets on a task's goal; per-trial JSON lines
     (success, plan, planning time, nodes, model evaluations) and summary.json in --out."""
     if ctx.invoked_subcommand is not None:
@@ -96,8 +105,8 @@ def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, backen
     if task is None or not models:
         raise UserError("gentp eval needs --task and at least one --model (or the subcommand search-time)")
     run_eval(EvalConfig(task, tuple(models), tuple(s.strip() for s in objects.split(",") if s.strip()), trials,
-                        seed, out, workers, replan, _sampler(max_pixels, threshold, pixelwise), not no_merge,
-                        time_limit, Backend(backend, ray_address)))
+                        seed, out, workers, replan, _sampler(max_pixels, threshold, pixelwise, no_static_fixtures),
+                        not no_merge, time_limit, Backend(backend, ray_address), beam))
 
 
 @eval_.command("search-time")
@@ -106,13 +115,15 @@ def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, backen
 @click.option("--steps", default="1,2,3,4,5", show_default=True, help="Plan lengths to time.")
 @click.option("--time-limit", type=float, default=1000.0, show_default=True, help="Seconds per search.")
 @click.option("--variants", default="pruned,pixelwise", show_default=True,
-              help="Comma-separated: pruned (Alg. 1, no merge), merged (pruned + merge), pixelwise.")
+              help="Comma-separated: pruned (Alg. 1, no merge), merged (pruned + merge), pixelwise, "
+                   "beam (merged + --beam).")
+@click.option("--beam", type=int, default=8, show_default=True, help="Nodes kept per level by the beam variant.")
 @click.option("--out", type=click.Path(path_type=Path), default=None, help="Where search_time.json goes.")
-def search_time(model, rollouts, steps, time_limit, variants, out) -> None:
+def search_time(model, rollouts, steps, time_limit, variants, beam, out) -> None:
     """The appendix protocol: Rearrangement goals needing 1..5 steps, pruned vs pixel-wise, mean and 95% CI."""
     from .plan.search_time import SearchTimeConfig, run_search_time
     run_search_time(SearchTimeConfig(model, rollouts, tuple(int(s) for s in steps.split(",")), time_limit,
-                                     tuple(v.strip() for v in variants.split(",")), out))
+                                     tuple(v.strip() for v in variants.split(",")), out, beam))
 
 
 def register(main: click.Group) -> None:

@@ -38,6 +38,17 @@ def test_backbones_and_heads_shapes():
     assert MaskDecoder(16, 8, 32)(torch.rand(B, K, 16)).shape == (B, K, 32, 32)
 
 
+def test_binary_heads_equal_the_mlp_on_concatenated_pairs():
+    """The factorized first layer computes exactly head([x_i, x_j]) for every ordered pair."""
+    torch.manual_seed(0)
+    heads, x = SymbolHeads(16, 8, U, BN), torch.randn(B, K, 16)
+    _, got = heads(x)
+    pairs = torch.cat([x.unsqueeze(2).expand(B, K, K, 16), x.unsqueeze(1).expand(B, K, K, 16)], dim=-1)
+    want = torch.cat([h(pairs) for h in heads.binary], dim=-1)
+    assert torch.allclose(got, want, atol=1e-5)
+    assert not torch.allclose(got, got.transpose(1, 2), atol=1e-3)     # ordered: P(i, j) != P(j, i)
+
+
 def test_object_inputs_and_pixel_maps():
     b = _batch()
     assert object_inputs(b, 32, False).shape == (B, K, 6, 32, 32)

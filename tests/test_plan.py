@@ -13,7 +13,7 @@ from click.testing import CliRunner
 
 from gentp_cli.plan.sampler import GroundedSampler, SamplerConfig, best_per_key
 from gentp_cli.plan.search import Candidate, bfs
-from gentp_cli.plan.symbolic import GoalMask, atom_keys, flatten, state_key, truth_and_confidence
+from gentp_cli.plan.symbolic import GoalMask, atom_keys, fixture_atoms, flatten, state_key, truth_and_confidence
 from gentp_cli.symbols import BINARY, UNARY, parse_goal
 
 # ------------------------------------------------------------------------------ the pure search
@@ -67,6 +67,19 @@ def test_merge_dedups_states_and_keeps_the_best_plan():
     assert merged.nodes_expanded < plain.nodes_expanded
     assert len(set(sm.expanded)) == len(sm.expanded)            # no state expanded twice
     assert "s" not in sm.expanded[1:]                             # the root is never re-expanded
+
+
+def test_beam_expands_at_most_beam_nodes_per_level_and_can_miss_the_best_plan():
+    graph = {"s": [("a", "x", 0.9), ("b", "y", 0.8)], "x": [("c", "z", 0.5)], "y": [("d", "G", 0.9)],
+             "z": [("e", "G", 0.9)]}
+    full = bfs("s", "s", "s", lambda sym: sym == "G", GraphSampler(graph), 3)
+    assert [c.skill for c in full.plan] == ["b", "d"] and full.nodes_expanded == 3
+    sb = GraphSampler(graph)
+    narrow = bfs("s", "s", "s", lambda sym: sym == "G", sb, 3, beam=1)
+    assert sb.expanded == ["s", "x", "z"]                           # the most confident node of each level
+    assert [c.skill for c in narrow.plan] == ["a", "c", "e"] and narrow.confidence == pytest.approx(0.405)
+    wide = bfs("s", "s", "s", lambda sym: sym == "G", GraphSampler(graph), 3, beam=2)
+    assert [c.skill for c in wide.plan] == ["b", "d"]
 
 
 def test_ties_prefer_the_shorter_plan_and_goal_at_root_is_the_empty_plan():
@@ -139,6 +152,30 @@ def test_grounded_sampler_one_pixel_per_state_and_pixelwise_keeps_all(untrained)
     xn, pix = untrained.transition_all_pixels(x, skills.index(c.skill), c.target, threshold=0.0)
     row = [i for i, p in enumerate(pix.tolist()) if tuple(p) == c.param][0]
     assert torch.allclose(xn[row:row + 1, :4], c.state, atol=1e-4)
+
+
+def test_fixture_atoms_are_held_at_their_observed_values(untrained):
+    names = ["A", "B", "sink", "counter"]                         # 2 roles, 2 fixtures
+    static = fixture_atoms(names, 2)
+    keys = atom_keys(names)
+    held = {k for k, s in zip(keys, static) if s}
+    assert "OnTop(sink,counter)" in held and "Cooked(sink)" in held
+    assert not held & {"OnTop(A,sink)", "OnTop(sink,A)", "InHand(A)", "Inside(B,counter)"}
+    torch.manual_seed(2)
+    x = torch.randn(1, 16, untrained.rep.dim)
+    x[:, 4:] = 0
+    root = torch.full((len(keys),), -3.0)
+    root[keys.index("OnTop(sink,counter)")] = 5.0
+    free = GroundedSampler(untrained, 4, ("pick",), SamplerConfig(max_pixels=8, threshold=0.0))
+    fixed = GroundedSampler(untrained, 4, ("pick",), SamplerConfig(max_pixels=8, threshold=0.0))
+    fixed.hold_static(torch.from_numpy(static), root)
+    a, b = free.expand(x), fixed.expand(x)
+    truth = np.stack([c.symbols for c in b])
+    assert truth[:, static].sum(0).tolist() == [len(b) * (k == "OnTop(sink,counter)") for k, s in zip(keys, static) if s]
+    assert len({c.key for c in b}) <= len({c.key for c in a})       # fewer distinct states, never more
+    sa = {(c.skill, c.target, c.param): c.symbols for c in a}
+    same = [(c, sa[(c.skill, c.target, c.param)]) for c in b if (c.skill, c.target, c.param) in sa]
+    assert same and all(np.array_equal(c.symbols[~static], t[~static]) for c, t in same)   # the rest untouched
 
 
 # ------------------------------------------------------------------------------- the CLI

@@ -31,11 +31,22 @@ class SymbolHeads(nn.Module):
 
     def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """x (B, K, D) -> unary logits (B, K, U), binary logits (B, K, K, Bn) ([b, i, j] = P(x_i, x_j))."""
-        B, K, D = x.shape
         unary = torch.cat([h(x) for h in self.unary], dim=-1)
-        pairs = torch.cat([x.unsqueeze(2).expand(B, K, K, D), x.unsqueeze(1).expand(B, K, K, D)], dim=-1)
-        binary = torch.cat([h(pairs) for h in self.binary], dim=-1)
+        binary = torch.cat([pair_head(h, x) for h in self.binary], dim=-1)
         return unary, binary
+
+
+def pair_head(head: nn.Sequential, x: torch.Tensor) -> torch.Tensor:
+    """``head([x_i, x_j])`` for every ordered pair, x (B, K, D) -> (B, K, K, out).
+
+    The first layer is linear, so W [x_i; x_j] + b = (W_a x_i + b) + W_b x_j: it is applied to the
+    K slots once per half and broadcast over the K x K pairs (K times fewer multiply-adds in that
+    layer than on the concatenated pairs; the same function up to float rounding)."""
+    first, rest = head[0], head[1:]
+    D = x.shape[-1]
+    a = nn.functional.linear(x, first.weight[:, :D], first.bias)              # (B, K, H)
+    b = nn.functional.linear(x, first.weight[:, D:])                          # (B, K, H)
+    return rest(a.unsqueeze(2) + b.unsqueeze(1))
 
 
 class MaskDecoder(nn.Module):

@@ -13,7 +13,7 @@ from .planner import SearchConfig, plan_from_frame, step_rows
 
 
 def execute_or_replan(env, lm, names: Sequence[str], goal: Goal, rows: list[dict], cfg, search: SearchConfig,
-                      episode: list) -> dict[str, Any]:
+                      episode: list, n_roles: int | None = None) -> dict[str, Any]:
     """Execute ``rows`` (open loop) or, with ``cfg.replan``, replan after each step; ``episode``
     receives (rgb (H,W,3), SkillResult) per executed step for the recording."""
     if not cfg.replan:
@@ -25,7 +25,7 @@ def execute_or_replan(env, lm, names: Sequence[str], goal: Goal, rows: list[dict
         frame = env.observe()
         if k > 0:
             res, _ = plan_from_frame(lm, frame, names, goal, cfg.sampler,
-                                     replace(search, max_depth=search.max_depth - k), cfg.seed)
+                                     replace(search, max_depth=search.max_depth - k), cfg.seed, n_roles=n_roles)
             replans += 1
             if not res.found or not res.plan:
                 break

@@ -49,6 +49,8 @@ class EvalConfig:
     time_limit: float = 1000.0
     backend: Backend = field(default_factory=Backend)
     """local processes or Ray tasks (one trial each); the trial records are the same."""
+    beam: int = 0
+    """Nodes kept per search level (0: all)."""
 
 
 _CACHE: dict[str, Any] = {}
@@ -75,16 +77,17 @@ def run_trial(job: dict) -> dict[str, Any]:
     lm, env = _CACHE[mkey], _env(job["task"], job["objects"])
     env.reset(seed=job["episode"])
     frame = env.observe()
-    scfg, search = SamplerConfig(**job["sampler"]), SearchConfig(spec.max_plan_depth, job["merge"], job["time_limit"])
-    res, _ = plan_from_frame(lm, frame, names, goal, scfg, search, job["episode"])
+    scfg, search = SamplerConfig(**job["sampler"]), SearchConfig(spec.max_plan_depth, job["merge"], job["time_limit"],
+                                                             job.get("beam", 0))
+    res, _ = plan_from_frame(lm, frame, names, goal, scfg, search, job["episode"], n_roles=len(spec.roles))
     rows = step_rows(res, names, frame, lm.model.param_kind)
     rec = {k: job.get(k) for k in ("id", "task", "preset", "method", "train_seed", "objects", "episode", "model",
-                                    "model_sha256")}
+                                    "model_sha256", "sampler", "merge", "beam", "time_limit", "replan")}
     rec.update({"found": res.found, "plan": rows, "planning_s": res.seconds, "nodes_expanded": res.nodes_expanded,
                 "model_evaluations": res.evaluations, "timed_out": res.timed_out, "success": False})
     if res.found or job["replan"]:
         ns = type("C", (), {"replan": job["replan"], "sampler": scfg, "seed": job["episode"]})
-        ex = execute_or_replan(env, lm, names, goal, rows, ns, search, [])
+        ex = execute_or_replan(env, lm, names, goal, rows, ns, search, [], len(spec.roles))
         rec.update({"success": ex["success"], "execution": ex["steps"]})
     return rec
 
@@ -104,7 +107,7 @@ def _jobs(cfg: EvalConfig, goal: str) -> list[dict]:
                              "preset": lm.config.get("preset", "unknown"), "goal": goal, "model": str(m),
                              "model_sha256": digest, "method": lm.method, "train_seed": tseed, "objects": objs,
                              "episode": ep,
-                             "sampler": asdict(cfg.sampler), "merge": cfg.merge, "time_limit": cfg.time_limit,
+                             "sampler": asdict(cfg.sampler), "merge": cfg.merge, "beam": cfg.beam, "time_limit": cfg.time_limit,
                              "replan": cfg.replan})
     return jobs
 
@@ -174,7 +177,7 @@ def run_eval(cfg: EvalConfig) -> dict[str, Any]:
     jobs = [j for j in _jobs(cfg, str(goal)) if j["id"] not in done]
     write_json(out / "config.json", {"task": cfg.task, "goal": str(goal), "models": [str(m) for m in cfg.models],
                                      "objects": list(cfg.objects), "trials": cfg.trials, "seed": cfg.seed,
-                                     "sampler": asdict(cfg.sampler), "merge": cfg.merge, "replan": cfg.replan,
+                                     "sampler": asdict(cfg.sampler), "merge": cfg.merge, "beam": cfg.beam, "replan": cfg.replan,
                                      "backend": cfg.backend.name, "workers": cfg.workers, "revision": git_revision(), "written_at": now_iso()})
     click.echo(f"{len(done)} trial(s) done, {len(jobs)} to run in {out}")
     with path.open("a") as fh:

@@ -21,7 +21,7 @@ from ..train.config import METHODS, ModelConfig, TransitionConfig
 from .observe import frame_batch
 from .sampler import DAFSampler, GroundedSampler, SamplerConfig
 from .search import SearchResult, bfs
-from .symbolic import GoalMask, flatten, state_key, true_atoms, truth_and_confidence
+from .symbolic import GoalMask, fixture_atoms, flatten, state_key, true_atoms, truth_and_confidence
 
 
 @dataclass
@@ -84,21 +84,30 @@ class SearchConfig:
     """Do not expand a predicted symbolic state reached at the same or a smaller depth again."""
     time_limit: float = 1000.0
     """Seconds after which the search stops and says so (the paper's 1000 s)."""
+    beam: int = 0
+    """Keep only this many most confident nodes per search level (0: all, the paper's BFS)."""
 
 
 @torch.no_grad()
 def plan_from_frame(lm: LoadedModel, frame, names: Sequence[str], goal: Goal, scfg: SamplerConfig,
-                    search: SearchConfig, seed: int = 0, keep_tree: bool = False) -> tuple[SearchResult, dict]:
-    """Encode ``frame``, search; returns the search result and the root's info (symbols, sampler)."""
+                    search: SearchConfig, seed: int = 0, keep_tree: bool = False,
+                    n_roles: int | None = None) -> tuple[SearchResult, dict]:
+    """Encode ``frame``, search; returns the search result and the root's info (symbols, sampler).
+
+    ``names`` are the task's roles then its fixtures; with ``n_roles`` (the number of roles) and
+    ``scfg.static_fixtures`` the atoms between fixtures keep their observed values in every node."""
     t0 = time.perf_counter()
     rc = lm.model.rep.cfg
     x = lm.model.encode(frame_batch(frame, names, rc.input_size, rc.max_objects))
     n = len(names)
-    truth, conf = truth_and_confidence(flatten(*lm.model.decode_symbols(x), n))
+    logits = flatten(*lm.model.decode_symbols(x), n)
+    truth, conf = truth_and_confidence(logits)
     sampler = make_sampler(lm, n, scfg, frame, names, seed)
     sampler.record_maps = keep_tree
+    if scfg.static_fixtures and n_roles is not None:
+        sampler.hold_static(torch.from_numpy(fixture_atoms(names, n_roles)), logits[0])
     res = bfs(x, state_key(truth[0]), truth[0], GoalMask.build(goal, names), sampler, search.max_depth,
-              merge=search.merge, time_limit=search.time_limit, keep_tree=keep_tree)
+              merge=search.merge, time_limit=search.time_limit, keep_tree=keep_tree, beam=search.beam)
     res.seconds = time.perf_counter() - t0
     return res, {"root_atoms": true_atoms(truth[0], names), "root_confidence": float(conf[0]), "sampler": sampler}
 

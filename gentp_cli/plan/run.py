@@ -46,6 +46,7 @@ class PlanConfig:
     sampler: SamplerConfig = field(default_factory=SamplerConfig)
     merge: bool = True
     time_limit: float = 1000.0
+    beam: int = 0
 
 
 def check_goal(task: str, text: str):
@@ -67,9 +68,10 @@ def run_plan(cfg: PlanConfig) -> dict[str, Any]:
     env = make_env(cfg.task, cfg.objects, cfg.layout)
     env.reset(seed=cfg.seed)
     out = cfg.out or Path("runs") / "plan" / f"{cfg.task}-{time.strftime('%Y%m%d-%H%M%S')}"
-    search = SearchConfig(depth, cfg.merge, cfg.time_limit)
+    search = SearchConfig(depth, cfg.merge, cfg.time_limit, cfg.beam)
     frame = env.observe()
-    res, info = plan_from_frame(lm, frame, names, goal, cfg.sampler, search, cfg.seed, keep_tree=cfg.record)
+    res, info = plan_from_frame(lm, frame, names, goal, cfg.sampler, search, cfg.seed, keep_tree=cfg.record,
+                                n_roles=len(spec.roles))
     rows = step_rows(res, names, frame, lm.model.param_kind)
     report = {"task": cfg.task, "goal": str(goal), "method": lm.method, "model": str(cfg.model), "seed": cfg.seed,
               "objects": cfg.objects, "found": res.found, "confidence": res.confidence, "plan": rows,
@@ -81,7 +83,7 @@ def run_plan(cfg: PlanConfig) -> dict[str, Any]:
     episode = []
     if cfg.execute and (res.found or cfg.replan):
         from .closed_loop import execute_or_replan
-        report["execution"] = execute_or_replan(env, lm, names, goal, rows, cfg, search, episode)
+        report["execution"] = execute_or_replan(env, lm, names, goal, rows, cfg, search, episode, len(spec.roles))
         ex = report["execution"]
         click.echo(f"executed {len(ex['steps'])} step(s): " + ", ".join(
             f"{s['skill']} {s['hit'] or '-'}:{'ok' if s['success'] else s['reason']}" for s in ex["steps"]))

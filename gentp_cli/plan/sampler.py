@@ -11,6 +11,8 @@ state the parameter with the highest score (``pixelwise=True``: keep every param
   (a stride); ``pixelwise`` keeps them all. When no cell passes the threshold the single most
   probable cell is used, so a weak mask never silently drops a target. Score = symbolic confidence.
   Symbols are decoded on the task's n slots only (the binary heads cost n^2 pairs, not K^2).
+* Atoms between two fixtures are decoded as in the observed state when :meth:`_Base.hold_static`
+  was called (``SamplerConfig.static_fixtures``, both samplers alike).
 * :class:`DAFSampler`: no pixel map; ``max_pixels`` parameters per (skill, target) are sampled
   once per plan (seeded) from the target's **true** mask in the observed frame and back-projected
   to 3D points with the frame's depth -- the same proposal the exploration data used, and the same
@@ -50,10 +52,23 @@ class _Base:
         self.model, self.n, self.skills, self.cfg = model, n_names, tuple(skills), cfg
         self.evaluations, self.forward_passes = 0, 0
         self.record_maps, self.maps = False, None
+        self.static: tuple[torch.Tensor, torch.Tensor] | None = None
+
+    def hold_static(self, columns: torch.Tensor, root_logits: torch.Tensor) -> None:
+        """Decode the atoms ``columns`` (A,) bool as ``root_logits`` (A,) in every predicted state."""
+        self.static = (columns, root_logits)
+
+    def logits(self, x_next: torch.Tensor) -> torch.Tensor:
+        """x_next (P, n, D) -> (P, A) atom logits, the static atoms held (see :meth:`hold_static`)."""
+        logits = flatten(*self.model.decode_symbols(x_next), self.n)
+        if self.static is not None:
+            cols, root = self.static
+            logits[:, cols] = root[cols]
+        return logits
 
     def _finish(self, x_next: torch.Tensor, groups: np.ndarray, params: list, extra_score: np.ndarray | None,
                 pixels: np.ndarray) -> list[Candidate]:
-        truth, conf = truth_and_confidence(flatten(*self.model.decode_symbols(x_next[:, :self.n]), self.n))
+        truth, conf = truth_and_confidence(self.logits(x_next[:, :self.n]))
         score = conf * extra_score if extra_score is not None else conf
         keys = [state_key(t) for t in truth]
         if self.record_maps and self.maps is None:

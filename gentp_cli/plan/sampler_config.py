@@ -17,3 +17,7 @@ class SamplerConfig:
     """Keep every evaluated parameter instead of the best one per predicted symbolic state."""
     chunk: int = 2048
     """Rows per forward pass (bounds memory)."""
+    static_fixtures: bool = True
+    """Hold every atom between two fixtures (e.g. OnTop(sink, counter)) at its value in the observed
+    state: no skill moves a fixture, so a predicted change there is model noise that would only split
+    one state into several search nodes."""

@@ -6,13 +6,17 @@ candidate whose predicted symbols satisfy the goal and returns the one with the 
 accumulated confidence (the product of the candidates' confidences along the plan; ties: the
 shorter plan, then the earlier found).
 
-Options beyond the paper (both default on in ``gentp plan``, off gives the paper's Alg. 2):
+Options beyond the paper (``merge`` and ``stop_at_goal_depth`` default on in ``gentp plan``, ``beam``
+off; all off gives the paper's Alg. 2):
 
 * ``merge``: a candidate whose symbolic state key was already reached at the same or a smaller
   depth is not expanded again (within one level only the highest-confidence one is kept). Goal
   candidates are still recorded before merging, so merging never loses a plan of the level.
 * ``stop_at_goal_depth``: finish the level on which a goal plan was first found and stop (the
   shallowest plans win; the paper's table grows with the plan length, so it stops too).
+* ``beam``: after merging, keep only the ``beam`` most confident nodes of each level (0: all).
+  Goal candidates are recorded before pruning, so a goal plan of the level is never lost; the cost
+  grows linearly with the depth instead of exponentially, at the price of completeness.
 
 A ``time_limit`` (seconds, checked between node expansions) ends the search with
 ``timed_out=True`` and the best plan found so far.
@@ -86,7 +90,7 @@ def better(a: tuple[float, int, int], b: tuple[float, int, int] | None) -> bool:
 
 def bfs(root_state: Any, root_key: Hashable, root_symbols: Any, goal: Callable[[Any], bool], sampler: Sampler,
         max_depth: int, merge: bool = True, stop_at_goal_depth: bool = True, time_limit: float | None = None,
-        keep_tree: bool = False, clock: Callable[[], float] = time.perf_counter) -> SearchResult:
+        keep_tree: bool = False, clock: Callable[[], float] = time.perf_counter, beam: int = 0) -> SearchResult:
     """Search plans of at most ``max_depth`` skills from ``root_state``; see the module docstring.
 
     An already satisfied goal returns the empty plan with ``found=True`` and confidence 1."""
@@ -129,6 +133,8 @@ def bfs(root_state: Any, root_key: Hashable, root_symbols: Any, goal: Callable[[
                     nxt.append(child)
         depth += 1
         level = list(nxt.values()) if merge else nxt
+        if beam > 0 and len(level) > beam:
+            level = sorted(level, key=lambda n: -n.confidence)[:beam]     # stable: ties keep their order
         if merge:
             for n in level:
                 seen.setdefault(n.key, depth)

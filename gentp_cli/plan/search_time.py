@@ -5,7 +5,8 @@ searched with max depth k in ``rollouts`` seeded episodes, by each variant:
 
 * ``pruned``    -- Alg. 1 (best pixel per predicted state) in the paper's plain BFS (no merge);
 * ``merged``    -- pruned + merging of states already reached (gentp's default);
-* ``pixelwise`` -- every masked pixel a node, no merge (the appendix's baseline).
+* ``pixelwise`` -- every masked pixel a node, no merge (the appendix's baseline);
+* ``beam``      -- merged, keeping the ``beam`` most confident nodes per level (beyond the paper).
 
 Search time includes encoding the observation. A search that hits ``time_limit`` counts as the
 limit and marks the variant ``>limit`` for longer plans (they are not run). The 95% interval is
@@ -15,7 +16,7 @@ limit and marks the variant ``>limit`` for longer plans (they are not run). The 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -27,8 +28,9 @@ from .evaluate import SEARCH_TIME_GOALS
 from .planner import SearchConfig, load_planner_model, plan_from_frame
 from .sampler import SamplerConfig
 
-VARIANTS = {"pruned": (SamplerConfig(), False), "merged": (SamplerConfig(), True),
-            "pixelwise": (SamplerConfig(pixelwise=True), False)}
+#: variant -> (sampler, merge, beam?): beam uses SearchTimeConfig.beam nodes per level.
+VARIANTS = {"pruned": (SamplerConfig(), False, False), "merged": (SamplerConfig(), True, False),
+            "pixelwise": (SamplerConfig(pixelwise=True), False, False), "beam": (SamplerConfig(), True, True)}
 
 
 @dataclass(frozen=True)
@@ -41,6 +43,7 @@ class SearchTimeConfig:
     time_limit: float = 1000.0
     variants: tuple[str, ...] = ("pruned", "pixelwise")
     out: Path | None = None
+    beam: int = 8
 
 
 def mean_ci(xs: list[float]) -> tuple[float, float]:
@@ -72,7 +75,8 @@ def run_search_time(cfg: SearchTimeConfig) -> dict[str, Any]:
     env.close()
     out: dict[str, Any] = {}
     for v in cfg.variants:
-        scfg, merge = VARIANTS[v]
+        scfg, merge, beamed = VARIANTS[v]
+        search = SearchConfig(0, merge, cfg.time_limit, cfg.beam if beamed else 0)
         out[v], over = {}, False
         for k in cfg.steps:
             if over:
@@ -81,7 +85,8 @@ def run_search_time(cfg: SearchTimeConfig) -> dict[str, Any]:
             goal = parse_goal(SEARCH_TIME_GOALS[k], names)
             times, found, hit = [], 0, 0
             for r, frame in enumerate(frames):
-                res, _ = plan_from_frame(lm, frame, names, goal, scfg, SearchConfig(k, merge, cfg.time_limit), r)
+                res, _ = plan_from_frame(lm, frame, names, goal, scfg, replace(search, max_depth=k), r,
+                                         n_roles=len(spec.roles))
                 times.append(min(res.seconds, cfg.time_limit) if not res.timed_out else cfg.time_limit)
                 found, hit = found + res.found, hit + res.timed_out
                 if res.timed_out:
@@ -94,7 +99,7 @@ def run_search_time(cfg: SearchTimeConfig) -> dict[str, Any]:
                        f"{', time limit hit' if hit else ''})")
     write_json(Path(cfg.out or "runs/search_time") / "search_time.json",
                {"results": out, "model": str(cfg.model), "model_sha256": model_digest(cfg.model),
-                "method": lm.method, "goals": SEARCH_TIME_GOALS,
+                "method": lm.method, "goals": SEARCH_TIME_GOALS, "beam": cfg.beam,
                 "rollouts": cfg.rollouts, "time_limit": cfg.time_limit, "revision": git_revision(),
                 "written_at": now_iso()})
     return out

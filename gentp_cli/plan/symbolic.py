@@ -31,6 +31,16 @@ def atom_keys(names: Sequence[str]) -> list[str]:
     return keys
 
 
+def fixture_atoms(names: Sequence[str], n_roles: int) -> np.ndarray:
+    """(A,) bool in :func:`flatten` order: the atoms whose arguments are all fixtures (the names
+    after the first ``n_roles``), which no skill can change."""
+    fixed = [i >= n_roles for i in range(len(names))]
+    n = len(names)
+    out = [fixed[a] for a in range(n) for _ in UNARY]
+    out += [fixed[i] and fixed[j] for i in range(n) for j in range(n) if i != j for _ in BINARY]
+    return np.array(out, dtype=bool)
+
+
 def _offdiag(n: int) -> torch.Tensor:
     return ~torch.eye(n, dtype=torch.bool)
 
