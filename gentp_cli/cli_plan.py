@@ -42,6 +42,10 @@ def _search_options(f):
         click.option("--beam", type=int, default=0, show_default=True,
                      help="Keep only the N most confident nodes of each search level (0: all, the paper's "
                           "breadth-first search); faster, but a plan through a pruned node is not found."),
+        click.option("--predicted-masks", is_flag=True,
+                     help="Ours: take every candidate pixel from the predicted masks f_seg, as in the paper (by "
+                          "default the observed segmentation gives them where it still holds: every object in "
+                          "the frame planned from, fixtures at every depth)."),
         click.option("--no-static-fixtures", is_flag=True,
                      help="Let the model change atoms between two fixtures, e.g. OnTop(sink, counter). By "
                           "default they keep their observed values: no skill moves a fixture, and a predicted "
@@ -51,9 +55,9 @@ def _search_options(f):
     return f
 
 
-def _sampler(max_pixels, threshold, pixelwise, no_static_fixtures) -> SamplerConfig:
+def _sampler(max_pixels, threshold, pixelwise, predicted_masks, no_static_fixtures) -> SamplerConfig:
     return SamplerConfig(max_pixels=max_pixels, threshold=threshold, pixelwise=pixelwise,
-                         static_fixtures=not no_static_fixtures)
+                         observed_masks=not predicted_masks, static_fixtures=not no_static_fixtures)
 
 
 @click.command("plan")
@@ -70,13 +74,13 @@ def _sampler(max_pixels, threshold, pixelwise, no_static_fixtures) -> SamplerCon
 @click.option("--out", type=click.Path(path_type=Path), default=None, help="Output folder (default: runs/plan/...).")
 @_search_options
 def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, record, out,
-         max_pixels, threshold, pixelwise, no_merge, time_limit, beam, no_static_fixtures) -> None:
+         max_pixels, threshold, pixelwise, no_merge, time_limit, beam, predicted_masks, no_static_fixtures) -> None:
     """Search a plan for GOAL with a learned transition model (Alg. 1 + 2), print it as a table,
     write plan.json; --execute runs it in the simulator."""
     from .plan.run import PlanConfig, check_goal, run_plan
     check_goal(task, goal)                                  # before anything heavy is loaded
     run_plan(PlanConfig(task, goal, model, objects, layout, seed, max_depth, execute or replan, replan, record, out,
-                        _sampler(max_pixels, threshold, pixelwise, no_static_fixtures), not no_merge, time_limit,
+                        _sampler(max_pixels, threshold, pixelwise, predicted_masks, no_static_fixtures), not no_merge, time_limit,
                         beam))
 
 
@@ -94,7 +98,7 @@ def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, r
 @_search_options
 @click.pass_context
 def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, backend, ray_address, max_pixels,
-          threshold, pixelwise, no_merge, time_limit, beam, no_static_fixtures) -> None:
+          threshold, pixelwise, no_merge, time_limit, beam, predicted_masks, no_static_fixtures) -> None:
     """Success of methods x seeds x trials x object sets on a task's goal; per-trial JSON lines
     (success, plan, planning time, nodes, model evaluations) and summary.json in --out."""
     if ctx.invoked_subcommand is not None:
@@ -105,7 +109,7 @@ def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, backen
     if task is None or not models:
         raise UserError("gentp eval needs --task and at least one --model (or the subcommand search-time)")
     run_eval(EvalConfig(task, tuple(models), tuple(s.strip() for s in objects.split(",") if s.strip()), trials,
-                        seed, out, workers, replan, _sampler(max_pixels, threshold, pixelwise, no_static_fixtures),
+                        seed, out, workers, replan, _sampler(max_pixels, threshold, pixelwise, predicted_masks, no_static_fixtures),
                         not no_merge, time_limit, Backend(backend, ray_address), beam))
 
 

@@ -11,7 +11,7 @@ import pytest
 import torch
 from click.testing import CliRunner
 
-from gentp_cli.plan.sampler import GroundedSampler, SamplerConfig, best_per_key
+from gentp_cli.plan.sampler import GroundedSampler, SamplerConfig, best_per_key, observed_cells
 from gentp_cli.plan.search import Candidate, bfs
 from gentp_cli.plan.symbolic import GoalMask, atom_keys, fixture_atoms, flatten, state_key, truth_and_confidence
 from gentp_cli.symbols import BINARY, UNARY, parse_goal
@@ -176,6 +176,45 @@ def test_fixture_atoms_are_held_at_their_observed_values(untrained):
     sa = {(c.skill, c.target, c.param): c.symbols for c in a}
     same = [(c, sa[(c.skill, c.target, c.param)]) for c in b if (c.skill, c.target, c.param) in sa]
     assert same and all(np.array_equal(c.symbols[~static], t[~static]) for c, t in same)   # the rest untouched
+
+
+def test_observed_cells_prefer_cells_wholly_inside_the_mask():
+    mask = np.zeros((128, 128), dtype=bool)
+    mask[10:20, 40:47] = True                                     # rows 10..19, cols 40..46
+    cells = observed_cells(mask, 32).tolist()
+    assert cells and all(mask[4 * (c // 32):4 * (c // 32) + 4, 4 * (c % 32):4 * (c % 32) + 4].all() for c in cells)
+    thin = np.zeros((128, 128), dtype=bool)
+    thin[50, 60:70] = True                                        # no cell even half covered
+    assert observed_cells(thin, 32) is not None and observed_cells(np.zeros_like(thin), 32) is None
+
+
+def test_observed_masks_give_the_root_cells_and_the_fixture_cells_at_every_depth(untrained):
+    from types import SimpleNamespace
+    names = ["A", "B", "sink", "counter"]                         # 2 roles, 2 fixtures
+    masks = {nm: np.zeros((128, 128), dtype=bool) for nm in names}
+    masks["A"][8:16, 8:16] = True
+    masks["B"][100:108, 8:16] = True
+    masks["sink"][8:24, 100:120] = True
+    masks["counter"][60:90, 40:90] = True
+    frame = SimpleNamespace(masks=masks, depth=np.ones((128, 128), np.float32))
+    torch.manual_seed(3)
+    root = torch.randn(1, 16, untrained.rep.dim)
+    root[:, 4:] = 0
+    s = GroundedSampler(untrained, 4, ("pick",), SamplerConfig(max_pixels=64, threshold=0.0, pixelwise=True))
+    s.observe(root, frame, names, n_roles=2)
+
+    def pixels(x):
+        out = {}
+        for c in s.expand(x):
+            out.setdefault(names[c.target], set()).add(c.param)
+        return out
+
+    at_root = pixels(root)
+    for nm in names:
+        assert at_root[nm] and all(masks[nm][r, c] for r, c in at_root[nm]), nm
+    deeper = pixels(root.clone())                                 # another node: roles from f_seg
+    assert all(masks["sink"][r, c] for r, c in deeper["sink"]) and all(masks["counter"][r, c] for r, c in deeper["counter"])
+    assert not all(masks["A"][r, c] for r, c in deeper["A"])      # the untrained f_seg is not A's mask
 
 
 # ------------------------------------------------------------------------------- the CLI

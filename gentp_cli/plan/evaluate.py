@@ -201,5 +201,15 @@ def _map(jobs: list[dict], workers: int, backend: Backend):
         yield from map(run_trial, jobs)
         return
     import multiprocessing as mp
-    with mp.get_context("spawn").Pool(workers) as pool:
+    import os
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    with mp.get_context("spawn").Pool(workers, initializer=_share_cores, initargs=(max(1, cores // workers),)) as pool:
         yield from pool.imap_unordered(run_trial, jobs)
+
+
+def _share_cores(threads: int) -> None:
+    """Worker start-up: torch uses ``threads`` CPU threads ($GENTP_THREADS wins), not every core
+    in every worker (which makes parallel searches slower than serial ones)."""
+    import os
+    import torch
+    torch.set_num_threads(int(os.environ.get("GENTP_THREADS", "0") or 0) or threads)

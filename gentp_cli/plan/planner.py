@@ -104,6 +104,8 @@ def plan_from_frame(lm: LoadedModel, frame, names: Sequence[str], goal: Goal, sc
     truth, conf = truth_and_confidence(logits)
     sampler = make_sampler(lm, n, scfg, frame, names, seed)
     sampler.record_maps = keep_tree
+    if scfg.observed_masks and isinstance(sampler, GroundedSampler):
+        sampler.observe(x, frame, names, n_roles)
     if scfg.static_fixtures and n_roles is not None:
         sampler.hold_static(torch.from_numpy(fixture_atoms(names, n_roles)), logits[0])
     res = bfs(x, state_key(truth[0]), truth[0], GoalMask.build(goal, names), sampler, search.max_depth,

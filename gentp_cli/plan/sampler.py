@@ -10,6 +10,9 @@ state the parameter with the highest score (``pixelwise=True``: keep every param
   cost, at most ``max_pixels`` cells per (skill, target) are kept, evenly spaced in raster order
   (a stride); ``pixelwise`` keeps them all. When no cell passes the threshold the single most
   probable cell is used, so a weak mask never silently drops a target. Score = symbolic confidence.
+  With :meth:`GroundedSampler.observe` (``SamplerConfig.observed_masks``) the cells come from the
+  observed segmentation instead where it is known to hold: every name at the root, fixtures at
+  every depth.
   Symbols are decoded on the task's n slots only (the binary heads cost n^2 pairs, not K^2).
 * Atoms between two fixtures are decoded as in the observed state when :meth:`_Base.hold_static`
   was called (``SamplerConfig.static_fixtures``, both samplers alike).
@@ -87,14 +90,42 @@ class _Base:
         self.forward_passes += -(-rows // self.cfg.chunk)
 
 
+def observed_cells(mask: np.ndarray, map_size: int) -> torch.Tensor | None:
+    """An observed (H, W) bool mask -> the flat indices of the ``map_size`` map cells to try: those
+    wholly inside the mask, else those at least half inside, else any it touches (None: invisible)."""
+    s = mask.shape[0] // map_size
+    cover = mask[: s * map_size, : s * map_size].reshape(map_size, s, map_size, s).mean(axis=(1, 3))
+    for need in (1.0, 0.5, 1e-9):
+        idx = np.flatnonzero(cover >= need)
+        if len(idx):
+            return torch.from_numpy(idx)
+    return None
+
+
 class GroundedSampler(_Base):
     """Ours: candidate pixels from the predicted mask over the skill-effect map (module docstring)."""
 
-    def _cells(self, prob: torch.Tensor) -> list[torch.Tensor]:
+    def __init__(self, model, n_names: int, skills: Sequence[str], cfg: SamplerConfig):
+        super().__init__(model, n_names, skills, cfg)
+        self.root: torch.Tensor | None = None
+        self.seen_cells: list[torch.Tensor | None] = [None] * n_names
+        self.fixed = np.zeros(n_names, dtype=bool)
+
+    def observe(self, root: torch.Tensor, frame, names: Sequence[str], n_roles: int | None) -> None:
+        """Use ``frame``'s masks for the state ``root`` (the object expanded first) and, for the
+        fixtures (names after the first ``n_roles``), at every node (``SamplerConfig.observed_masks``)."""
+        self.root = root
+        self.seen_cells = [observed_cells(frame.masks[nm] & (frame.depth > 0), self.model.cfg.map_size)
+                           for nm in names[: self.n]]
+        self.fixed = np.arange(self.n) >= (self.n if n_roles is None else n_roles)
+
+    def _cells(self, prob: torch.Tensor, at_root: bool) -> list[torch.Tensor]:
         """prob (T, h*w) mask probabilities -> per target the flat cell indices to evaluate."""
         out = []
-        for p in prob:
-            idx = torch.nonzero(p > self.cfg.threshold, as_tuple=True)[0]
+        for t, p in enumerate(prob):
+            idx = self.seen_cells[t] if at_root or self.fixed[t] else None
+            if idx is None:
+                idx = torch.nonzero(p > self.cfg.threshold, as_tuple=True)[0]
             if len(idx) == 0:
                 idx = p.argmax().reshape(1)
             if not self.cfg.pixelwise and len(idx) > self.cfg.max_pixels:
@@ -109,10 +140,11 @@ class GroundedSampler(_Base):
         Only the task's n slots are carried: f_trans masks padded slots as keys and zeroes their
         outputs, so dropping them changes no valid slot's prediction and saves (K - n) tokens."""
         m, n, S = self.model, self.n, len(self.skills)
+        at_root = x is self.root
         x = x[:, :n]
         xt = x[0, :n]                                                           # (n, D)
         prob = m.target_mask(xt).flatten(1)                                     # (n, h*w)
-        cells = self._cells(prob)
+        cells = self._cells(prob, at_root)
         sk = torch.arange(S).repeat_interleave(n)
         tg = torch.arange(n).repeat(S)
         fmap = m.aff(sk, xt[tg]).flatten(1, 2) * prob[tg].unsqueeze(-1)        # (S*n, h*w, d), masked by f_seg

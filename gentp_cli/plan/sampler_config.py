@@ -17,6 +17,11 @@ class SamplerConfig:
     """Keep every evaluated parameter instead of the best one per predicted symbolic state."""
     chunk: int = 2048
     """Rows per forward pass (bounds memory)."""
+    observed_masks: bool = True
+    """Ours: take a target's candidate cells from the observed segmentation where it still holds --
+    every name at the search's root (the frame being planned from), fixtures at every depth (they
+    never move) -- instead of the predicted mask f_seg; cells wholly inside the mask first, so that
+    a pixel does not land on the neighbour of a small object or on a container's rim."""
     static_fixtures: bool = True
     """Hold every atom between two fixtures (e.g. OnTop(sink, counter)) at its value in the observed
     state: no skill moves a fixture, so a predicted change there is model noise that would only split

@@ -1,0 +1,84 @@
+"""Planner and data-size ablation, read from `gentp eval` folders (nothing is rerun).
+
+Every trial records its model, its search settings and the executed steps. This groups the
+current trials (weights unchanged since) of each folder by (model, planner settings) and records,
+per group ``<task>.<label>``:
+``ablation.planner.<task>.<label>.{success,plan_found,timed_out,steps_ok,planning_s}`` where
+``plan_found`` is the share of trials with a plan, ``steps_ok`` the share of executed skills that
+succeeded, and ``planning_s`` the median search time. The label names the model's exploration
+trajectories per layout and the settings that differ from the defaults (``pred-masks``,
+``replan``, ``beam16`` ...), so the figures of one model under several planners sit side by side.
+
+    python benchmarks/planner_ablation.py runs/exp300/eval-rearrangement [more eval folders]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from benchmarks.results import record  # noqa: E402
+from gentp_cli.plan.evaluate import current_trials, read_trials  # noqa: E402
+
+
+def trajectories_per_layout(model: str) -> str:
+    """'60traj' from the manifest of the dataset a checkpoint was trained on ('?traj' if unknown)."""
+    try:
+        cfg = json.loads((Path(model) / "config.json").read_text())
+        data = json.loads((Path(cfg["data"]["root"]) / "manifest.json").read_text())["config"]
+        per = int(cfg["train"].get("per_layout") or 0)
+        return f"{min(per, data['trajectories']) if per else data['trajectories']}traj"
+    except (OSError, KeyError, ValueError, TypeError):
+        return "?traj"
+
+
+def label(trial: dict) -> str:
+    """The model's data size, then the search settings that are not gentp's defaults."""
+    s = trial.get("sampler") or {}
+    parts = [trajectories_per_layout(trial["model"])]
+    if not s.get("observed_masks", False):
+        parts.append("pred-masks")
+    if not s.get("static_fixtures", False):
+        parts.append("free-fixtures")
+    if trial.get("beam"):
+        parts.append(f"beam{trial['beam']}")
+    if trial.get("replan"):
+        parts.append("replan")
+    return "-".join(parts)
+
+
+def summarize(trials: list[dict]) -> dict[str, float]:
+    steps = [e["success"] for t in trials for e in t.get("execution", [])]
+    return {"success": sum(t["success"] for t in trials) / len(trials),
+            "plan_found": sum(bool(t["found"]) for t in trials) / len(trials),
+            "timed_out": sum(bool(t["timed_out"]) for t in trials) / len(trials),
+            "steps_ok": sum(steps) / len(steps) if steps else 0.0,
+            "planning_s": statistics.median(t["planning_s"] for t in trials), "trials": len(trials)}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("evals", type=Path, nargs="+", help="gentp eval results folders")
+    ap.add_argument("--objects", default="seen", help="object set of the trials counted")
+    a = ap.parse_args()
+    groups: dict[tuple[str, str, str], list[dict]] = {}
+    for folder in a.evals:
+        for t in current_trials(read_trials(folder / "trials.jsonl")):
+            if t["objects"] == a.objects:
+                groups.setdefault((t["task"], t["method"], label(t)), []).append(t)
+    cmd = "python benchmarks/planner_ablation.py " + " ".join(map(str, a.evals))
+    for (task, method, lab), trials in sorted(groups.items()):
+        s = summarize(trials)
+        note = f"{method}, {s['trials']} {a.objects} trials, model {trials[0]['model']}"
+        print(f"{task} {method} {lab}: " + ", ".join(f"{k} {v:.2f}" for k, v in s.items()))
+        for k in ("success", "plan_found", "timed_out", "steps_ok"):
+            record(f"ablation.planner.{task}.{method}-{lab}.{k}", round(s[k], 3), "fraction", cmd, note)
+        record(f"ablation.planner.{task}.{method}-{lab}.planning_s", round(s["planning_s"], 2), "s (median)", cmd, note)
+
+
+if __name__ == "__main__":
+    main()
