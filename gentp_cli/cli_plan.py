@@ -42,6 +42,10 @@ def _search_options(f):
         click.option("--beam", type=int, default=0, show_default=True,
                      help="Keep only the N most confident nodes of each search level (0: all, the paper's "
                           "breadth-first search); faster, but a plan through a pruned node is not found."),
+        click.option("--pixel-choice", type=click.Choice(["central", "confidence"]), default="central",
+                     show_default=True,
+                     help="Which pixel stands for a predicted state: the one nearest the middle of the pixels "
+                          "that predict it (robust to execution error), or the most confident (the paper)."),
         click.option("--predicted-masks", is_flag=True,
                      help="Ours: take every candidate pixel from the predicted masks f_seg, as in the paper (by "
                           "default the observed segmentation gives them where it still holds: every object in "
@@ -55,8 +59,8 @@ def _search_options(f):
     return f
 
 
-def _sampler(max_pixels, threshold, pixelwise, predicted_masks, no_static_fixtures) -> SamplerConfig:
-    return SamplerConfig(max_pixels=max_pixels, threshold=threshold, pixelwise=pixelwise,
+def _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no_static_fixtures) -> SamplerConfig:
+    return SamplerConfig(max_pixels=max_pixels, threshold=threshold, pixelwise=pixelwise, pixel_choice=pixel_choice,
                          observed_masks=not predicted_masks, static_fixtures=not no_static_fixtures)
 
 
@@ -74,13 +78,14 @@ def _sampler(max_pixels, threshold, pixelwise, predicted_masks, no_static_fixtur
 @click.option("--out", type=click.Path(path_type=Path), default=None, help="Output folder (default: runs/plan/...).")
 @_search_options
 def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, record, out,
-         max_pixels, threshold, pixelwise, no_merge, time_limit, beam, predicted_masks, no_static_fixtures) -> None:
+         max_pixels, threshold, pixelwise, no_merge, time_limit, beam, pixel_choice, predicted_masks,
+         no_static_fixtures) -> None:
     """Search a plan for GOAL with a learned transition model (Alg. 1 + 2), print it as a table,
     write plan.json; --execute runs it in the simulator."""
     from .plan.run import PlanConfig, check_goal, run_plan
     check_goal(task, goal)                                  # before anything heavy is loaded
     run_plan(PlanConfig(task, goal, model, objects, layout, seed, max_depth, execute or replan, replan, record, out,
-                        _sampler(max_pixels, threshold, pixelwise, predicted_masks, no_static_fixtures), not no_merge, time_limit,
+                        _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no_static_fixtures), not no_merge, time_limit,
                         beam))
 
 
@@ -98,7 +103,8 @@ def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, r
 @_search_options
 @click.pass_context
 def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, backend, ray_address, max_pixels,
-          threshold, pixelwise, no_merge, time_limit, beam, predicted_masks, no_static_fixtures) -> None:
+          threshold, pixelwise, no_merge, time_limit, beam, pixel_choice, predicted_masks,
+         no_static_fixtures) -> None:
     """Success of methods x seeds x trials x object sets on a task's goal; per-trial JSON lines
     (success, plan, planning time, nodes, model evaluations) and summary.json in --out."""
     if ctx.invoked_subcommand is not None:
@@ -109,7 +115,7 @@ def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, backen
     if task is None or not models:
         raise UserError("gentp eval needs --task and at least one --model (or the subcommand search-time)")
     run_eval(EvalConfig(task, tuple(models), tuple(s.strip() for s in objects.split(",") if s.strip()), trials,
-                        seed, out, workers, replan, _sampler(max_pixels, threshold, pixelwise, predicted_masks, no_static_fixtures),
+                        seed, out, workers, replan, _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no_static_fixtures),
                         not no_merge, time_limit, Backend(backend, ray_address), beam))
 
 

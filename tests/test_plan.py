@@ -11,7 +11,7 @@ import pytest
 import torch
 from click.testing import CliRunner
 
-from gentp_cli.plan.sampler import GroundedSampler, SamplerConfig, best_per_key, observed_cells
+from gentp_cli.plan.sampler import GroundedSampler, SamplerConfig, best_per_key, central_per_key, observed_cells
 from gentp_cli.plan.search import Candidate, bfs
 from gentp_cli.plan.symbolic import GoalMask, atom_keys, fixture_atoms, flatten, state_key, truth_and_confidence
 from gentp_cli.symbols import BINARY, UNARY, parse_goal
@@ -101,6 +101,14 @@ def test_best_per_key_keeps_the_best_row_per_group_and_state():
     groups = np.array([0, 0, 0, 1, 1])
     keys = [b"a", b"a", b"b", b"a", b"a"]
     assert best_per_key(groups, keys, np.array([0.1, 0.7, 0.2, 0.9, 0.3])) == [1, 2, 3]
+
+
+def test_central_per_key_keeps_the_pixel_nearest_the_middle_of_its_state():
+    groups = np.array([0, 0, 0, 0, 0, 1])
+    keys = [b"a", b"a", b"a", b"b", b"a", b"a"]
+    pixels = np.array([[0, 0], [10, 10], [20, 20], [90, 90], [11, 9], [5, 5]])
+    # state a of group 0: (0,0), (10,10), (20,20), (11,9) -> mean (10.25, 9.75): row 1; b and group 1 alone
+    assert central_per_key(groups, keys, pixels) == [1, 3, 5]
 
 
 # ---------------------------------------------------------------------------- symbolic decoding
@@ -215,6 +223,29 @@ def test_observed_masks_give_the_root_cells_and_the_fixture_cells_at_every_depth
     deeper = pixels(root.clone())                                 # another node: roles from f_seg
     assert all(masks["sink"][r, c] for r, c in deeper["sink"]) and all(masks["counter"][r, c] for r, c in deeper["counter"])
     assert not all(masks["A"][r, c] for r, c in deeper["A"])      # the untrained f_seg is not A's mask
+
+
+def test_an_object_predicted_where_it_was_observed_snaps_to_its_observed_cells(untrained):
+    from types import SimpleNamespace
+    names = ["A", "sink"]
+    masks = {"A": np.zeros((128, 128), dtype=bool), "sink": np.zeros((128, 128), dtype=bool)}
+    masks["A"][40:48, 40:48] = True                               # map cells rows/cols 10..11
+    masks["sink"][80:100, 80:100] = True
+    frame = SimpleNamespace(masks=masks, depth=np.ones((128, 128), np.float32))
+    s = GroundedSampler(untrained, 2, ("pick",), SamplerConfig(threshold=0.5))
+    s.observe(torch.zeros(1, 16, untrained.rep.dim), frame, names, n_roles=1)
+    seen = sorted(s.seen_cells[0].tolist())
+
+    def predicted_at(row: int) -> torch.Tensor:
+        p = torch.zeros(2, 32 * 32)
+        p[0, [row * 32 + 10, row * 32 + 11, (row + 1) * 32 + 10, (row + 1) * 32 + 11]] = 1.0
+        p[1, 0] = 1.0
+        return p
+
+    assert sorted(s._cells(predicted_at(11), at_root=False)[0].tolist()) == seen      # one cell off: unmoved
+    moved = s._cells(predicted_at(20), at_root=False)[0].tolist()
+    assert sorted(moved) == [20 * 32 + 10, 20 * 32 + 11, 21 * 32 + 10, 21 * 32 + 11]   # moved: f_seg's cells
+    assert sorted(s._cells(predicted_at(20), at_root=False)[1].tolist()) == sorted(s.seen_cells[1].tolist())
 
 
 # ------------------------------------------------------------------------------- the CLI

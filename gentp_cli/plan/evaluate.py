@@ -3,7 +3,8 @@ search-time`` (the appendix's search-time protocol).
 
 Results folder of ``gentp eval``: ``trials.jsonl`` (one JSON line per finished trial: id, method,
 training seed, objects, episode seed, success, plan, planning time, nodes expanded, model
-evaluations, the model's weights checksum; resumable: finished ids are skipped, unless the model
+evaluations, the executed steps and the true atoms after them, the search settings, the model's
+weights checksum; resumable: finished ids are skipped, unless the model
 has been retrained in its folder since: those trials move to ``trials.stale.jsonl`` and rerun),
 ``summary.json`` (success mean/std over the training seeds, per (task, method, objects)) and
 ``config.json``.
@@ -88,7 +89,7 @@ def run_trial(job: dict) -> dict[str, Any]:
     if res.found or job["replan"]:
         ns = type("C", (), {"replan": job["replan"], "sampler": scfg, "seed": job["episode"]})
         ex = execute_or_replan(env, lm, names, goal, rows, ns, search, [], len(spec.roles))
-        rec.update({"success": ex["success"], "execution": ex["steps"]})
+        rec.update({"success": ex["success"], "execution": ex["steps"], "final_true_atoms": ex["final_true_atoms"]})
     return rec
 
 

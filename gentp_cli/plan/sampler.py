@@ -2,9 +2,14 @@
 
 Both samplers evaluate, for every skill and every target slot (the task's roles and fixtures),
 a set of skill parameters in **one batched forward pass per node** (chunks of ``chunk`` rows),
-decode the predicted symbols and, for every (skill, target), keep per unique predicted symbolic
-state the parameter with the highest score (``pixelwise=True``: keep every parameter).
+decode the predicted symbols and, for every (skill, target), keep one parameter per unique
+predicted symbolic state (``pixelwise=True``: keep every parameter).
 
+* Per (skill, target, predicted state) the parameter kept is the most confident one (the paper),
+  or with ``pixel_choice="central"`` the one nearest the middle of the parameters that predict
+  that state: the farthest from where the predicted outcome changes, so the most robust to the
+  map's coarseness and to execution error (a place at a sink's far rim is unreachable, one at a
+  stove's edge drops the object off it).
 * :class:`GroundedSampler` (Ours): the parameters are the cells of the skill-effect map where the
   predicted target mask f_seg(x_target) > ``threshold`` (every cell without f_seg). To bound the
   cost, at most ``max_pixels`` cells per (skill, target) are kept, evenly spaced in raster order
@@ -12,7 +17,7 @@ state the parameter with the highest score (``pixelwise=True``: keep every param
   probable cell is used, so a weak mask never silently drops a target. Score = symbolic confidence.
   With :meth:`GroundedSampler.observe` (``SamplerConfig.observed_masks``) the cells come from the
   observed segmentation instead where it is known to hold: every name at the root, fixtures at
-  every depth.
+  every depth, and an object whose predicted mask is centred where it was observed.
   Symbols are decoded on the task's n slots only (the binary heads cost n^2 pairs, not K^2).
 * Atoms between two fixtures are decoded as in the observed state when :meth:`_Base.hold_static`
   was called (``SamplerConfig.static_fixtures``, both samplers alike).
@@ -48,6 +53,19 @@ def best_per_key(groups: np.ndarray, keys: Sequence[bytes], scores: np.ndarray) 
     return list(best.values())
 
 
+def central_per_key(groups: np.ndarray, keys: Sequence[bytes], pixels: np.ndarray) -> list[int]:
+    """Rows (P,) with group ids, state keys and pixels (P, 2) -> for every (group, key), in order of
+    first appearance, the row whose pixel is nearest the mean pixel of the rows sharing it."""
+    members: dict[tuple[int, bytes], list[int]] = {}
+    for i, (g, k) in enumerate(zip(groups.tolist(), keys)):
+        members.setdefault((g, k), []).append(i)
+    out = []
+    for rows in members.values():
+        p = pixels[rows].astype(np.float64)
+        out.append(rows[int(np.argmin(((p - p.mean(axis=0)) ** 2).sum(axis=1)))])
+    return out
+
+
 class _Base:
     """Shared decoding, grouping and counting; subclasses give the rows of a node."""
 
@@ -77,7 +95,12 @@ class _Base:
         if self.record_maps and self.maps is None:
             self.maps = {"groups": groups, "pixels": pixels, "keys": keys, "confidence": score,
                          "skills": self.skills, "n": self.n}
-        rows = range(len(keys)) if self.cfg.pixelwise else best_per_key(groups, keys, score)
+        if self.cfg.pixelwise:
+            rows = range(len(keys))
+        elif self.cfg.pixel_choice == "central":
+            rows = central_per_key(groups, keys, pixels)
+        else:
+            rows = best_per_key(groups, keys, score)
         out = []
         for i in rows:
             s, t = divmod(int(groups[i]), self.n)
@@ -102,6 +125,12 @@ def observed_cells(mask: np.ndarray, map_size: int) -> torch.Tensor | None:
     return None
 
 
+def _centre(cells: torch.Tensor, map_size: int) -> np.ndarray:
+    """Flat map cells (P,) -> their mean (row, col)."""
+    c = cells.numpy()
+    return np.array([(c // map_size).mean(), (c % map_size).mean()])
+
+
 class GroundedSampler(_Base):
     """Ours: candidate pixels from the predicted mask over the skill-effect map (module docstring)."""
 
@@ -117,7 +146,14 @@ class GroundedSampler(_Base):
         self.root = root
         self.seen_cells = [observed_cells(frame.masks[nm] & (frame.depth > 0), self.model.cfg.map_size)
                            for nm in names[: self.n]]
+        self.seen_centre = [None if c is None else _centre(c, self.model.cfg.map_size) for c in self.seen_cells]
         self.fixed = np.arange(self.n) >= (self.n if n_roles is None else n_roles)
+
+    def _unmoved(self, t: int, idx: torch.Tensor) -> bool:
+        """Is the predicted mask (cells ``idx``) of name t centred within ``snap`` cells of its observed mask?"""
+        c = self.seen_centre[t]
+        return c is not None and len(idx) > 0 and \
+            float(np.hypot(*(_centre(idx, self.model.cfg.map_size) - c))) <= self.cfg.snap
 
     def _cells(self, prob: torch.Tensor, at_root: bool) -> list[torch.Tensor]:
         """prob (T, h*w) mask probabilities -> per target the flat cell indices to evaluate."""
@@ -126,6 +162,8 @@ class GroundedSampler(_Base):
             idx = self.seen_cells[t] if at_root or self.fixed[t] else None
             if idx is None:
                 idx = torch.nonzero(p > self.cfg.threshold, as_tuple=True)[0]
+                if self.seen_cells[t] is not None and self._unmoved(t, idx):
+                    idx = self.seen_cells[t]
             if len(idx) == 0:
                 idx = p.argmax().reshape(1)
             if not self.cfg.pixelwise and len(idx) > self.cfg.max_pixels:

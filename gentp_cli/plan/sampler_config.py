@@ -20,8 +20,15 @@ class SamplerConfig:
     observed_masks: bool = True
     """Ours: take a target's candidate cells from the observed segmentation where it still holds --
     every name at the search's root (the frame being planned from), fixtures at every depth (they
-    never move) -- instead of the predicted mask f_seg; cells wholly inside the mask first, so that
-    a pixel does not land on the neighbour of a small object or on a container's rim."""
+    never move), an object whose predicted mask is centred within ``snap`` cells of where it was
+    observed (the model says it has not moved) -- instead of the predicted mask f_seg; cells wholly
+    inside the mask first, so that a pixel does not land on the neighbour of a small object or on a
+    container's rim."""
+    snap: float = 2.0
+    """Map cells (see ``observed_masks``) within which a predicted mask's centre counts as unmoved."""
+    pixel_choice: str = "central"
+    """Which parameter stands for a predicted state: "confidence" (the paper: the most confident) or
+    "central" (the one nearest the middle of those predicting that state, see plan/sampler.py)."""
     static_fixtures: bool = True
     """Hold every atom between two fixtures (e.g. OnTop(sink, counter)) at its value in the observed
     state: no skill moves a fixture, so a predicted change there is model noise that would only split
