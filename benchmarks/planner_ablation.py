@@ -7,7 +7,7 @@ per group ``<task>.<label>``:
 ``plan_found`` is the share of trials with a plan, ``steps_ok`` the share of executed skills that
 succeeded, and ``planning_s`` the median search time. The label names the model's exploration
 trajectories per layout and the settings that differ from the defaults (``pred-masks``,
-``replan``, ``beam16`` ...), so the figures of one model under several planners sit side by side.
+``no-snap``, ``conf-pixel``, ``free-fixtures``, ``replan``, ``beam16`` ...), so the figures of one model under several planners sit side by side.
 
     python benchmarks/planner_ablation.py runs/exp300/eval-rearrangement [more eval folders]
 """
@@ -42,6 +42,10 @@ def label(trial: dict) -> str:
     parts = [trajectories_per_layout(trial["model"])]
     if not s.get("observed_masks", False):
         parts.append("pred-masks")
+    elif "snap" not in s:                          # trials from before objects snapped to their masks
+        parts.append("no-snap")
+    if s.get("pixel_choice", "confidence") != "central":
+        parts.append("conf-pixel")
     if not s.get("static_fixtures", False):
         parts.append("free-fixtures")
     if trial.get("beam"):

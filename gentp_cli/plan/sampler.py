@@ -138,11 +138,13 @@ class GroundedSampler(_Base):
         super().__init__(model, n_names, skills, cfg)
         self.root: torch.Tensor | None = None
         self.seen_cells: list[torch.Tensor | None] = [None] * n_names
+        self.seen_centre: list[np.ndarray | None] = [None] * n_names
         self.fixed = np.zeros(n_names, dtype=bool)
 
     def observe(self, root: torch.Tensor, frame, names: Sequence[str], n_roles: int | None) -> None:
-        """Use ``frame``'s masks for the state ``root`` (the object expanded first) and, for the
-        fixtures (names after the first ``n_roles``), at every node (``SamplerConfig.observed_masks``)."""
+        """Use ``frame``'s masks for the state ``root`` (the object expanded first), for the fixtures
+        (names after the first ``n_roles``) at every node, and for an object at any node whose
+        predicted mask is centred within ``SamplerConfig.snap`` cells of its observed one."""
         self.root = root
         self.seen_cells = [observed_cells(frame.masks[nm] & (frame.depth > 0), self.model.cfg.map_size)
                            for nm in names[: self.n]]
@@ -150,9 +152,10 @@ class GroundedSampler(_Base):
         self.fixed = np.arange(self.n) >= (self.n if n_roles is None else n_roles)
 
     def _unmoved(self, t: int, idx: torch.Tensor) -> bool:
-        """Is the predicted mask (cells ``idx``) of name t centred within ``snap`` cells of its observed mask?"""
+        """Is the predicted mask (cells ``idx``) of name t centred within ``snap`` cells of its observed
+        mask? (Never without f_seg: its "mask" is the whole map.)"""
         c = self.seen_centre[t]
-        return c is not None and len(idx) > 0 and \
+        return c is not None and len(idx) > 0 and self.model.rep.seg is not None and \
             float(np.hypot(*(_centre(idx, self.model.cfg.map_size) - c))) <= self.cfg.snap
 
     def _cells(self, prob: torch.Tensor, at_root: bool) -> list[torch.Tensor]:
