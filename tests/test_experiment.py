@@ -159,6 +159,21 @@ def test_trials_of_a_retrained_model_are_not_current(tmp_path):
     assert [t["id"] for t in current_trials([mine, older, legacy, elsewhere])] == ["a", "c", "d"]
 
 
+def test_trials_searched_with_other_settings_do_not_finish_the_eval_step(tmp_path):
+    from dataclasses import asdict
+    from gentp_cli.plan.sampler_config import SamplerConfig
+    out = tmp_path / "eval"
+    out.mkdir()
+    settings = {"sampler": asdict(SamplerConfig()), "merge": True, "beam": 0, "time_limit": 60.0, "replan": False}
+    step = Step("e", "eval", (), out, {"ids": ["a"], "settings": settings})
+    (out / "summary.json").write_text("{}")
+    for trial, done in [({**settings}, True), ({**settings, "beam": 8}, False),
+                        ({**settings, "sampler": {**settings["sampler"], "pixel_choice": "confidence"}}, False),
+                        ({}, False)]:                                  # {}: a trial from before settings were recorded
+        (out / "trials.jsonl").write_text(json.dumps({"id": "a", "model": str(tmp_path / "m"), **trial}) + "\n")
+        assert is_done(step) == done, trial
+
+
 def test_run_chain_skips_finished_and_stops_at_failure(tmp_path):
     done = tmp_path / "done"
     _data(done, "small")

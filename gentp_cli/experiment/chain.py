@@ -12,7 +12,7 @@ from __future__ import annotations
 import subprocess
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import click
@@ -20,6 +20,7 @@ import click
 from ..errors import UserError
 from ..paths import assets_dir
 from ..provenance import git_revision, now_iso, write_json
+from ..plan.sampler_config import SamplerConfig
 from ..sim.spec import spec_digest
 from .steps import Step, is_done, is_stale, set_aside
 
@@ -163,8 +164,10 @@ def _eval_steps(cfg: ExperimentConfig) -> list[Step]:
         args = ["eval", "--task", task, *[a for ck in models for a in ("--model", ck)], "--objects",
                 ",".join(cfg.objects), "--trials", cfg.trials, "--workers", cfg.workers, "--time-limit", cfg.plan_time_limit,
                 *cfg.backend_args(), "--out", out]
+        settings = {"sampler": asdict(SamplerConfig()), "merge": True, "beam": 0,
+                    "time_limit": float(cfg.plan_time_limit), "replan": False}      # gentp eval's defaults
         steps.append(Step(f"eval: {task} ({len(models)} model(s) x {len(cfg.objects)} object set(s) x "
-                          f"{cfg.trials} trials)", "eval", _gentp(*args), out, {"ids": ids}))
+                          f"{cfg.trials} trials)", "eval", _gentp(*args), out, {"ids": ids, "settings": settings}))
     return steps
 
 

@@ -127,11 +127,12 @@ def set_aside(out: Path) -> Path:
 
 def _eval_done(step: Step) -> bool:
     """Every expected trial id is in trials.jsonl, run on the model now in its folder (same weights
-    checksum), and summary.json was written after them."""
-    from ..plan.evaluate import current_trials
-    want = set(step.expect.get("ids", ()))
+    checksum) with the expected search settings, and summary.json was written after them."""
+    from ..plan.evaluate import current_trials, same_settings
+    want, settings = set(step.expect.get("ids", ())), step.expect.get("settings")
     path = step.out / "trials.jsonl"
-    got = {t.get("id") for t in current_trials(read_jsonl(path))} if path.is_file() else set()
+    got = {t.get("id") for t in current_trials(read_jsonl(path)) if settings is None or same_settings(t, settings)} \
+        if path.is_file() else set()
     return (step.out / "summary.json").is_file() and want <= got
 
 

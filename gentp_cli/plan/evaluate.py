@@ -5,7 +5,8 @@ Results folder of ``gentp eval``: ``trials.jsonl`` (one JSON line per finished t
 training seed, objects, episode seed, success, plan, planning time, nodes expanded, model
 evaluations, the executed steps and the true atoms after them, the search settings, the model's
 weights checksum; resumable: finished ids are skipped, unless the model
-has been retrained in its folder since: those trials move to ``trials.stale.jsonl`` and rerun),
+has been retrained in its folder since or the trial searched with other settings (sampler,
+merge, beam, time limit, replan): those trials move to ``trials.stale.jsonl`` and rerun),
 ``summary.json`` (success mean/std over the training seeds, per (task, method, objects)) and
 ``config.json``.
 """
@@ -107,9 +108,7 @@ def _jobs(cfg: EvalConfig, goal: str) -> list[dict]:
                 jobs.append({"id": f"{lm.method}|{m}|{objs}|{ep}", "task": cfg.task,
                              "preset": lm.config.get("preset", "unknown"), "goal": goal, "model": str(m),
                              "model_sha256": digest, "method": lm.method, "train_seed": tseed, "objects": objs,
-                             "episode": ep,
-                             "sampler": asdict(cfg.sampler), "merge": cfg.merge, "beam": cfg.beam, "time_limit": cfg.time_limit,
-                             "replan": cfg.replan})
+                             "episode": ep, **search_settings(cfg)})
     return jobs
 
 
@@ -136,6 +135,21 @@ def current_trials(trials: Iterable[dict]) -> list[dict]:
                 continue
         out.append(t)
     return out
+
+
+#: What a trial records of how it searched; a trial run with other settings is not this eval's.
+SETTINGS = ("sampler", "merge", "beam", "time_limit", "replan")
+
+
+def search_settings(cfg: EvalConfig) -> dict[str, Any]:
+    """The search settings an eval's trials run with (as recorded in each trial)."""
+    return {"sampler": asdict(cfg.sampler), "merge": cfg.merge, "beam": cfg.beam, "time_limit": cfg.time_limit,
+            "replan": cfg.replan}
+
+
+def same_settings(trial: dict, settings: dict[str, Any]) -> bool:
+    """Did ``trial`` search with ``settings``? A trial from before the settings were recorded did not."""
+    return all(trial.get(k) == settings[k] for k in SETTINGS)
 
 
 def summarize(trials: Iterable[dict]) -> dict[str, Any]:
@@ -166,19 +180,22 @@ def run_eval(cfg: EvalConfig) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     path = out / "trials.jsonl"
     trials = read_trials(path)
-    kept = current_trials(trials)
+    all_jobs, settings = _jobs(cfg, str(goal)), search_settings(cfg)
+    ours = {j["id"] for j in all_jobs}
+    kept = [t for t in current_trials(trials) if t.get("id") not in ours or same_settings(t, settings)]
     if len(kept) < len(trials):
         kept_ids = {id(t) for t in kept}
         stale = [t for t in trials if id(t) not in kept_ids]
         with (out / "trials.stale.jsonl").open("a") as fh:
             fh.writelines(json.dumps(t) + "\n" for t in stale)
         atomic_write_text(path, "".join(json.dumps(t) + "\n" for t in kept))
-        click.echo(f"{len(stale)} trial(s) of models since retrained in their folders moved to trials.stale.jsonl")
+        click.echo(f"{len(stale)} trial(s) of models since retrained in their folders, or run with other search "
+                   f"settings, moved to trials.stale.jsonl")
     done = {t["id"] for t in kept}
-    jobs = [j for j in _jobs(cfg, str(goal)) if j["id"] not in done]
+    jobs = [j for j in all_jobs if j["id"] not in done]
     write_json(out / "config.json", {"task": cfg.task, "goal": str(goal), "models": [str(m) for m in cfg.models],
                                      "objects": list(cfg.objects), "trials": cfg.trials, "seed": cfg.seed,
-                                     "sampler": asdict(cfg.sampler), "merge": cfg.merge, "beam": cfg.beam, "replan": cfg.replan,
+                                     **search_settings(cfg),
                                      "backend": cfg.backend.name, "workers": cfg.workers, "revision": git_revision(), "written_at": now_iso()})
     click.echo(f"{len(done)} trial(s) done, {len(jobs)} to run in {out}")
     with path.open("a") as fh:
