@@ -2,8 +2,8 @@
 
 Every trial records its model, its search settings and the executed steps. This groups the
 current trials (weights unchanged since) of each folder by (model, planner settings) and records,
-per group ``<task>.<label>``:
-``ablation.planner.<task>.<label>.{success,plan_found,timed_out,steps_ok,planning_s}`` where
+per group ``<task>.<objects>.<method>-<label>``:
+``ablation.planner.<task>.<objects>.<method>-<label>.{success,plan_found,timed_out,steps_ok,planning_s}`` where
 ``plan_found`` is the share of trials with a plan, ``steps_ok`` the share of executed skills that
 succeeded, and ``planning_s`` the median search time. The label names the model's exploration
 trajectories per layout and the settings that differ from the defaults (``pred-masks``,
@@ -74,14 +74,16 @@ def main() -> None:
         for t in current_trials(read_trials(folder / "trials.jsonl")):
             if t["objects"] == a.objects:
                 groups.setdefault((t["task"], t["method"], label(t)), []).append(t)
-    cmd = "python benchmarks/planner_ablation.py " + " ".join(map(str, a.evals))
+    cmd = "python benchmarks/planner_ablation.py " + " ".join(map(str, a.evals)) + \
+        (f" --objects {a.objects}" if a.objects != "seen" else "")
     for (task, method, lab), trials in sorted(groups.items()):
         s = summarize(trials)
         note = f"{method}, {s['trials']} {a.objects} trials, model {trials[0]['model']}"
         print(f"{task} {method} {lab}: " + ", ".join(f"{k} {v:.2f}" for k, v in s.items()))
         for k in ("success", "plan_found", "timed_out", "steps_ok"):
-            record(f"ablation.planner.{task}.{method}-{lab}.{k}", round(s[k], 3), "fraction", cmd, note)
-        record(f"ablation.planner.{task}.{method}-{lab}.planning_s", round(s["planning_s"], 2), "s (median)", cmd, note)
+            record(f"ablation.planner.{task}.{a.objects}.{method}-{lab}.{k}", round(s[k], 3), "fraction", cmd, note)
+        record(f"ablation.planner.{task}.{a.objects}.{method}-{lab}.planning_s", round(s["planning_s"], 2),
+               "s (median)", cmd, note)
 
 
 if __name__ == "__main__":
