@@ -40,8 +40,9 @@ def _search_options(f):
         click.option("--time-limit", type=float, default=1000.0, show_default=True,
                      help="Seconds after which the search stops and reports that the limit was hit."),
         click.option("--beam", type=int, default=0, show_default=True,
-                     help="Keep only the N most confident nodes of each search level (0: all, the paper's "
-                          "breadth-first search); faster, but a plan through a pruned node is not found."),
+                     help="Keep only N nodes of each search level: those satisfying most of the goal's literals, "
+                          "then the most confident (0: all, the paper's breadth-first search); faster, but "
+                          "a plan through a pruned node is not found."),
         click.option("--pixel-choice", type=click.Choice(["central", "confidence"]), default="central",
                      show_default=True,
                      help="Which pixel stands for a predicted state: the one nearest the middle of the pixels "

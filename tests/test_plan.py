@@ -82,6 +82,19 @@ def test_beam_expands_at_most_beam_nodes_per_level_and_can_miss_the_best_plan():
     assert [c.skill for c in wide.plan] == ["b", "d"]
 
 
+
+def test_beam_with_goal_progress_keeps_the_node_nearer_the_goal():
+    # Goal "AB" (two literals): "x" is more confident but satisfies none, "y" satisfies one.
+    graph = {"s": [("a", "x", 0.9), ("b", "yA", 0.5)], "x": [("c", "z", 0.9)], "yA": [("d", "AB", 0.9)],
+             "z": [("e", "AB", 0.9)]}
+    done = lambda sym: sum(ch in sym for ch in "AB")             # noqa: E731  literals satisfied
+    by_conf = bfs("s", "s", "s", lambda sym: sym == "AB", GraphSampler(graph), 2, beam=1)
+    assert not by_conf.found                                      # kept x, whose subtree needs 3 steps
+    sp = GraphSampler(graph)
+    by_goal = bfs("s", "s", "s", lambda sym: sym == "AB", sp, 2, beam=1, progress=done)
+    assert sp.expanded == ["s", "yA"] and [c.skill for c in by_goal.plan] == ["b", "d"]
+    assert GoalMask(np.array([0, 2]), np.array([True, False])).progress(np.array([True, True, True])) == 1
+
 def test_ties_prefer_the_shorter_plan_and_goal_at_root_is_the_empty_plan():
     graph = {"s": [("a", "x", 1.0), ("b", "G", 0.9)], "x": [("c", "G", 0.9)]}
     res = bfs("s", "s", "s", lambda sym: sym == "G", GraphSampler(graph), 3, stop_at_goal_depth=False)

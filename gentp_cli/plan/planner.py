@@ -85,7 +85,8 @@ class SearchConfig:
     time_limit: float = 1000.0
     """Seconds after which the search stops and says so (the paper's 1000 s)."""
     beam: int = 0
-    """Keep only this many most confident nodes per search level (0: all, the paper's BFS)."""
+    """Keep only this many nodes per search level, those satisfying most of the goal, then the most
+    confident (0: all, the paper's BFS)."""
 
 
 @torch.no_grad()
@@ -108,8 +109,9 @@ def plan_from_frame(lm: LoadedModel, frame, names: Sequence[str], goal: Goal, sc
         sampler.observe(x, frame, names, n_roles)
     if scfg.static_fixtures and n_roles is not None:
         sampler.hold_static(torch.from_numpy(fixture_atoms(names, n_roles)), logits[0])
-    res = bfs(x, state_key(truth[0]), truth[0], GoalMask.build(goal, names), sampler, search.max_depth,
-              merge=search.merge, time_limit=search.time_limit, keep_tree=keep_tree, beam=search.beam)
+    gm = GoalMask.build(goal, names)
+    res = bfs(x, state_key(truth[0]), truth[0], gm, sampler, search.max_depth, merge=search.merge,
+              time_limit=search.time_limit, keep_tree=keep_tree, beam=search.beam, progress=gm.progress)
     res.seconds = time.perf_counter() - t0
     return res, {"root_atoms": true_atoms(truth[0], names), "root_confidence": float(conf[0]), "sampler": sampler}
 

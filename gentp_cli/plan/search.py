@@ -14,9 +14,11 @@ off; all off gives the paper's Alg. 2):
   candidates are still recorded before merging, so merging never loses a plan of the level.
 * ``stop_at_goal_depth``: finish the level on which a goal plan was first found and stop (the
   shallowest plans win; the paper's table grows with the plan length, so it stops too).
-* ``beam``: after merging, keep only the ``beam`` most confident nodes of each level (0: all).
-  Goal candidates are recorded before pruning, so a goal plan of the level is never lost; the cost
-  grows linearly with the depth instead of exponentially, at the price of completeness.
+* ``beam``: after merging, keep only ``beam`` nodes of each level (0: all): with a ``progress``
+  function (symbols -> how many of the goal's literals hold) those that satisfy most of the goal,
+  ties by confidence; without one, the most confident. Goal candidates are recorded before
+  pruning, so a goal plan of the level is never lost; the cost grows linearly with the depth
+  instead of exponentially, at the price of completeness.
 
 A ``time_limit`` (seconds, checked between node expansions) ends the search with
 ``timed_out=True`` and the best plan found so far.
@@ -64,6 +66,7 @@ class Node:
     key: Hashable
     id: int = 0
     parent: int = -1
+    symbols: Any = None
 
 
 @dataclass
@@ -88,9 +91,17 @@ def better(a: tuple[float, int, int], b: tuple[float, int, int] | None) -> bool:
     return (a[0], -a[1], -a[2]) > (b[0], -b[1], -b[2])
 
 
+def prune(level: list[Node], beam: int, progress: Callable[[Any], float] | None) -> list[Node]:
+    """The ``beam`` nodes to keep: most goal progress first (when given), then most confident; stable."""
+    if progress is None:
+        return sorted(level, key=lambda n: -n.confidence)[:beam]
+    return sorted(level, key=lambda n: (-progress(n.symbols), -n.confidence))[:beam]
+
+
 def bfs(root_state: Any, root_key: Hashable, root_symbols: Any, goal: Callable[[Any], bool], sampler: Sampler,
         max_depth: int, merge: bool = True, stop_at_goal_depth: bool = True, time_limit: float | None = None,
-        keep_tree: bool = False, clock: Callable[[], float] = time.perf_counter, beam: int = 0) -> SearchResult:
+        keep_tree: bool = False, clock: Callable[[], float] = time.perf_counter, beam: int = 0,
+        progress: Callable[[Any], float] | None = None) -> SearchResult:
     """Search plans of at most ``max_depth`` skills from ``root_state``; see the module docstring.
 
     An already satisfied goal returns the empty plan with ``found=True`` and confidence 1."""
@@ -112,7 +123,7 @@ def bfs(root_state: Any, root_key: Hashable, root_symbols: Any, goal: Callable[[
             expanded += 1
             for c in sampler.expand(node.state):
                 conf = node.confidence * c.confidence
-                child = Node(c.state, depth + 1, node.plan + (c,), conf, c.key, next_id, node.id)
+                child = Node(c.state, depth + 1, node.plan + (c,), conf, c.key, next_id, node.id, c.symbols)
                 next_id += 1
                 is_goal = goal(c.symbols)
                 if keep_tree:
@@ -134,7 +145,7 @@ def bfs(root_state: Any, root_key: Hashable, root_symbols: Any, goal: Callable[[
         depth += 1
         level = list(nxt.values()) if merge else nxt
         if beam > 0 and len(level) > beam:
-            level = sorted(level, key=lambda n: -n.confidence)[:beam]     # stable: ties keep their order
+            level = prune(level, beam, progress)
         if merge:
             for n in level:
                 seen.setdefault(n.key, depth)

@@ -76,6 +76,10 @@ class GoalMask:
         """truth (A,) bool -> whether every literal holds."""
         return bool(np.all(truth[self.index] == self.value))
 
+    def progress(self, truth: np.ndarray) -> int:
+        """truth (A,) bool -> how many of the goal's literals hold."""
+        return int(np.sum(truth[self.index] == self.value))
+
 
 def state_key(truth: np.ndarray) -> bytes:
     """A hashable key of a predicted symbolic state (A,) bool."""
