@@ -4,6 +4,8 @@ Every trial records its model, its search settings and the executed steps. This 
 current trials (weights unchanged since) of each folder by (model, planner settings) and records,
 per group ``<task>.<objects>.<method>-<label>``:
 ``ablation.planner.<task>.<objects>.<method>-<label>.{success,plan_found,timed_out,steps_ok,planning_s}`` where
+``success`` is pooled over every trial (the mean over training seeds when each ran as many trials),
+``success_std`` the standard deviation of the per-seed success over training seeds (with 2 or more),
 ``plan_found`` is the share of trials with a plan, ``steps_ok`` the share of executed skills that
 succeeded, and ``planning_s`` the median search time. The label names the model's exploration
 trajectories per layout and the settings that differ from the defaults (``pred-masks``,
@@ -64,6 +66,15 @@ def summarize(trials: list[dict]) -> dict[str, float]:
             "planning_s": statistics.median(t["planning_s"] for t in trials), "trials": len(trials)}
 
 
+def per_seed_std(trials: list[dict]) -> tuple[int, float]:
+    """(training seeds, population std of their success rates) of one group."""
+    by: dict[int, list[bool]] = {}
+    for t in trials:
+        by.setdefault(int(t.get("train_seed") or 0), []).append(bool(t["success"]))
+    rates = [sum(v) / len(v) for v in by.values()]
+    return len(rates), statistics.pstdev(rates) if len(rates) > 1 else 0.0
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("evals", type=Path, nargs="+", help="gentp eval results folders")
@@ -78,10 +89,15 @@ def main() -> None:
         (f" --objects {a.objects}" if a.objects != "seen" else "")
     for (task, method, lab), trials in sorted(groups.items()):
         s = summarize(trials)
-        note = f"{method}, {s['trials']} {a.objects} trials, model {trials[0]['model']}"
+        seeds, std = per_seed_std(trials)
+        models = sorted({t["model"] for t in trials})
+        note = f"{method}, {s['trials']} {a.objects} trials, {seeds} training seed(s), model(s) {', '.join(models)}"
         print(f"{task} {method} {lab}: " + ", ".join(f"{k} {v:.2f}" for k, v in s.items()))
         for k in ("success", "plan_found", "timed_out", "steps_ok"):
             record(f"ablation.planner.{task}.{a.objects}.{method}-{lab}.{k}", round(s[k], 3), "fraction", cmd, note)
+        if seeds > 1:
+            record(f"ablation.planner.{task}.{a.objects}.{method}-{lab}.success_std", round(std, 3),
+                   "fraction (std over training seeds)", cmd, note)
         record(f"ablation.planner.{task}.{a.objects}.{method}-{lab}.planning_s", round(s["planning_s"], 2),
                "s (median)", cmd, note)
 
