@@ -3,8 +3,10 @@
 Uses ``--model CKPT`` (a Rearrangement transition checkpoint) or trains a debug one into
 /tmp/gentp-plan-bench. Records ``search_time.pruned.<k>.{mean_s,ci95_s}`` (Alg. 1 + merge, gentp's
 default search), ``search_time.pruned_nomerge.<k>.*`` (the paper's plain BFS over Alg. 1),
-``search_time.beam.<k>.*`` (merged + ``--beam`` nodes per level) and ``search_time.pixelwise.<k>.mean_s``; a variant that hits the time limit is recorded as the limit
-with ``over_limit`` in the note.
+``search_time.beam.<k>.*`` (merged + ``--beam`` nodes per level, those nearest the goal first) and
+``search_time.pixelwise.<k>.mean_s``, each with ``.found`` (the share of rollouts whose search
+reached the goal); a variant that hits the time limit is recorded as the limit with
+``over_limit`` in the note.
 
     python benchmarks/plan_bench.py [--model CKPT] [--rollouts 20] [--time-limit 60] [--variants merged,beam]
 """
@@ -71,6 +73,9 @@ def main() -> None:
             record(f"search_time.{key}.{k}.mean_s", round(mean, 4), "s", cmd, note)
             if r["ci95_s"] is not None and not over:
                 record(f"search_time.{key}.{k}.ci95_s", round(r["ci95_s"], 4), "s", cmd)
+            if not over and r.get("n"):
+                record(f"search_time.{key}.{k}.found", round(r.get("found", 0) / r["n"], 3),
+                       "fraction of rollouts whose search reached the goal", cmd, note)
 
 
 if __name__ == "__main__":
