@@ -9,7 +9,7 @@ import torch
 from gentp_cli.models import DAFModel, GroundedTransition, Representation, TransitionModel
 from gentp_cli.models.encoder import ResNet18, SmallCNN
 from gentp_cli.models.heads import MaskDecoder, SymbolHeads
-from gentp_cli.models.observation import map_to_pixel, object_inputs, pixel_to_map
+from gentp_cli.models.observation import map_to_pixel, mask_colour, object_inputs, pixel_to_map
 from gentp_cli.symbols import BINARY, UNARY
 from gentp_cli.train.config import MODEL_PRESETS, TRANSITION_PRESETS
 from gentp_cli.train.frames import frames_from_arrays
@@ -57,6 +57,20 @@ def test_object_inputs_and_pixel_maps():
     idx = pixel_to_map(px, 32)
     assert idx.tolist() == [0, 32 * 32 - 1, 16 * 32 + 8]
     assert (pixel_to_map(map_to_pixel(idx, 32), 32) == idx).all()
+
+
+def test_mask_colour_is_the_mean_colour_inside_the_mask_and_its_size():
+    rgb = torch.zeros(1, 3, 64, 64)
+    rgb[0, 2, :16, :16] = 0.8                                   # a blue square in the corner
+    masks = torch.zeros(1, 2, 64, 64)
+    masks[0, 0, :16, :16] = 1                                   # slot 0: the square; slot 1: empty
+    stats = mask_colour({"rgb": rgb, "masks": masks}, 32)
+    assert torch.allclose(stats[0, 0], torch.tensor([0.0, 0.0, 0.8, 0.25]))
+    assert (stats[0, 1] == 0).all()
+    cfg = MODEL_PRESETS["debug"].with_overrides(input_size=16, mask_stats=True)
+    b = _batch()
+    x = Representation(cfg).encode(b)
+    assert x.shape == (B, K, cfg.embed_dim) and (x[:, -1] == 0).all(), "padded slots still embed to zero"
 
 
 @pytest.mark.parametrize("use_depth", [False, True])

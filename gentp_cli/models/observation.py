@@ -44,6 +44,16 @@ def object_inputs(batch: dict[str, torch.Tensor], size: int, use_depth: bool) ->
     return torch.cat(parts, dim=2)
 
 
+def mask_colour(batch: dict[str, torch.Tensor], size: int) -> torch.Tensor:
+    """(B, K, 4): each slot's mean RGB inside its mask (0 for an empty mask) and the square root of
+    the share of the ``size`` x ``size`` image its mask covers."""
+    rgb = resize(batch["rgb"], size)                       # (B, 3, s, s)
+    masks = resize(batch["masks"], size)                   # (B, K, s, s)
+    area = masks.sum(dim=(2, 3))                           # (B, K)
+    colour = torch.einsum("bkhw,bchw->bkc", masks, rgb) / area.clamp(min=1e-6).unsqueeze(-1)
+    return torch.cat([colour, (area / size ** 2).sqrt().unsqueeze(-1)], dim=-1)
+
+
 def pixel_to_map(pixel: torch.Tensor, map_size: int, frame_size: int = 128) -> torch.Tensor:
     """(B, 2) (row, col) pixels of the ``frame_size`` camera frame -> (B,) flat indices of a
     ``map_size`` x ``map_size`` map (nearest cell)."""

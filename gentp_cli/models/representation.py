@@ -14,7 +14,7 @@ from ..symbols import BINARY, UNARY
 from ..train.config import ModelConfig
 from .encoder import make_backbone
 from .heads import MaskDecoder, SymbolHeads
-from .observation import object_inputs
+from .observation import mask_colour, object_inputs
 
 
 class Representation(nn.Module):
@@ -28,6 +28,7 @@ class Representation(nn.Module):
         self.encoder = make_backbone(cfg.encoder, in_ch, cfg.width, cfg.embed_dim)
         self.symbols = SymbolHeads(cfg.embed_dim, cfg.hidden, len(unary), len(binary))
         self.seg = MaskDecoder(cfg.embed_dim, cfg.width, cfg.input_size) if cfg.seg else None
+        self.stats = nn.Linear(4, cfg.embed_dim) if cfg.mask_stats else None
 
     @property
     def dim(self) -> int:
@@ -38,13 +39,16 @@ class Representation(nn.Module):
         return self.cfg.input_size
 
     def encode(self, batch: dict[str, torch.Tensor]) -> torch.Tensor:
-        """batch (see :mod:`.observation`: rgb (B,3,S,S), masks (B,K,S,S), valid (B,K)) -> x (B, K, D)."""
+        """batch (see :mod:`.observation`: rgb (B,3,S,S), masks (B,K,S,S), valid (B,K)) -> x (B, K, D);
+        with ``cfg.mask_stats`` plus a linear map of :func:`~.observation.mask_colour`."""
         images = object_inputs(batch, self.cfg.input_size, self.cfg.use_depth)   # (B, K, C, s, s)
         valid = batch["valid"]
         B, K = valid.shape
         out = images.new_zeros(B, K, self.cfg.embed_dim)
         if valid.any():
             out[valid] = self.encoder(images[valid])
+            if self.stats is not None:
+                out[valid] = out[valid] + self.stats(mask_colour(batch, self.cfg.input_size)[valid])
         return out
 
     def decode_symbols(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:

@@ -38,6 +38,9 @@ class ModelConfig(ConfigMixin):
     """Train f_seg (the hybrid representation); off: the symbol-only 'Ours w.o. seg' representation."""
     max_objects: int = 16
     """Object slots K per frame (objects and fixtures, padded); a dataset with more slots is refused."""
+    mask_stats: bool = False
+    """Add a linear map of the object's mean colour inside its mask and its mask's size to f_enc's
+    embedding (beyond the paper: the CNN's pooled features lose a small object's colour)."""
 
     def validate(self) -> "ModelConfig":
         """UserError for an unknown encoder or sizes the decoders cannot make."""
