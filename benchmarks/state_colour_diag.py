@@ -2,11 +2,13 @@
 
 For every food (Cooked) and towel (Soaked) slot with visible pixels, the mean RGB inside its true
 mask is a 3-vector; a logistic regression fitted on the train split is scored on the val split.
-Beside it, the representation's F1 for the same predicate (from a `gentp train pretrain`
-checkpoint's metrics.json). A probe near 1.0 with an F1 near 0 says the colour is in the image and
-the representation does not learn it. Records ``diag.state_colour.<predicate>.{probe_acc,rep_f1}``.
+Beside it, each given representation's F1 for the same predicate (from a `gentp train pretrain`
+checkpoint's metrics.json, last epoch, Seen validation). A probe near 1.0 with an F1 near 0 says
+the colour is in the image and the representation does not learn it. Records
+``diag.state_colour.<predicate>.probe_acc`` and ``diag.state_colour.<predicate>.f1.<rep folder name>``.
 
-    python benchmarks/state_colour_diag.py runs/exp300/data/pretrain runs/exp300/train/rep-hybrid-s0
+    python benchmarks/state_colour_diag.py runs/exp300/data/pretrain runs/exp300/train/rep-hybrid-s0 \
+        runs/exp300/train/rep-hybrid-stats-s0
 """
 
 from __future__ import annotations
@@ -55,22 +57,23 @@ def fit_logistic(x: np.ndarray, y: np.ndarray, steps: int = 3000, lr: float = 1.
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("data", type=Path, help="pretraining dataset (gen-data pretrain)")
-    ap.add_argument("rep", type=Path, nargs="?", help="representation checkpoint whose F1 to show beside")
+    ap.add_argument("reps", type=Path, nargs="*", help="representation checkpoints whose F1 to show beside")
     a = ap.parse_args()
-    hist = json.loads((a.rep / "metrics.json").read_text())["history"][-1] if a.rep else {}
-    cmd = f"python benchmarks/state_colour_diag.py {a.data}" + (f" {a.rep}" if a.rep else "")
+    hists = {r.name: json.loads((r / "metrics.json").read_text())["history"][-1] for r in a.reps}
+    cmd = " ".join(["python benchmarks/state_colour_diag.py", str(a.data), *map(str, a.reps)])
     for pred, (col, cat) in STATES.items():
         xt, yt = mean_colours(a.data / "train", col, cat)
         xv, yv = mean_colours(a.data / "val", col, cat)
         mu, sd = xt.mean(axis=0), xt.std(axis=0) + 1e-9
         w = fit_logistic((xt - mu) / sd, yt)
         acc = float((((np.hstack([(xv - mu) / sd, np.ones((len(xv), 1))]) @ w) > 0) == (yv > 0.5)).mean())
-        f1 = hist.get(f"seen/f1/{pred}")
         note = f"{len(yt)} train / {len(yv)} val {cat} slots, {int(yt.sum())} / {int(yv.sum())} {pred}"
-        print(f"{pred}: mean-colour probe acc {acc:.3f} ({note}); representation F1 {f1}")
+        print(f"{pred}: mean-colour probe acc {acc:.3f} ({note})")
         record(f"diag.state_colour.{pred}.probe_acc", round(acc, 3), "accuracy (val)", cmd, note)
-        if f1 is not None:
-            record(f"diag.state_colour.{pred}.rep_f1", round(float(f1), 3), "F1 (seen val)", cmd, str(a.rep))
+        for name, hist in hists.items():
+            f1 = float(hist[f"seen/f1/{pred}"])
+            print(f"  {name}: F1 {f1:.3f}")
+            record(f"diag.state_colour.{pred}.f1.{name}", round(f1, 3), "F1 (seen val, last epoch)", cmd)
 
 
 if __name__ == "__main__":

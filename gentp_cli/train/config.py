@@ -40,7 +40,8 @@ class ModelConfig(ConfigMixin):
     """Object slots K per frame (objects and fixtures, padded); a dataset with more slots is refused."""
     mask_stats: bool = False
     """Add a linear map of the object's mean colour inside its mask and its mask's size to f_enc's
-    embedding (beyond the paper: the CNN's pooled features lose a small object's colour)."""
+    embedding (beyond the paper, on in the debug and small presets: the small CNN's pooled features
+    lose a small object's colour; Cooked / Soaked F1 0.54 / 0.0 without, 0.88 / 0.78 with)."""
 
     def validate(self) -> "ModelConfig":
         """UserError for an unknown encoder or sizes the decoders cannot make."""
@@ -147,8 +148,9 @@ def check_method(method: str) -> str:
 
 
 MODEL_PRESETS: dict[str, ModelConfig] = {
-    "debug": ModelConfig(),
-    "small": ModelConfig(input_size=64, width=16, embed_dim=64, hidden=128),   # ~1 s per batch of 16 frames on 2 cores
+    "debug": ModelConfig(mask_stats=True),
+    "small": ModelConfig(input_size=64, width=16, embed_dim=64, hidden=128,    # ~1 s per batch of 16 frames on 2 cores
+                         mask_stats=True),
     "paper": ModelConfig(encoder="resnet18", input_size=128, width=64, embed_dim=256, hidden=256),
 }
 
