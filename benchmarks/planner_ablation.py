@@ -8,7 +8,7 @@ per group ``<task>.<objects>.<method>-<label>``:
 ``success_std`` the standard deviation of the per-seed success over training seeds (with 2 or more),
 ``plan_found`` is the share of trials with a plan, ``steps_ok`` the share of executed skills that
 succeeded, and ``planning_s`` the median search time. The label names the model's exploration
-trajectories per layout and the settings that differ from the defaults (``pred-masks``,
+trajectories per layout (and ``mask-stats`` for a representation built with it) and the settings that differ from the defaults (``pred-masks``,
 ``no-snap``, ``conf-pixel``, ``free-fixtures``, ``replan``, ``beam16`` ...), so the figures of one model under several planners sit side by side.
 
     python benchmarks/planner_ablation.py runs/exp300/eval-rearrangement [more eval folders]
@@ -38,10 +38,18 @@ def trajectories_per_layout(model: str) -> str:
         return "?traj"
 
 
+def mask_stats(model: str) -> bool:
+    """Was the checkpoint's representation built with ``--mask-stats``? (False when unknown.)"""
+    try:
+        return bool(json.loads((Path(model) / "config.json").read_text())["model"].get("mask_stats", False))
+    except (OSError, KeyError, ValueError, TypeError):
+        return False
+
+
 def label(trial: dict) -> str:
-    """The model's data size, then the search settings that are not gentp's defaults."""
+    """The model's data size (and ``mask-stats``), then the search settings that are not gentp's defaults."""
     s = trial.get("sampler") or {}
-    parts = [trajectories_per_layout(trial["model"])]
+    parts = [trajectories_per_layout(trial["model"])] + (["mask-stats"] if mask_stats(trial["model"]) else [])
     if not s.get("observed_masks", False):
         parts.append("pred-masks")
     elif "snap" not in s:                          # trials from before objects snapped to their masks
