@@ -17,6 +17,7 @@ trajectories per layout (and ``mask-stats`` for a representation built with it) 
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import statistics
 import sys
@@ -27,6 +28,7 @@ from benchmarks.results import record  # noqa: E402
 from gentp_cli.plan.evaluate import current_trials, read_trials  # noqa: E402
 
 
+@functools.lru_cache(maxsize=None)
 def trajectories_per_layout(model: str) -> str:
     """'60traj' from the manifest of the dataset a checkpoint was trained on ('?traj' if unknown)."""
     try:
@@ -38,6 +40,7 @@ def trajectories_per_layout(model: str) -> str:
         return "?traj"
 
 
+@functools.lru_cache(maxsize=None)
 def mask_stats(model: str) -> bool:
     """Was the checkpoint's representation built with ``--mask-stats``? (False when unknown.)"""
     try:
