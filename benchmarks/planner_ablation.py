@@ -61,6 +61,8 @@ def label(trial: dict) -> str:
         parts.append("conf-pixel")
     if not s.get("static_fixtures", False):
         parts.append("free-fixtures")
+    if not s.get("invariants", False):
+        parts.append("no-invariants")
     if trial.get("beam"):
         parts.append(f"beam{trial['beam']}")
     if trial.get("replan"):

@@ -164,6 +164,18 @@ def test_stored_labels_equal_predicates_recomputed_from_stored_poses(pretrain_re
 
 
 @pytest.mark.sim
+def test_every_stored_state_satisfies_the_planners_invariants(pretrain_ref, explore_ref):
+    from gentp_cli.data.reader import open_dataset
+    from gentp_cli.plan.invariants import Invariants, label_truth
+    samples = [s for split in ("train", "val") for s in open_dataset(pretrain_ref).frames(split)]
+    samples += [s for t in open_dataset(explore_ref).trajectories() for s in t["states"]]
+    for s in samples:
+        truth = label_truth(s["unary"], s["binary"])
+        assert Invariants.build(len(s["names"])).explain(truth) == [], (s["names"], truth.nonzero())
+    assert any(s["held"] >= 0 for s in samples)                 # the held-object invariants were exercised
+
+
+@pytest.mark.sim
 def test_frames_and_steps_hold_what_the_issue_lists(pretrain_ref, explore_ref):
     from gentp_cli.data.reader import open_dataset
     f = next(open_dataset(pretrain_ref).frames("val"))

@@ -145,6 +145,34 @@ def test_flatten_matches_the_atom_order_and_goal_mask():
     assert sure[0] > conf[0]
 
 
+# ------------------------------------------------------------------------------ invariants
+def _truth(names, atoms):
+    keys = atom_keys(names)
+    t = np.zeros(len(keys), dtype=bool)
+    t[[keys.index(a) for a in atoms]] = True
+    return t
+
+
+@pytest.mark.parametrize("atoms, broken", [
+    (["OnTop(A,sink)", "Inside(A,sink)", "OnTop(B,counter)", "OnTop(sink,counter)"], []),
+    (["InHand(bowl)", "Inside(A,bowl)", "OnTop(B,A)", "OnTop(B,counter)"], []),       # a held bowl may hold food
+    (["InHand(A)", "InHand(B)"], ["one_held"]),
+    (["InHand(A)", "OnTop(A,sink)"], ["held_rests"]),
+    (["InHand(A)", "Inside(A,bowl)"], ["held_rests"]),
+    (["OnTop(A,B)", "OnTop(B,A)"], ["mutual"]),
+    (["Inside(A,bowl)", "Inside(bowl,A)"], ["mutual"]),
+    (["OnTop(A,B)", "OnTop(A,sink)", "OnTop(A,counter)"], ["supports"]),
+    (["OnTop(A,sink)", "Inside(A,bowl)", "OnTop(A,counter)", "InHand(A)"], ["held_rests", "supports"]),
+])
+def test_invariants_name_each_impossible_state(atoms, broken):
+    from gentp_cli.plan.invariants import Invariants
+    names = ["A", "B", "bowl", "sink", "counter"]
+    inv = Invariants.build(len(names))
+    t = _truth(names, atoms)
+    assert inv.explain(t) == broken
+    assert inv.ok(np.stack([t, np.zeros_like(t)])).tolist() == [not broken, True]
+
+
 # --------------------------------------------------------------------- the grounded sampler
 @pytest.fixture(scope="module")
 def untrained():
@@ -197,6 +225,26 @@ def test_fixture_atoms_are_held_at_their_observed_values(untrained):
     sa = {(c.skill, c.target, c.param): c.symbols for c in a}
     same = [(c, sa[(c.skill, c.target, c.param)]) for c in b if (c.skill, c.target, c.param) in sa]
     assert same and all(np.array_equal(c.symbols[~static], t[~static]) for c, t in same)   # the rest untouched
+
+
+def test_required_invariants_drop_exactly_the_impossible_states(untrained):
+    from gentp_cli.plan.invariants import Invariants
+    torch.manual_seed(3)
+    x = torch.randn(1, 16, untrained.rep.dim)
+    x[:, 5:] = 0
+    inv = Invariants.build(5)
+    cfg = SamplerConfig(max_pixels=16, threshold=0.0, pixel_choice="confidence")
+    free, kept = GroundedSampler(untrained, 5, ("pick", "place"), cfg), GroundedSampler(untrained, 5, ("pick", "place"), cfg)
+    kept.require(inv)
+    a, b = free.expand(x), kept.expand(x)
+    possible = {(c.skill, c.target, c.key, c.param) for c in a if inv.ok(c.symbols[None])[0]}
+    assert len(possible) < len(a)                          # an untrained model predicts impossible states
+    assert {(c.skill, c.target, c.key, c.param) for c in b} == possible
+    every = SamplerConfig(max_pixels=16, threshold=0.0, pixelwise=True)
+    full, strict = GroundedSampler(untrained, 5, ("pick",), every), GroundedSampler(untrained, 5, ("pick",), every)
+    strict.require(inv)
+    rows, left = full.expand(x), strict.expand(x)
+    assert strict.rejected == sum(not inv.ok(c.symbols[None])[0] for c in rows) == len(rows) - len(left) > 0
 
 
 def test_observed_cells_prefer_cells_wholly_inside_the_mask():

@@ -18,6 +18,7 @@ from ..sim.camera import project
 from ..symbols import Goal
 from ..train.checkpoint import MODEL, load_model, read_config
 from ..train.config import METHODS, ModelConfig, TransitionConfig
+from .invariants import Invariants
 from .observe import frame_batch
 from .sampler import DAFSampler, GroundedSampler, SamplerConfig
 from .search import SearchResult, bfs
@@ -109,6 +110,8 @@ def plan_from_frame(lm: LoadedModel, frame, names: Sequence[str], goal: Goal, sc
         sampler.observe(x, frame, names, n_roles)
     if scfg.static_fixtures and n_roles is not None:
         sampler.hold_static(torch.from_numpy(fixture_atoms(names, n_roles)), logits[0])
+    if scfg.invariants:
+        sampler.require(Invariants.build(n))
     gm = GoalMask.build(goal, names)
     res = bfs(x, state_key(truth[0]), truth[0], gm, sampler, search.max_depth, merge=search.merge,
               time_limit=search.time_limit, keep_tree=keep_tree, beam=search.beam, progress=gm.progress)

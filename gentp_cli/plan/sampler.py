@@ -21,6 +21,9 @@ predicted symbolic state (``pixelwise=True``: keep every parameter).
   Symbols are decoded on the task's n slots only (the binary heads cost n^2 pairs, not K^2).
 * Atoms between two fixtures are decoded as in the observed state when :meth:`_Base.hold_static`
   was called (``SamplerConfig.static_fixtures``, both samplers alike).
+* After :meth:`_Base.require` (``SamplerConfig.invariants``, both samplers alike) a parameter whose
+  predicted state violates a physical invariant (:mod:`gentp_cli.plan.invariants`) is dropped
+  before the grouping; ``rejected`` counts them.
 * :class:`DAFSampler`: no pixel map; ``max_pixels`` parameters per (skill, target) are sampled
   once per plan (seeded) from the target's **true** mask in the observed frame and back-projected
   to 3D points with the frame's depth -- the same proposal the exploration data used, and the same
@@ -38,6 +41,7 @@ from ..models.observation import map_to_pixel
 from ..models.transition import infer_valid
 from ..sim.camera import backproject
 from .sampler_config import SamplerConfig
+from .invariants import Invariants
 from .search import Candidate
 from .symbolic import flatten, state_key, truth_and_confidence
 
@@ -74,6 +78,12 @@ class _Base:
         self.evaluations, self.forward_passes = 0, 0
         self.record_maps, self.maps = False, None
         self.static: tuple[torch.Tensor, torch.Tensor] | None = None
+        self.invariants: Invariants | None = None
+        self.rejected = 0
+
+    def require(self, invariants: Invariants) -> None:
+        """Drop every predicted state that violates one of ``invariants``."""
+        self.invariants = invariants
 
     def hold_static(self, columns: torch.Tensor, root_logits: torch.Tensor) -> None:
         """Decode the atoms ``columns`` (A,) bool as ``root_logits`` (A,) in every predicted state."""
@@ -95,12 +105,15 @@ class _Base:
         if self.record_maps and self.maps is None:
             self.maps = {"groups": groups, "pixels": pixels, "keys": keys, "confidence": score,
                          "skills": self.skills, "n": self.n}
+        keep = np.flatnonzero(self.invariants.ok(truth)) if self.invariants is not None else np.arange(len(keys))
+        self.rejected += len(keys) - len(keep)
+        sub = [keys[i] for i in keep]
         if self.cfg.pixelwise:
-            rows = range(len(keys))
+            rows = keep
         elif self.cfg.pixel_choice == "central":
-            rows = central_per_key(groups, keys, pixels)
+            rows = keep[central_per_key(groups[keep], sub, pixels[keep])]
         else:
-            rows = best_per_key(groups, keys, score)
+            rows = keep[best_per_key(groups[keep], sub, score[keep])]
         out = []
         for i in rows:
             s, t = divmod(int(groups[i]), self.n)

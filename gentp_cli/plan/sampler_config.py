@@ -33,3 +33,8 @@ class SamplerConfig:
     """Hold every atom between two fixtures (e.g. OnTop(sink, counter)) at its value in the observed
     state: no skill moves a fixture, so a predicted change there is model noise that would only split
     one state into several search nodes."""
+    invariants: bool = True
+    """Drop a predicted state that violates a physical invariant of the predicates (two names held,
+    a held name resting on something, two names each on top of the other, a name on more than two
+    supports; plan/invariants.py): no real scene is in such a state, and a model far from its data
+    predicts them (the paper's search keeps them)."""
