@@ -63,6 +63,8 @@ def label(trial: dict) -> str:
         parts.append("free-fixtures")
     if not s.get("invariants", False):
         parts.append("no-invariants")
+    if not s.get("preconditions", False):
+        parts.append("no-preconditions")
     if trial.get("beam"):
         parts.append(f"beam{trial['beam']}")
     if trial.get("replan"):

@@ -59,16 +59,20 @@ def _search_options(f):
                      help="Keep predicted states that no real scene can be in (two objects held, a held object "
                           "resting on something, two objects each on the other, an object on more than two "
                           "supports), as the paper's search does. By default they are dropped."),
+        click.option("--no-preconditions", is_flag=True,
+                     help="Evaluate every skill on every target in every node. By default a (skill, target) "
+                          "is skipped when the model's exploration data says it never succeeds with the "
+                          "node's predicted hand (e.g. a pick while holding something)."),
     ]):
         f = o(f)
     return f
 
 
 def _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no_static_fixtures,
-             no_invariants) -> SamplerConfig:
+             no_invariants, no_preconditions) -> SamplerConfig:
     return SamplerConfig(max_pixels=max_pixels, threshold=threshold, pixelwise=pixelwise, pixel_choice=pixel_choice,
                          observed_masks=not predicted_masks, static_fixtures=not no_static_fixtures,
-                         invariants=not no_invariants)
+                         invariants=not no_invariants, preconditions=not no_preconditions)
 
 
 @click.command("plan")
@@ -86,14 +90,14 @@ def _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no
 @_search_options
 def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, record, out,
          max_pixels, threshold, pixelwise, no_merge, time_limit, beam, pixel_choice, predicted_masks,
-         no_static_fixtures, no_invariants) -> None:
+         no_static_fixtures, no_invariants, no_preconditions) -> None:
     """Search a plan for GOAL with a learned transition model (Alg. 1 + 2), print it as a table,
     write plan.json; --execute runs it in the simulator."""
     from .plan.run import PlanConfig, check_goal, run_plan
     check_goal(task, goal)                                  # before anything heavy is loaded
     run_plan(PlanConfig(task, goal, model, objects, layout, seed, max_depth, execute or replan, replan, record, out,
                         _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no_static_fixtures,
-                                 no_invariants), not no_merge, time_limit,
+                                 no_invariants, no_preconditions), not no_merge, time_limit,
                         beam))
 
 
@@ -112,7 +116,7 @@ def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, r
 @click.pass_context
 def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, backend, ray_address, max_pixels,
           threshold, pixelwise, no_merge, time_limit, beam, pixel_choice, predicted_masks,
-         no_static_fixtures, no_invariants) -> None:
+         no_static_fixtures, no_invariants, no_preconditions) -> None:
     """Success of methods x seeds x trials x object sets on a task's goal; per-trial JSON lines
     (success, plan, planning time, nodes, model evaluations) and summary.json in --out."""
     if ctx.invoked_subcommand is not None:
@@ -124,7 +128,7 @@ def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, backen
         raise UserError("gentp eval needs --task and at least one --model (or the subcommand search-time)")
     run_eval(EvalConfig(task, tuple(models), tuple(s.strip() for s in objects.split(",") if s.strip()), trials,
                         seed, out, workers, replan, _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no_static_fixtures,
-                                 no_invariants),
+                                 no_invariants, no_preconditions),
                         not no_merge, time_limit, Backend(backend, ray_address), beam))
 
 

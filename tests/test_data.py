@@ -176,6 +176,24 @@ def test_every_stored_state_satisfies_the_planners_invariants(pretrain_ref, expl
 
 
 @pytest.mark.sim
+def test_preconditions_count_every_attempted_step_in_its_hand_cell(explore_ref):
+    from gentp_cli.data.reader import open_dataset
+    from gentp_cli.data.schema import NOT_VISIBLE, SKILLS
+    from gentp_cli.plan.preconditions import fit
+    trajs = list(open_dataset(explore_ref).trajectories())
+    counts = fit(explore_ref).counts
+    steps = [(k, s, ok, r) for t in trajs for k, (s, ok, r) in enumerate(zip(t["skills"], t["success"], t["reasons"]))
+             if r != NOT_VISIBLE]
+    assert counts[..., 1].sum() == len(steps) > 0
+    assert counts[..., 0].sum() == sum(bool(ok) for _, _, ok, _ in steps)
+    for t in trajs:                                # a refused pick is counted where something is held
+        for k, r in enumerate(t["reasons"]):
+            if r == "already holding":
+                assert t["states"][k]["held"] >= 0
+    assert (counts[SKILLS.index("pick"), 1:, 0] == 0).all()       # no pick ever succeeds with a full hand
+
+
+@pytest.mark.sim
 def test_frames_and_steps_hold_what_the_issue_lists(pretrain_ref, explore_ref):
     from gentp_cli.data.reader import open_dataset
     f = next(open_dataset(pretrain_ref).frames("val"))

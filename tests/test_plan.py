@@ -247,6 +247,44 @@ def test_required_invariants_drop_exactly_the_impossible_states(untrained):
     assert strict.rejected == sum(not inv.ok(c.symbols[None])[0] for c in rows) == len(rows) - len(left) > 0
 
 
+def test_preconditions_skip_what_the_data_never_saw_succeed():
+    from gentp_cli.plan.preconditions import Preconditions, hand_cell
+    held = np.array([False, True, False])
+    assert [hand_cell(held, t) for t in range(3)] == [2, 1, 2] and hand_cell(np.zeros(3, bool), 1) == 0
+    counts = np.zeros((3, 3, 2), dtype=np.int64)                # (skill, cell, [successes, attempts])
+    counts[0] = [[525, 1507], [0, 3], [0, 428]]                  # pick: never with something else held
+    counts[1] = [[0, 1222], [8, 27], [404, 646]]                 # place: never with an empty hand
+    counts[2] = [[1, 1000], [0, 0], [0, 544]]                    # pour: 0.1 % is "never"
+    pre = Preconditions(counts)
+    assert pre.possible().tolist() == [[True, True, False], [False, True, True], [False, True, False]]
+    assert pre.allowed(held, 3).tolist() == [False, True, False, True, True, True, False, True, False]
+    assert pre.allowed(np.zeros(3, bool), 3).tolist() == [True] * 3 + [False] * 6
+
+
+def test_sampler_with_preconditions_evaluates_only_allowed_pairs(untrained):
+    from gentp_cli.plan.preconditions import Preconditions
+    names = ["A", "B", "sink", "counter"]
+    keys = atom_keys(names)
+    torch.manual_seed(4)
+    x = torch.randn(1, 16, untrained.rep.dim)
+    x[:, 4:] = 0
+    counts = np.zeros((3, 3, 2), dtype=np.int64)
+    counts[:, :, 1] = 100
+    counts[:, :, 0] = 50
+    counts[0, 2] = [0, 100]                                      # pick fails while another name is held
+    root = torch.full((len(keys),), -5.0)
+    root[keys.index("InHand(B)")] = 5.0                          # every node predicts B held
+    held = torch.tensor([k.startswith("InHand") for k in keys])
+    cfg = SamplerConfig(max_pixels=8, threshold=0.0)
+    s = GroundedSampler(untrained, 4, ("pick", "place"), cfg)
+    s.hold_static(held, root)
+    s.require_preconditions(Preconditions(counts))
+    cands = s.expand(x)
+    assert {c.target for c in cands if c.skill == "pick"} == {1}      # only B itself may be picked
+    assert {c.target for c in cands if c.skill == "place"} == {0, 1, 2, 3}
+    assert s.evaluations == 5 * 8
+
+
 def test_observed_cells_prefer_cells_wholly_inside_the_mask():
     mask = np.zeros((128, 128), dtype=bool)
     mask[10:20, 40:47] = True                                     # rows 10..19, cols 40..46

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
 
+import click
 import numpy as np
 import torch
 
@@ -16,9 +17,11 @@ from ..errors import UserError
 from ..models.daf import DAFModel
 from ..sim.camera import project
 from ..symbols import Goal
-from ..train.checkpoint import MODEL, load_model, read_config
+from ..train.checkpoint import MODEL, data_content_sha256, load_model, read_config
 from ..train.config import METHODS, ModelConfig, TransitionConfig
 from .invariants import Invariants
+from .preconditions import Preconditions
+from .preconditions import fit as fit_preconditions
 from .observe import frame_batch
 from .sampler import DAFSampler, GroundedSampler, SamplerConfig
 from .search import SearchResult, bfs
@@ -31,6 +34,24 @@ class LoadedModel:
     method: str
     config: dict
     path: Path
+    preconditions: Preconditions | None = None
+    """Read off the model's exploration data (None when that data is not on disk)."""
+
+
+def data_preconditions(cfg: dict, path: Path) -> Preconditions | None:
+    """The skill preconditions of the exploration data a checkpoint was trained on; None (and a
+    one-line note on stderr) when that data is not on disk or is not the data it was trained on."""
+    ref = cfg.get("data") or {}
+    root = Path(ref.get("root") or "")
+    if not ref.get("root") or not (root / "manifest.json").is_file():
+        why = "is not on disk"
+    elif ref.get("content_sha256") not in (None, "missing") and data_content_sha256(root) != ref["content_sha256"]:
+        why = "has changed since training"
+    else:
+        return fit_preconditions(root)
+    click.echo(f"note: the exploration data of {path} ({ref.get('root')}) {why}; planning without skill "
+               f"preconditions", err=True)
+    return None
 
 
 def _trained_task(cfg: dict) -> str | None:
@@ -65,7 +86,7 @@ def load_planner_model(path: Path, task: str, n_names: int) -> LoadedModel:
     model = build_model(cfg["method"], Representation(mc), tc)
     load_model(Path(path) / MODEL, model)
     model.eval()
-    return LoadedModel(model, cfg["method"], cfg, Path(path))
+    return LoadedModel(model, cfg["method"], cfg, Path(path), data_preconditions(cfg, Path(path)))
 
 
 def make_sampler(lm: LoadedModel, n: int, cfg: SamplerConfig, frame, names: Sequence[str], seed: int):
@@ -112,6 +133,8 @@ def plan_from_frame(lm: LoadedModel, frame, names: Sequence[str], goal: Goal, sc
         sampler.hold_static(torch.from_numpy(fixture_atoms(names, n_roles)), logits[0])
     if scfg.invariants:
         sampler.require(Invariants.build(n))
+    if scfg.preconditions and lm.preconditions is not None:
+        sampler.require_preconditions(lm.preconditions)
     gm = GoalMask.build(goal, names)
     res = bfs(x, state_key(truth[0]), truth[0], gm, sampler, search.max_depth, merge=search.merge,
               time_limit=search.time_limit, keep_tree=keep_tree, beam=search.beam, progress=gm.progress)

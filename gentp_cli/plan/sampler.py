@@ -24,6 +24,9 @@ predicted symbolic state (``pixelwise=True``: keep every parameter).
 * After :meth:`_Base.require` (``SamplerConfig.invariants``, both samplers alike) a parameter whose
   predicted state violates a physical invariant (:mod:`gentp_cli.plan.invariants`) is dropped
   before the grouping; ``rejected`` counts them.
+* After :meth:`_Base.require_preconditions` (``SamplerConfig.preconditions``) a (skill, target) that
+  the exploration data says never succeeds with the node's predicted hand (nothing held, the target
+  held, another name held; :mod:`gentp_cli.plan.preconditions`) is not evaluated at all.
 * :class:`DAFSampler`: no pixel map; ``max_pixels`` parameters per (skill, target) are sampled
   once per plan (seeded) from the target's **true** mask in the observed frame and back-projected
   to 3D points with the frame's depth -- the same proposal the exploration data used, and the same
@@ -41,7 +44,9 @@ from ..models.observation import map_to_pixel
 from ..models.transition import infer_valid
 from ..sim.camera import backproject
 from .sampler_config import SamplerConfig
+from ..symbols import UNARY
 from .invariants import Invariants
+from .preconditions import Preconditions
 from .search import Candidate
 from .symbolic import flatten, state_key, truth_and_confidence
 
@@ -79,11 +84,26 @@ class _Base:
         self.record_maps, self.maps = False, None
         self.static: tuple[torch.Tensor, torch.Tensor] | None = None
         self.invariants: Invariants | None = None
+        self.preconditions: Preconditions | None = None
         self.rejected = 0
 
     def require(self, invariants: Invariants) -> None:
         """Drop every predicted state that violates one of ``invariants``."""
         self.invariants = invariants
+
+    def require_preconditions(self, preconditions: Preconditions) -> None:
+        """Evaluate only the (skill, target) pairs that ``preconditions`` allow in each node."""
+        self.preconditions = preconditions
+
+    def _pairs(self, x: torch.Tensor) -> list[tuple[int, int]]:
+        """x (1, K, D) -> the (skill, target) pairs to evaluate in this node, skill-major."""
+        S, n = len(self.skills), self.n
+        if self.preconditions is None:
+            return [(s, t) for s in range(S) for t in range(n)]
+        truth, _ = truth_and_confidence(self.logits(x[:, :n]))
+        held = truth[0, np.arange(n) * len(UNARY) + UNARY.index("InHand")]
+        ok = self.preconditions.allowed(held, n)
+        return [(s, t) for s in range(S) for t in range(n) if ok[s * n + t]]
 
     def hold_static(self, columns: torch.Tensor, root_logits: torch.Tensor) -> None:
         """Decode the atoms ``columns`` (A,) bool as ``root_logits`` (A,) in every predicted state."""
@@ -193,18 +213,22 @@ class GroundedSampler(_Base):
 
         Only the task's n slots are carried: f_trans masks padded slots as keys and zeroes their
         outputs, so dropping them changes no valid slot's prediction and saves (K - n) tokens."""
-        m, n, S = self.model, self.n, len(self.skills)
+        m, n = self.model, self.n
         at_root = x is self.root
         x = x[:, :n]
+        pairs = self._pairs(x)
+        if not pairs:
+            return []
         xt = x[0, :n]                                                           # (n, D)
         prob = m.target_mask(xt).flatten(1)                                     # (n, h*w)
         cells = self._cells(prob, at_root)
-        sk = torch.arange(S).repeat_interleave(n)
-        tg = torch.arange(n).repeat(S)
-        fmap = m.aff(sk, xt[tg]).flatten(1, 2) * prob[tg].unsqueeze(-1)        # (S*n, h*w, d), masked by f_seg
-        g = torch.cat([torch.full((len(cells[t]),), s * n + t) for s in range(S) for t in range(n)])
-        c = torch.cat([cells[t] for s in range(S) for t in range(n)])
-        feats = fmap[g, c]                                                      # (P, d)
+        sk = torch.tensor([s for s, _ in pairs])
+        tg = torch.tensor([t for _, t in pairs])
+        fmap = m.aff(sk, xt[tg]).flatten(1, 2) * prob[tg].unsqueeze(-1)        # (pairs, h*w, d), masked by f_seg
+        row = torch.cat([torch.full((len(cells[t]),), i) for i, (_, t) in enumerate(pairs)])
+        g = torch.cat([torch.full((len(cells[t]),), s * n + t) for s, t in pairs])
+        c = torch.cat([cells[t] for _, t in pairs])
+        feats = fmap[row, c]                                                    # (P, d)
         tgt = g % n
         x_next = torch.cat([m.trans(x.expand(len(j), -1, -1), tgt[j], m.effect_in(feats[j]),
                                     infer_valid(x.expand(len(j), -1, -1)))
@@ -233,10 +257,13 @@ class DAFSampler(_Base):
     @torch.no_grad()
     def expand(self, x: torch.Tensor) -> list[Candidate]:
         """x (1, K, D) -> candidates (param = 3D point (x, y, z) in metres)."""
-        n, S = self.n, len(self.skills)
-        g = np.concatenate([np.full(len(self.points[t]), s * n + t) for s in range(S) for t in range(n)]).astype(int)
-        pts = np.concatenate([self.points[t] for s in range(S) for t in range(n)]).astype(np.float32)
-        pix = np.concatenate([self.pixels[t] for s in range(S) for t in range(n)]).reshape(-1, 2)
+        n = self.n
+        pairs = self._pairs(x)
+        if not pairs:
+            return []
+        g = np.concatenate([np.full(len(self.points[t]), s * n + t) for s, t in pairs]).astype(int)
+        pts = np.concatenate([self.points[t] for _, t in pairs]).astype(np.float32)
+        pix = np.concatenate([self.pixels[t] for _, t in pairs]).reshape(-1, 2)
         if len(g) == 0:
             return []
         gt = torch.from_numpy(g)

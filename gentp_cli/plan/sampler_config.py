@@ -38,3 +38,7 @@ class SamplerConfig:
     a held name resting on something, two names each on top of the other, a name on more than two
     supports; plan/invariants.py): no real scene is in such a state, and a model far from its data
     predicts them (the paper's search keeps them)."""
+    preconditions: bool = True
+    """Do not evaluate a (skill, target) that the model's own exploration data says never succeeds
+    with the node's predicted hand -- nothing held, the target held, another name held -- e.g. a
+    pick while holding something (plan/preconditions.py; off when that data is not on disk)."""
