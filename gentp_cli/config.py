@@ -188,10 +188,17 @@ class ExploreDataConfig(ConfigMixin):
     """Instance names that fill the task's roles (empty: the paper's small Seen subset for the task)."""
     image_size: int = 128
     """Camera resolution (square)."""
+    floor_share: float = 0.0
+    """Share of place and pour pixels drawn from the lowest visible surface of the target (its mask
+    pixels within 3 cm of the lowest one, by depth) instead of the whole mask. Seen from above, a
+    container's floor -- a sink's basin, a bowl's bottom, the microwave's cavity -- is a small part
+    of its mask, and uniform pixels almost never put anything inside (0: uniform, the paper)."""
 
     def validate(self) -> "ExploreDataConfig":
-        """UserError for counts below one."""
+        """UserError for counts below one or a share outside [0, 1]."""
         check_positive(self, ("trajectories", "steps", "shard_size", "image_size"))
+        if not 0.0 <= self.floor_share <= 1.0:
+            raise UserError(f"floor_share must lie in [0, 1] (got {self.floor_share})")
         return self
 
 
@@ -202,7 +209,7 @@ PRETRAIN_PRESETS: dict[str, PretrainDataConfig] = {
 }
 
 EXPLORE_PRESETS: dict[str, ExploreDataConfig] = {
-    "debug": ExploreDataConfig(),
-    "small": ExploreDataConfig(trajectories=60, steps=20, shard_size=5),
+    "debug": ExploreDataConfig(floor_share=0.5),
+    "small": ExploreDataConfig(trajectories=60, steps=20, shard_size=5, floor_share=0.5),
     "paper": ExploreDataConfig(trajectories=500, steps=20, shard_size=10),
 }

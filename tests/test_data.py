@@ -88,6 +88,35 @@ def test_every_config_field_has_help_and_round_trips():
         PretrainDataConfig.from_dict({"frames": 3})
 
 
+def _looking_down(depth: np.ndarray, masks: dict):
+    """A Frame of a camera 1 m above the origin looking straight down (world z = 1 - depth)."""
+    from gentp_cli.sim.camera import Frame
+    h, w = depth.shape
+    K = np.array([[10.0, 0, w / 2], [0, 10.0, h / 2], [0, 0, 1]])
+    extrinsic = np.array([[1.0, 0, 0, 0], [0, -1, 0, 0], [0, 0, -1, 1]])
+    return Frame(np.zeros((h, w, 3), np.uint8), depth.astype(np.float32), np.zeros((h, w), np.int32), K, extrinsic,
+                 masks)
+
+
+def test_release_skills_aim_at_the_floor_of_a_container_with_floor_share():
+    from gentp_cli.data.explore import _choose, floor_pixels
+    depth = np.full((8, 8), 0.7)                                 # a rim 0.3 m high ...
+    depth[3:5, 3:5] = 0.98                                       # ... around a floor 0.02 m high
+    flat = np.zeros((8, 8), bool)
+    flat[:, :2] = True
+    f = _looking_down(depth, {"bowl": np.ones((8, 8), bool), "table": flat})
+    assert sorted(map(tuple, floor_pixels(f, f.masks["bowl"]))) == [(3, 3), (3, 4), (4, 3), (4, 4)]
+    assert len(floor_pixels(f, flat)) == flat.sum()               # a flat surface is all floor
+    rng = np.random.default_rng(0)
+    draws = [_choose(rng, f, ["bowl"], None, floor_share=1.0) for _ in range(60)]
+    released = [p for s, _, p in draws if s in ("place", "pour")]
+    picked = [p for s, _, p in draws if s == "pick"]
+    assert released and all(3 <= r <= 4 and 3 <= c <= 4 for r, c in released)
+    assert any(not (3 <= r <= 4 and 3 <= c <= 4) for r, c in picked)   # pick still draws the whole mask
+    a, b = np.random.default_rng(1), np.random.default_rng(1)
+    assert [_choose(a, f, ["bowl"], None) for _ in range(20)] == [_choose(b, f, ["bowl"], None, 0.0) for _ in range(20)]
+
+
 def test_dense_labels_round_trip():
     from gentp_cli import symbols
     from gentp_cli.data.labels import dense_labels, truth_from_dense
@@ -190,7 +219,8 @@ def test_preconditions_count_every_attempted_step_in_its_hand_cell(explore_ref):
         for k, r in enumerate(t["reasons"]):
             if r == "already holding":
                 assert t["states"][k]["held"] >= 0
-    assert (counts[SKILLS.index("pick"), 1:, 0] == 0).all()       # no pick ever succeeds with a full hand
+    assert (counts[SKILLS.index("pick"), 1:, :, 0] == 0).all()    # no pick ever succeeds with a full hand
+    assert (counts[SKILLS.index("pick"), :, 1, 0] == 0).all()     # nor on a fixture
 
 
 @pytest.mark.sim

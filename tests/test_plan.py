@@ -251,14 +251,18 @@ def test_preconditions_skip_what_the_data_never_saw_succeed():
     from gentp_cli.plan.preconditions import Preconditions, hand_cell
     held = np.array([False, True, False])
     assert [hand_cell(held, t) for t in range(3)] == [2, 1, 2] and hand_cell(np.zeros(3, bool), 1) == 0
-    counts = np.zeros((3, 3, 2), dtype=np.int64)                # (skill, cell, [successes, attempts])
-    counts[0] = [[525, 1507], [0, 3], [0, 428]]                  # pick: never with something else held
-    counts[1] = [[0, 1222], [8, 27], [404, 646]]                 # place: never with an empty hand
-    counts[2] = [[1, 1000], [0, 0], [0, 544]]                    # pour: 0.1 % is "never"
+    counts = np.zeros((3, 3, 2, 2), dtype=np.int64)             # (skill, hand cell, kind, [successes, attempts])
+    counts[0, :, 0] = [[525, 669], [0, 3], [0, 153]]             # pick an object: never with something else held
+    counts[0, :, 1] = [[0, 838], [0, 0], [0, 275]]               # pick a fixture: never
+    counts[1, :, 0] = [[0, 506], [8, 27], [173, 213]]            # place: never with an empty hand
+    counts[1, :, 1] = [[0, 716], [0, 0], [231, 433]]
+    counts[2, :, 0] = [[1, 1000], [0, 0], [0, 544]]              # pour: 0.1 % is "never"
     pre = Preconditions(counts)
-    assert pre.possible().tolist() == [[True, True, False], [False, True, True], [False, True, False]]
-    assert pre.allowed(held, 3).tolist() == [False, True, False, True, True, True, False, True, False]
-    assert pre.allowed(np.zeros(3, bool), 3).tolist() == [True] * 3 + [False] * 6
+    assert pre.possible()[0].tolist() == [[True, False], [True, True], [False, False]]
+    assert pre.possible()[2].tolist() == [[False, True], [True, True], [False, True]]   # unvisited cells stay open
+    fixture = np.array([False, False, True])
+    assert pre.allowed(held, fixture).tolist() == [False, True, False, True, True, True, False, True, True]
+    assert pre.allowed(np.zeros(3, bool), fixture).tolist() == [True, True, False] + [False] * 5 + [True]
 
 
 def test_sampler_with_preconditions_evaluates_only_allowed_pairs(untrained):
@@ -268,9 +272,9 @@ def test_sampler_with_preconditions_evaluates_only_allowed_pairs(untrained):
     torch.manual_seed(4)
     x = torch.randn(1, 16, untrained.rep.dim)
     x[:, 4:] = 0
-    counts = np.zeros((3, 3, 2), dtype=np.int64)
-    counts[:, :, 1] = 100
-    counts[:, :, 0] = 50
+    counts = np.zeros((3, 3, 2, 2), dtype=np.int64)
+    counts[..., 1] = 100
+    counts[..., 0] = 50
     counts[0, 2] = [0, 100]                                      # pick fails while another name is held
     root = torch.full((len(keys),), -5.0)
     root[keys.index("InHand(B)")] = 5.0                          # every node predicts B held
@@ -278,7 +282,7 @@ def test_sampler_with_preconditions_evaluates_only_allowed_pairs(untrained):
     cfg = SamplerConfig(max_pixels=8, threshold=0.0)
     s = GroundedSampler(untrained, 4, ("pick", "place"), cfg)
     s.hold_static(held, root)
-    s.require_preconditions(Preconditions(counts))
+    s.require_preconditions(Preconditions(counts), np.array([False, False, True, True]))
     cands = s.expand(x)
     assert {c.target for c in cands if c.skill == "pick"} == {1}      # only B itself may be picked
     assert {c.target for c in cands if c.skill == "place"} == {0, 1, 2, 3}

@@ -5,6 +5,12 @@ is a random name of the task (role or fixture), and the pixel is uniform inside 
 true mask. A target with no visible pixel is recorded as the failure ``target not visible``
 without moving. Failed skills are kept: they are experience too.
 
+Beyond the paper, ``floor_share`` of the skills that release something at the target (place,
+pour) draw their pixel from the target's lowest visible surface instead (mask pixels within
+``FLOOR_BAND`` of the lowest back-projected point): from above, a container's floor is a sliver of
+its mask, and with uniform pixels 300 trajectories per layout put the towel inside the microwave
+in none of 6300 states, so no model could learn the Cleaning goal.
+
 Trajectory ``i`` explores layout ``layouts[i % len(layouts)]`` with the seed (dataset seed, i),
 so any prefix of the dataset is balanced over layouts and shard ``k`` depends only on its range.
 """
@@ -29,6 +35,9 @@ from .snapshot import object_table, snapshot, stack
 DEFAULT_OBJECTS = {"food": ("food_apple_00",), "household": ("household_can_00", "household_box_00"),
                    "bowl": ("bowl_00",), "towel": ("towel_0",), "pan": ("pan_0",)}
 _ENV: dict = {}
+#: Skills that release what is held at the target; ``floor_share`` of them aim at its floor.
+RELEASE_SKILLS = ("place", "pour")
+FLOOR_BAND = 0.03          # m above the lowest visible point of the target that counts as its floor
 
 
 def resolve(cfg: ExploreDataConfig) -> ExploreDataConfig:
@@ -65,16 +74,31 @@ def _env(cfg: ExploreDataConfig):
     return _ENV[key]
 
 
-def _choose(rng: np.random.Generator, frame, names, prev: str | None) -> tuple[str, str, tuple[int, int] | None]:
-    """Skill (not ``prev``), target name and a pixel uniform in its true mask (None if invisible)."""
+def floor_pixels(frame, mask: np.ndarray) -> np.ndarray:
+    """(M, 2) pixels of ``mask`` whose world point lies within ``FLOOR_BAND`` of its lowest one
+    (pixels without depth excluded; all of the mask when none has depth)."""
+    from ..sim.camera import backproject
+    rc = np.argwhere(mask & (frame.depth > 0))
+    if len(rc) == 0:
+        return np.argwhere(mask)
+    z = backproject(rc, frame.depth[rc[:, 0], rc[:, 1]], frame.K, frame.extrinsic)[:, 2]
+    return rc[z <= z.min() + FLOOR_BAND]
+
+
+def _choose(rng: np.random.Generator, frame, names, prev: str | None,
+            floor_share: float = 0.0) -> tuple[str, str, tuple[int, int] | None]:
+    """Skill (not ``prev``), target name and a pixel uniform in its true mask, or with probability
+    ``floor_share`` for a release skill in its floor (None if invisible)."""
     skills = [s for s in SKILLS if s != prev]
     skill = skills[int(rng.integers(len(skills)))]
     target = names[int(rng.integers(len(names)))]
-    rows, cols = np.nonzero(frame.masks[target])
-    if len(rows) == 0:
+    rc = np.argwhere(frame.masks[target])
+    if len(rc) == 0:
         return skill, target, None
-    j = int(rng.integers(len(rows)))
-    return skill, target, (int(rows[j]), int(cols[j]))
+    if floor_share > 0 and skill in RELEASE_SKILLS and rng.random() < floor_share:
+        rc = floor_pixels(frame, frame.masks[target])
+    j = int(rng.integers(len(rc)))
+    return skill, target, (int(rc[j][0]), int(rc[j][1]))
 
 
 def run_trajectory(env, cfg: ExploreDataConfig, i: int, rebuild: bool, tick: Callable[[int], None]) -> dict:
@@ -89,7 +113,7 @@ def run_trajectory(env, cfg: ExploreDataConfig, i: int, rebuild: bool, tick: Cal
     frame = env.observe()
     points, acts, prev = [snapshot(env, frame, names, len(names))], [], None
     for _ in range(cfg.steps):
-        skill, target, pixel = _choose(rng, frame, names, prev)
+        skill, target, pixel = _choose(rng, frame, names, prev, cfg.floor_share)
         prev = skill
         if pixel is None:
             acts.append((skill, target, (-1, -1), (np.nan,) * 3, False, NOT_VISIBLE, 0, ""))

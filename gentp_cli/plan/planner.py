@@ -133,8 +133,8 @@ def plan_from_frame(lm: LoadedModel, frame, names: Sequence[str], goal: Goal, sc
         sampler.hold_static(torch.from_numpy(fixture_atoms(names, n_roles)), logits[0])
     if scfg.invariants:
         sampler.require(Invariants.build(n))
-    if scfg.preconditions and lm.preconditions is not None:
-        sampler.require_preconditions(lm.preconditions)
+    if scfg.preconditions and lm.preconditions is not None and n_roles is not None:
+        sampler.require_preconditions(lm.preconditions, np.arange(n) >= n_roles)
     gm = GoalMask.build(goal, names)
     res = bfs(x, state_key(truth[0]), truth[0], gm, sampler, search.max_depth, merge=search.merge,
               time_limit=search.time_limit, keep_tree=keep_tree, beam=search.beam, progress=gm.progress)

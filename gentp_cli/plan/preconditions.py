@@ -6,11 +6,12 @@ empty hand. The simulator refuses those ("already holding", "not holding") and n
 but the held object is hidden under the hand, so the learned state cannot tell; the search then
 builds plans out of impossible steps.
 
-The exploration data says when a skill runs. For every skill and every *hand cell* -- nothing is
+The exploration data says when a skill runs. For every skill, every *hand cell* -- nothing is
 held (``empty``), the skill's own target is held (``target``), another name is held (``other``) --
-the ground-truth labels before each attempted step give the successes and the attempts (steps
-whose target was not visible are not attempts). In the search the cell comes from the node's
-predicted ``InHand`` atoms, and a (skill, target) whose cell has at least ``MIN_ATTEMPTS``
+and both kinds of target (a movable object, a fixture), the ground-truth labels before each
+attempted step give the successes and the attempts (steps whose target was not visible are not
+attempts). In the search the hand cell comes from the node's predicted ``InHand`` atoms, the kind
+from the task spec (its roles, then its fixtures), and a (skill, target) whose cell has at least ``MIN_ATTEMPTS``
 attempts and a success rate below ``MIN_SUCCESS`` is not evaluated (a cell the data hardly
 visits is allowed: the data does not know). Nothing here names a task, an
 object or a skill: a new skill or task spec gets its own counts from its own data.
@@ -23,11 +24,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..data.schema import NOT_VISIBLE, SKILLS
+from ..data.schema import FIXTURES, NOT_VISIBLE, SKILLS
 from ..errors import UserError
 from ..symbols import UNARY
 
 CELLS = ("empty", "target", "other")
+KINDS = ("object", "fixture")
 MIN_SUCCESS = 0.02
 MIN_ATTEMPTS = 5
 _IN_HAND = UNARY.index("InHand")
@@ -42,41 +44,47 @@ def hand_cell(held: np.ndarray, target: int) -> int:
 
 @dataclass(frozen=True)
 class Preconditions:
-    """Per skill (in :data:`SKILLS` order) and hand cell: successes and attempts, (S, 3, 2) int."""
+    """Per skill (in :data:`SKILLS` order), hand cell and target kind: successes and attempts,
+    (S, 3, 2, 2) int."""
 
     counts: np.ndarray
 
     def possible(self) -> np.ndarray:
-        """(S, 3) bool: may the skill succeed in the cell (see the module docstring)."""
+        """(S, 3, 2) bool: may the skill succeed in the cell on the kind (see the module docstring)."""
         s, a = self.counts[..., 0], self.counts[..., 1]
         return (a < MIN_ATTEMPTS) | (s >= MIN_SUCCESS * a)
 
-    def allowed(self, held: np.ndarray, n: int) -> np.ndarray:
-        """held (n,) bool -> (S * n,) bool over (skill, target) in skill-major order: may it succeed."""
+    def allowed(self, held: np.ndarray, fixture: np.ndarray) -> np.ndarray:
+        """held (n,) bool (InHand per name), fixture (n,) bool -> (S * n,) bool over (skill, target)
+        in skill-major order: may the skill succeed on that target."""
+        n = len(held)
         cells = np.array([hand_cell(held, t) for t in range(n)])
-        return self.possible()[:, cells].reshape(-1)
+        return self.possible()[:, cells, np.asarray(fixture, dtype=int)].reshape(-1)
 
     def table(self) -> dict[str, dict[str, list[int]]]:
-        """skill -> cell -> [successes, attempts] (for logs and notes)."""
-        return {s: {c: [int(v) for v in self.counts[i, j]] for j, c in enumerate(CELLS)} for i, s in enumerate(SKILLS)}
+        """skill -> "cell/kind" -> [successes, attempts] (for logs and notes)."""
+        return {s: {f"{c}/{k}": [int(v) for v in self.counts[i, j, m]] for j, c in enumerate(CELLS)
+                    for m, k in enumerate(KINDS)} for i, s in enumerate(SKILLS)}
 
 
 def fit(root: Path) -> Preconditions:
-    """Count successes and attempts per (skill, hand cell) over an exploration dataset's labels."""
+    """Count successes and attempts per (skill, hand cell, target kind) over an exploration
+    dataset's labels."""
     from ..data.reader import decode, open_dataset
     ds = open_dataset(Path(root), "explore", verify=False)
-    counts = np.zeros((len(SKILLS), len(CELLS), 2), dtype=np.int64)
+    counts = np.zeros((len(SKILLS), len(CELLS), len(KINDS), 2), dtype=np.int64)
     for rec in ds.records():
         with ds.open(rec) as h5:
             for i in range(rec["start"], rec["stop"]):
                 g = h5[f"traj_{i}"]
                 held = g["labels/unary"][:, :, _IN_HAND] == 1                    # (T + 1, N)
+                fixture = [int(nm in FIXTURES) for nm in decode(g["objects/names"][()])]
                 reasons = decode(g["reason"][()])
                 for t, (s, tg, ok) in enumerate(zip(g["actions/skill"][()], g["actions/target"][()], g["success"][()])):
                     if reasons[t] == NOT_VISIBLE:
                         continue
                     c = hand_cell(held[t], int(tg))
-                    counts[int(s), c] += (int(bool(ok)), 1)
+                    counts[int(s), c, fixture[int(tg)]] += (int(bool(ok)), 1)
     if counts[..., 1].sum() == 0:
         raise UserError(f"exploration dataset {root} has no attempted skill to learn preconditions from")
     return Preconditions(counts)

@@ -84,16 +84,17 @@ class _Base:
         self.record_maps, self.maps = False, None
         self.static: tuple[torch.Tensor, torch.Tensor] | None = None
         self.invariants: Invariants | None = None
-        self.preconditions: Preconditions | None = None
+        self.preconditions: tuple[Preconditions, np.ndarray] | None = None
         self.rejected = 0
 
     def require(self, invariants: Invariants) -> None:
         """Drop every predicted state that violates one of ``invariants``."""
         self.invariants = invariants
 
-    def require_preconditions(self, preconditions: Preconditions) -> None:
-        """Evaluate only the (skill, target) pairs that ``preconditions`` allow in each node."""
-        self.preconditions = preconditions
+    def require_preconditions(self, preconditions: Preconditions, fixture: np.ndarray) -> None:
+        """Evaluate only the (skill, target) pairs that ``preconditions`` allow in each node;
+        ``fixture`` (n,) bool says which names are fixtures."""
+        self.preconditions = (preconditions, np.asarray(fixture, dtype=bool))
 
     def _pairs(self, x: torch.Tensor) -> list[tuple[int, int]]:
         """x (1, K, D) -> the (skill, target) pairs to evaluate in this node, skill-major."""
@@ -102,7 +103,8 @@ class _Base:
             return [(s, t) for s in range(S) for t in range(n)]
         truth, _ = truth_and_confidence(self.logits(x[:, :n]))
         held = truth[0, np.arange(n) * len(UNARY) + UNARY.index("InHand")]
-        ok = self.preconditions.allowed(held, n)
+        pre, fixture = self.preconditions
+        ok = pre.allowed(held, fixture)
         return [(s, t) for s in range(S) for t in range(n) if ok[s * n + t]]
 
     def hold_static(self, columns: torch.Tensor, root_logits: torch.Tensor) -> None:
