@@ -276,11 +276,12 @@ def test_sampler_with_preconditions_evaluates_only_allowed_pairs(untrained):
     counts[..., 1] = 100
     counts[..., 0] = 50
     counts[0, 2] = [0, 100]                                      # pick fails while another name is held
+    counts[2] = [0, 100]                                         # pour never works (and is not asked)
     root = torch.full((len(keys),), -5.0)
     root[keys.index("InHand(B)")] = 5.0                          # every node predicts B held
     held = torch.tensor([k.startswith("InHand") for k in keys])
     cfg = SamplerConfig(max_pixels=8, threshold=0.0)
-    s = GroundedSampler(untrained, 4, ("pick", "place"), cfg)
+    s = GroundedSampler(untrained, 4, ("place", "pick"), cfg)       # not in SKILLS order
     s.hold_static(held, root)
     s.require_preconditions(Preconditions(counts), np.array([False, False, True, True]))
     cands = s.expand(x)

@@ -40,13 +40,14 @@ from typing import Sequence
 import numpy as np
 import torch
 
+from ..data.schema import SKILLS
 from ..models.observation import map_to_pixel
 from ..models.transition import infer_valid
 from ..sim.camera import backproject
-from .sampler_config import SamplerConfig
 from ..symbols import UNARY
 from .invariants import Invariants
 from .preconditions import Preconditions
+from .sampler_config import SamplerConfig
 from .search import Candidate
 from .symbolic import flatten, state_key, truth_and_confidence
 
@@ -104,8 +105,9 @@ class _Base:
         truth, _ = truth_and_confidence(self.logits(x[:, :n]))
         held = truth[0, np.arange(n) * len(UNARY) + UNARY.index("InHand")]
         pre, fixture = self.preconditions
-        ok = pre.allowed(held, fixture)
-        return [(s, t) for s in range(S) for t in range(n) if ok[s * n + t]]
+        ok = pre.allowed(held, fixture).reshape(len(SKILLS), n)              # rows in SKILLS order
+        rows = [SKILLS.index(k) for k in self.skills]
+        return [(s, t) for s in range(S) for t in range(n) if ok[rows[s], t]]
 
     def hold_static(self, columns: torch.Tensor, root_logits: torch.Tensor) -> None:
         """Decode the atoms ``columns`` (A,) bool as ``root_logits`` (A,) in every predicted state."""
