@@ -189,8 +189,8 @@ class ExploreDataConfig(ConfigMixin):
     image_size: int = 128
     """Camera resolution (square)."""
     floor_share: float = 0.0
-    """Share of place and pour pixels drawn from the lowest visible surface of the target (its mask
-    pixels within 3 cm of the lowest one, by depth) instead of the whole mask. Seen from above, a
+    """Share of place and pour pixels drawn from the lowest visible surface of a target deeper than
+    5 cm (its mask pixels within 3 cm of the lowest one, by depth) instead of the whole mask. Seen from above, a
     container's floor -- a sink's basin, a bowl's bottom, the microwave's cavity -- is a small part
     of its mask, and uniform pixels almost never put anything inside (0: uniform, the paper)."""
 

@@ -107,6 +107,9 @@ def test_release_skills_aim_at_the_floor_of_a_container_with_floor_share():
     f = _looking_down(depth, {"bowl": np.ones((8, 8), bool), "table": flat})
     assert sorted(map(tuple, floor_pixels(f, f.masks["bowl"]))) == [(3, 3), (3, 4), (4, 3), (4, 4)]
     assert len(floor_pixels(f, flat)) == flat.sum()               # a flat surface is all floor
+    low = depth.copy()
+    low[3:5, 3:5] = 0.73                                          # 3 cm deep: a plate or a burner, no floor
+    assert len(floor_pixels(_looking_down(low, {}), np.ones((8, 8), bool))) == 64
     rng = np.random.default_rng(0)
     draws = [_choose(rng, f, ["bowl"], None, floor_share=1.0) for _ in range(60)]
     released = [p for s, _, p in draws if s in ("place", "pour")]

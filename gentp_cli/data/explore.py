@@ -7,7 +7,7 @@ without moving. Failed skills are kept: they are experience too.
 
 Beyond the paper, ``floor_share`` of the skills that release something at the target (place,
 pour) draw their pixel from the target's lowest visible surface instead (mask pixels within
-``FLOOR_BAND`` of the lowest back-projected point): from above, a container's floor is a sliver of
+``FLOOR_BAND`` of the lowest back-projected point, for targets deeper than ``DEEP``): from above, a container's floor is a sliver of
 its mask, and with uniform pixels 300 trajectories per layout put the towel inside the microwave
 in none of 6300 states, so no model could learn the Cleaning goal.
 
@@ -38,6 +38,7 @@ _ENV: dict = {}
 #: Skills that release what is held at the target; ``floor_share`` of them aim at its floor.
 RELEASE_SKILLS = ("place", "pour")
 FLOOR_BAND = 0.03          # m above the lowest visible point of the target that counts as its floor
+DEEP = 0.05                # m: a target whose visible surface spans more height than this has a floor
 
 
 def resolve(cfg: ExploreDataConfig) -> ExploreDataConfig:
@@ -75,13 +76,16 @@ def _env(cfg: ExploreDataConfig):
 
 
 def floor_pixels(frame, mask: np.ndarray) -> np.ndarray:
-    """(M, 2) pixels of ``mask`` whose world point lies within ``FLOOR_BAND`` of its lowest one
-    (pixels without depth excluded; all of the mask when none has depth)."""
+    """(M, 2) pixels of ``mask`` whose world point lies within ``FLOOR_BAND`` of its lowest one,
+    when the visible surface spans more than ``DEEP`` in height (a container); else, and when no
+    pixel has depth, the whole mask (a flat or low target: its sides are not a floor)."""
     from ..sim.camera import backproject
     rc = np.argwhere(mask & (frame.depth > 0))
     if len(rc) == 0:
         return np.argwhere(mask)
     z = backproject(rc, frame.depth[rc[:, 0], rc[:, 1]], frame.K, frame.extrinsic)[:, 2]
+    if z.max() - z.min() <= DEEP:
+        return np.argwhere(mask)
     return rc[z <= z.min() + FLOOR_BAND]
 
 

@@ -10,11 +10,15 @@ The exploration data says when a skill runs. For every skill, every *hand cell* 
 held (``empty``), the skill's own target is held (``target``), another name is held (``other``) --
 and both kinds of target (a movable object, a fixture), the ground-truth labels before each
 attempted step give the successes and the attempts (steps whose target was not visible are not
-attempts). In the search the hand cell comes from the node's predicted ``InHand`` atoms, the kind
-from the task spec (its roles, then its fixtures), and a (skill, target) whose cell has at least ``MIN_ATTEMPTS``
-attempts and a success rate below ``MIN_SUCCESS`` is not evaluated (a cell the data hardly
-visits is allowed: the data does not know). Nothing here names a task, an
-object or a skill: a new skill or task spec gets its own counts from its own data.
+attempts). In the search the hand cell comes from the node's predicted ``InHand`` atoms and the
+kind from the task spec (its roles, then its fixtures); a (skill, target) whose cell has at least
+``MIN_ATTEMPTS`` attempts and a success rate below ``MIN_SUCCESS`` is not evaluated (a cell the
+data hardly visits stays allowed: the data does not know). Nothing here names a task, an object
+or a skill: a new skill or task spec gets its own counts from its own data.
+
+On the 300-trajectory Rearrangement data: a pick succeeds on an object with an empty hand (525 of
+669), never with a full hand (0 of 434) or on a fixture (0 of 838); a place never with an empty
+hand (0 of 1222); a pour never (no container in that task).
 """
 
 from __future__ import annotations
