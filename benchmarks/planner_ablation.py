@@ -8,8 +8,9 @@ per group ``<task>.<objects>.<method>-<label>``:
 ``success_std`` the standard deviation of the per-seed success over training seeds (with 2 or more),
 ``plan_found`` is the share of trials with a plan, ``steps_ok`` the share of executed skills that
 succeeded, and ``planning_s`` the median search time. The label names the model's exploration
-trajectories per layout (and ``mask-stats`` for a representation built with it) and the settings that differ from the defaults (``pred-masks``,
-``no-snap``, ``conf-pixel``, ``free-fixtures``, ``replan``, ``beam16`` ...), so the figures of one model under several planners sit side by side.
+trajectories per layout (``mask-stats`` for a representation built with it, ``floor0.5`` for
+exploration data with that ``floor_share``) and the settings that differ from the defaults (``pred-masks``,
+``no-snap``, ``conf-pixel``, ``free-fixtures``, ``no-invariants``, ``no-preconditions``, ``replan``, ``beam16`` ...), so the figures of one model under several planners sit side by side.
 
     python benchmarks/planner_ablation.py runs/exp300/eval-rearrangement [more eval folders]
 """
@@ -41,6 +42,17 @@ def trajectories_per_layout(model: str) -> str:
 
 
 @functools.lru_cache(maxsize=None)
+def floor_share(model: str) -> float:
+    """The ``floor_share`` of the exploration data a checkpoint was trained on (0 when unknown)."""
+    try:
+        cfg = json.loads((Path(model) / "config.json").read_text())
+        return float(json.loads((Path(cfg["data"]["root"]) / "manifest.json").read_text())["config"]
+                     .get("floor_share", 0.0))
+    except (OSError, KeyError, ValueError, TypeError):
+        return 0.0
+
+
+@functools.lru_cache(maxsize=None)
 def mask_stats(model: str) -> bool:
     """Was the checkpoint's representation built with ``--mask-stats``? (False when unknown.)"""
     try:
@@ -53,6 +65,8 @@ def label(trial: dict) -> str:
     """The model's data size (and ``mask-stats``), then the search settings that are not gentp's defaults."""
     s = trial.get("sampler") or {}
     parts = [trajectories_per_layout(trial["model"])] + (["mask-stats"] if mask_stats(trial["model"]) else [])
+    if floor_share(trial["model"]) > 0:
+        parts.append(f"floor{floor_share(trial['model']):g}")
     if not s.get("observed_masks", False):
         parts.append("pred-masks")
     elif "snap" not in s:                          # trials from before objects snapped to their masks
