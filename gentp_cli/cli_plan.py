@@ -58,7 +58,7 @@ def _search_options(f):
         click.option("--no-invariants", is_flag=True,
                      help="Keep predicted states that no real scene can be in (two objects held, a held object "
                           "resting on something, two objects each on the other, an object on more than two "
-                          "supports or on two fixtures), as the paper's search does. By default they are dropped."),
+                          "supports), as the paper's search does. By default they are dropped."),
         click.option("--no-preconditions", is_flag=True,
                      help="Evaluate every skill on every target in every node. By default a (skill, target) "
                           "is skipped when the model's exploration data says it never succeeds with the "

@@ -161,16 +161,13 @@ def _truth(names, atoms):
     (["InHand(A)", "Inside(A,bowl)"], ["held_rests"]),
     (["OnTop(A,B)", "OnTop(B,A)"], ["mutual"]),
     (["Inside(A,bowl)", "Inside(bowl,A)"], ["mutual"]),
-    (["OnTop(A,B)", "OnTop(A,bowl)", "OnTop(A,counter)"], ["supports"]),
-    (["OnTop(A,sink)", "Inside(A,bowl)", "OnTop(A,counter)", "InHand(A)"], ["held_rests", "supports", "one_fixture"]),
-    (["OnTop(A,B)", "OnTop(A,counter)", "Inside(B,sink)", "OnTop(B,sink)"], []),   # on an object and a fixture
-    (["OnTop(A,sink)", "OnTop(A,counter)"], ["one_fixture"]),
-    (["Inside(A,sink)", "OnTop(A,counter)"], ["one_fixture"]),
+    (["OnTop(A,B)", "OnTop(A,sink)", "OnTop(A,counter)"], ["supports"]),
+    (["OnTop(A,sink)", "Inside(A,bowl)", "OnTop(A,counter)", "InHand(A)"], ["held_rests", "supports"]),
 ])
 def test_invariants_name_each_impossible_state(atoms, broken):
     from gentp_cli.plan.invariants import Invariants
     names = ["A", "B", "bowl", "sink", "counter"]
-    inv = Invariants.build(len(names), 3)
+    inv = Invariants.build(len(names))
     t = _truth(names, atoms)
     assert inv.explain(t) == broken
     assert inv.ok(np.stack([t, np.zeros_like(t)])).tolist() == [not broken, True]
@@ -235,7 +232,7 @@ def test_required_invariants_drop_exactly_the_impossible_states(untrained):
     torch.manual_seed(3)
     x = torch.randn(1, 16, untrained.rep.dim)
     x[:, 5:] = 0
-    inv = Invariants.build(5, 3)
+    inv = Invariants.build(5)
     cfg = SamplerConfig(max_pixels=16, threshold=0.0, pixel_choice="confidence")
     free, kept = GroundedSampler(untrained, 5, ("pick", "place"), cfg), GroundedSampler(untrained, 5, ("pick", "place"), cfg)
     kept.require(inv)

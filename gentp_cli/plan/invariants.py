@@ -7,10 +7,7 @@ top of the other):
 * ``one_held``: at most one name is ``InHand``;
 * ``held_rests``: a held name is neither ``OnTop`` nor ``Inside`` anything;
 * ``mutual``: no two names are ``OnTop`` (or ``Inside``) each other;
-* ``supports``: a name rests on or is inside at most ``MAX_SUPPORTS`` distinct names;
-* ``one_fixture``: an object rests on or is inside at most one fixture (fixtures do not overlap:
-  the sink and the stove are far apart; in the data a second support is always an object, e.g. a
-  towel draped over food and the counter).
+* ``supports``: a name rests on or is inside at most ``MAX_SUPPORTS`` distinct names.
 
 ``benchmarks/invariant_check.py`` counts violations over a dataset's ground-truth labels (none in
 the 300-trajectory exploration data and the pretraining data it was measured on). A learned model,
@@ -30,7 +27,7 @@ import numpy as np
 from ..symbols import BINARY, UNARY
 
 MAX_SUPPORTS = 2
-NAMES = ("one_held", "held_rests", "mutual", "supports", "one_fixture")
+NAMES = ("one_held", "held_rests", "mutual", "supports")
 
 
 def _binary_index(n: int, p: int) -> np.ndarray:
@@ -56,21 +53,16 @@ def label_truth(unary: np.ndarray, binary: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Invariants:
-    """The invariants of ``n`` names (the first ``n_roles`` objects, the rest fixtures), evaluated
-    on (P, A) truth matrices."""
+    """The invariants of ``n`` names, evaluated on (P, A) truth matrices."""
 
     held: np.ndarray        # (n,) flat positions of InHand(x)
     on: np.ndarray          # (n, n) flat positions of OnTop(x, y), -1 on the diagonal
     inside: np.ndarray      # (n, n) flat positions of Inside(x, y), -1 on the diagonal
-    fixture: np.ndarray     # (n,) bool: which names are fixtures
 
     @staticmethod
-    def build(n: int, n_roles: int | None = None) -> "Invariants":
-        """``n_roles`` None: every name counts as an object (``one_fixture`` then never fires)."""
+    def build(n: int) -> "Invariants":
         held = np.arange(n) * len(UNARY) + UNARY.index("InHand")
-        fixture = np.arange(n) >= (n if n_roles is None else n_roles)
-        return Invariants(held, _binary_index(n, BINARY.index("OnTop")), _binary_index(n, BINARY.index("Inside")),
-                          fixture)
+        return Invariants(held, _binary_index(n, BINARY.index("OnTop")), _binary_index(n, BINARY.index("Inside")))
 
     def _relation(self, truth: np.ndarray, index: np.ndarray) -> np.ndarray:
         """truth (P, A) -> (P, n, n) bool of one binary predicate (False on the diagonal)."""
@@ -87,8 +79,7 @@ class Invariants:
         return {"one_held": held.sum(axis=1) > 1,
                 "held_rests": (held & rests.any(axis=2)).any(axis=1),
                 "mutual": ((on & on.transpose(0, 2, 1)) | (inside & inside.transpose(0, 2, 1))).any(axis=(1, 2)),
-                "supports": (rests.sum(axis=2) > MAX_SUPPORTS).any(axis=1),
-                "one_fixture": (rests[:, ~self.fixture][:, :, self.fixture].sum(axis=2) > 1).any(axis=1)}
+                "supports": (rests.sum(axis=2) > MAX_SUPPORTS).any(axis=1)}
 
     def ok(self, truth: np.ndarray) -> np.ndarray:
         """truth (P, A) bool -> (P,) bool: the states that violate no invariant."""

@@ -36,7 +36,7 @@ class SamplerConfig:
     invariants: bool = True
     """Drop a predicted state that violates a physical invariant of the predicates (two names held,
     a held name resting on something, two names each on top of the other, a name on more than two
-    supports, an object on or in two fixtures; plan/invariants.py): no real scene is in such a state, and a model far from its data
+    supports; plan/invariants.py): no real scene is in such a state, and a model far from its data
     predicts them (the paper's search keeps them)."""
     preconditions: bool = True
     """Do not evaluate a (skill, target) that the model's own exploration data says never succeeds
