@@ -41,7 +41,8 @@ def count(root: Path) -> tuple[int, Counter]:
     n, bad = 0, Counter()
     for s in states(root):
         n += 1
-        broken = Invariants.build(len(s["names"])).explain(label_truth(s["unary"], s["binary"]))
+        roles = sum(c != "fixture" for c in s["categories"])
+        broken = Invariants.build(len(s["names"]), roles).explain(label_truth(s["unary"], s["binary"]))
         bad.update(broken)
         bad["any"] += bool(broken)
     return n, bad

@@ -56,9 +56,10 @@ def _search_options(f):
                           "default they keep their observed values: no skill moves a fixture, and a predicted "
                           "change there is noise that splits one state into several search nodes."),
         click.option("--no-invariants", is_flag=True,
-                     help="Keep predicted states that no real scene can be in (two objects held, a held object "
-                          "resting on something, two objects each on the other, an object on more than two "
-                          "supports), as the paper's search does. By default they are dropped."),
+                     help="Decode every predicted atom on its own, as the paper does. By default a predicted "
+                          "state is decoded as the most likely one a real scene can be in (one object held, a "
+                          "held object resting on nothing, no two objects on each other, at most two supports "
+                          "and one fixture under an object)."),
         click.option("--no-preconditions", is_flag=True,
                      help="Evaluate every skill on every target in every node. By default a (skill, target) "
                           "is skipped when the model's exploration data says it never succeeds with the "

@@ -203,7 +203,8 @@ def test_every_stored_state_satisfies_the_planners_invariants(pretrain_ref, expl
     samples += [s for t in open_dataset(explore_ref).trajectories() for s in t["states"]]
     for s in samples:
         truth = label_truth(s["unary"], s["binary"])
-        assert Invariants.build(len(s["names"])).explain(truth) == [], (s["names"], truth.nonzero())
+        roles = sum(c != "fixture" for c in s["categories"])
+        assert Invariants.build(len(s["names"]), roles).explain(truth) == [], (s["names"], truth.nonzero())
     assert any(s["held"] >= 0 for s in samples)                 # the held-object invariants were exercised
 
 

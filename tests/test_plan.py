@@ -227,24 +227,50 @@ def test_fixture_atoms_are_held_at_their_observed_values(untrained):
     assert same and all(np.array_equal(c.symbols[~static], t[~static]) for c, t in same)   # the rest untouched
 
 
-def test_required_invariants_drop_exactly_the_impossible_states(untrained):
+@pytest.mark.parametrize("given, kept", [
+    ({"InHand(A)": 3, "OnTop(A,sink)": 1}, ["InHand(A)"]),                     # holding is likelier
+    ({"InHand(A)": 1, "OnTop(A,sink)": 3}, ["OnTop(A,sink)"]),                 # resting is likelier
+    ({"InHand(A)": 2, "InHand(B)": 4}, ["InHand(B)"]),
+    ({"OnTop(A,counter)": 2, "OnTop(A,sink)": 4}, ["OnTop(A,sink)"]),          # one fixture
+    ({"OnTop(A,counter)": 2, "OnTop(A,B)": 4}, ["OnTop(A,B)", "OnTop(A,counter)"]),
+    ({"OnTop(A,B)": 2, "OnTop(B,A)": 1}, ["OnTop(A,B)"]),
+    ({"OnTop(A,B)": 3, "OnTop(A,bowl)": 2, "Inside(A,bowl)": 5, "OnTop(A,sink)": 1}, ["Inside(A,bowl)", "OnTop(A,B)",
+                                                                                 "OnTop(A,bowl)"]),
+    ({"OnTop(A,sink)": 2, "Inside(A,sink)": 3, "OnTop(B,counter)": 1}, ["Inside(A,sink)", "OnTop(A,sink)",
+                                                                         "OnTop(B,counter)"]),
+])
+def test_projection_keeps_the_most_likely_possible_state(given, kept):
+    from gentp_cli.plan.invariants import Invariants
+    names = ["A", "B", "bowl", "sink", "counter"]
+    keys = atom_keys(names)
+    logits = np.full((1, len(keys)), -4.0)
+    for k, v in given.items():
+        logits[0, keys.index(k)] = v
+    truth, conf = Invariants.build(len(names), 3).project(logits)
+    assert sorted(k for k, t in zip(keys, truth[0]) if t) == sorted(kept)
+    _, raw = truth_and_confidence(torch.from_numpy(logits))
+    assert conf[0] == pytest.approx(raw[0]) if len(kept) == len(given) else conf[0] < raw[0]
+
+
+def test_required_invariants_decode_only_possible_states(untrained):
     from gentp_cli.plan.invariants import Invariants
     torch.manual_seed(3)
     x = torch.randn(1, 16, untrained.rep.dim)
     x[:, 5:] = 0
-    inv = Invariants.build(5)
-    cfg = SamplerConfig(max_pixels=16, threshold=0.0, pixel_choice="confidence")
-    free, kept = GroundedSampler(untrained, 5, ("pick", "place"), cfg), GroundedSampler(untrained, 5, ("pick", "place"), cfg)
-    kept.require(inv)
-    a, b = free.expand(x), kept.expand(x)
-    possible = {(c.skill, c.target, c.key, c.param) for c in a if inv.ok(c.symbols[None])[0]}
-    assert len(possible) < len(a)                          # an untrained model predicts impossible states
-    assert {(c.skill, c.target, c.key, c.param) for c in b} == possible
+    inv = Invariants.build(5, 3)
     every = SamplerConfig(max_pixels=16, threshold=0.0, pixelwise=True)
-    full, strict = GroundedSampler(untrained, 5, ("pick",), every), GroundedSampler(untrained, 5, ("pick",), every)
+    free, strict = GroundedSampler(untrained, 5, ("pick", "place"), every), GroundedSampler(untrained, 5, ("pick", "place"), every)
     strict.require(inv)
-    rows, left = full.expand(x), strict.expand(x)
-    assert strict.rejected == sum(not inv.ok(c.symbols[None])[0] for c in rows) == len(rows) - len(left) > 0
+    a, b = free.expand(x), strict.expand(x)
+    assert len(a) == len(b) and all(inv.ok(c.symbols[None])[0] for c in b)
+    possible = [inv.ok(c.symbols[None])[0] for c in a]
+    assert 0 < strict.repaired == possible.count(False)         # an untrained model predicts impossible states
+    for c, d, ok in zip(a, b, possible):
+        assert (c.skill, c.target, c.param) == (d.skill, d.target, d.param)
+        if ok:
+            assert c.key == d.key and d.confidence == pytest.approx(c.confidence)
+        else:
+            assert c.key != d.key and d.confidence < c.confidence
 
 
 def test_preconditions_skip_what_the_data_never_saw_succeed():

@@ -132,7 +132,7 @@ def plan_from_frame(lm: LoadedModel, frame, names: Sequence[str], goal: Goal, sc
     if scfg.static_fixtures and n_roles is not None:
         sampler.hold_static(torch.from_numpy(fixture_atoms(names, n_roles)), logits[0])
     if scfg.invariants:
-        sampler.require(Invariants.build(n))
+        sampler.require(Invariants.build(n, n_roles))
     if scfg.preconditions and lm.preconditions is not None and n_roles is not None:
         sampler.require_preconditions(lm.preconditions, np.arange(n) >= n_roles)
     gm = GoalMask.build(goal, names)

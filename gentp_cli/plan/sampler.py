@@ -21,9 +21,9 @@ predicted symbolic state (``pixelwise=True``: keep every parameter).
   Symbols are decoded on the task's n slots only (the binary heads cost n^2 pairs, not K^2).
 * Atoms between two fixtures are decoded as in the observed state when :meth:`_Base.hold_static`
   was called (``SamplerConfig.static_fixtures``, both samplers alike).
-* After :meth:`_Base.require` (``SamplerConfig.invariants``, both samplers alike) a parameter whose
-  predicted state violates a physical invariant (:mod:`gentp_cli.plan.invariants`) is dropped
-  before the grouping; ``rejected`` counts them.
+* After :meth:`_Base.require` (``SamplerConfig.invariants``, both samplers alike) every predicted
+  state is decoded as the most likely one satisfying the physical invariants
+  (:meth:`gentp_cli.plan.invariants.Invariants.project`); ``repaired`` counts the rows it changed.
 * After :meth:`_Base.require_preconditions` (``SamplerConfig.preconditions``) a (skill, target) that
   the exploration data says never succeeds with the node's predicted hand (nothing held, the target
   held, another name held; :mod:`gentp_cli.plan.preconditions`) is not evaluated at all.
@@ -86,11 +86,21 @@ class _Base:
         self.static: tuple[torch.Tensor, torch.Tensor] | None = None
         self.invariants: Invariants | None = None
         self.preconditions: tuple[Preconditions, np.ndarray] | None = None
-        self.rejected = 0
+        self.repaired = 0
 
     def require(self, invariants: Invariants) -> None:
-        """Drop every predicted state that violates one of ``invariants``."""
+        """Decode every predicted state as the most likely one that satisfies ``invariants``."""
         self.invariants = invariants
+
+    def decode(self, x_next: torch.Tensor) -> tuple[np.ndarray, np.ndarray]:
+        """x_next (P, n, D) -> truth (P, A) and confidence (P,) (projected, see :meth:`require`)."""
+        logits = self.logits(x_next[:, :self.n])
+        truth, conf = truth_and_confidence(logits)
+        if self.invariants is None:
+            return truth, conf
+        fixed, conf = self.invariants.project(logits.numpy())
+        self.repaired += int((fixed != truth).any(axis=1).sum())
+        return fixed, conf
 
     def require_preconditions(self, preconditions: Preconditions, fixture: np.ndarray) -> None:
         """Evaluate only the (skill, target) pairs that ``preconditions`` allow in each node;
@@ -102,7 +112,7 @@ class _Base:
         S, n = len(self.skills), self.n
         if self.preconditions is None:
             return [(s, t) for s in range(S) for t in range(n)]
-        truth, _ = truth_and_confidence(self.logits(x[:, :n]))
+        truth, _ = self.decode(x)
         held = truth[0, np.arange(n) * len(UNARY) + UNARY.index("InHand")]
         pre, fixture = self.preconditions
         ok = pre.allowed(held, fixture).reshape(len(SKILLS), n)              # rows in SKILLS order
@@ -123,21 +133,18 @@ class _Base:
 
     def _finish(self, x_next: torch.Tensor, groups: np.ndarray, params: list, extra_score: np.ndarray | None,
                 pixels: np.ndarray) -> list[Candidate]:
-        truth, conf = truth_and_confidence(self.logits(x_next[:, :self.n]))
+        truth, conf = self.decode(x_next)
         score = conf * extra_score if extra_score is not None else conf
         keys = [state_key(t) for t in truth]
         if self.record_maps and self.maps is None:
             self.maps = {"groups": groups, "pixels": pixels, "keys": keys, "confidence": score,
                          "skills": self.skills, "n": self.n}
-        keep = np.flatnonzero(self.invariants.ok(truth)) if self.invariants is not None else np.arange(len(keys))
-        self.rejected += len(keys) - len(keep)
-        sub = [keys[i] for i in keep]
         if self.cfg.pixelwise:
-            rows = keep
+            rows = range(len(keys))
         elif self.cfg.pixel_choice == "central":
-            rows = keep[central_per_key(groups[keep], sub, pixels[keep])]
+            rows = central_per_key(groups, keys, pixels)
         else:
-            rows = keep[best_per_key(groups[keep], sub, score[keep])]
+            rows = best_per_key(groups, keys, score)
         out = []
         for i in rows:
             s, t = divmod(int(groups[i]), self.n)

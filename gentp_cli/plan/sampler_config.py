@@ -34,10 +34,10 @@ class SamplerConfig:
     state: no skill moves a fixture, so a predicted change there is model noise that would only split
     one state into several search nodes."""
     invariants: bool = True
-    """Drop a predicted state that violates a physical invariant of the predicates (two names held,
-    a held name resting on something, two names each on top of the other, a name on more than two
-    supports; plan/invariants.py): no real scene is in such a state, and a model far from its data
-    predicts them (the paper's search keeps them)."""
+    """Decode each predicted state as the most likely one satisfying the physical invariants of the
+    predicates (one name held, a held name resting on nothing, no two names on each other, at most
+    two supports and one fixture under an object; plan/invariants.py) instead of atom by atom: a
+    model far from its data predicts states no scene can be in (the paper's search keeps them)."""
     preconditions: bool = True
     """Do not evaluate a (skill, target) that the model's own exploration data says never succeeds
     with the node's predicted hand -- nothing held, the target held, another name held -- e.g. a
