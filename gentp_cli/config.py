@@ -209,7 +209,7 @@ PRETRAIN_PRESETS: dict[str, PretrainDataConfig] = {
 }
 
 EXPLORE_PRESETS: dict[str, ExploreDataConfig] = {
-    "debug": ExploreDataConfig(floor_share=0.5),
-    "small": ExploreDataConfig(trajectories=60, steps=20, shard_size=5, floor_share=0.5),
+    "debug": ExploreDataConfig(),
+    "small": ExploreDataConfig(trajectories=60, steps=20, shard_size=5),
     "paper": ExploreDataConfig(trajectories=500, steps=20, shard_size=10),
 }
