@@ -5,11 +5,11 @@ is a random name of the task (role or fixture), and the pixel is uniform inside 
 true mask. A target with no visible pixel is recorded as the failure ``target not visible``
 without moving. Failed skills are kept: they are experience too.
 
-Beyond the paper, ``floor_share`` of the skills that release something at the target (place,
-pour) draw their pixel from the target's lowest visible surface instead (mask pixels within
-``FLOOR_BAND`` of the lowest back-projected point, for targets deeper than ``DEEP``): from above, a container's floor is a sliver of
-its mask, and with uniform pixels 300 trajectories per layout put the towel inside the microwave
-in none of 6300 states, so no model could learn the Cleaning goal.
+Beyond the paper (off by default), ``floor_share`` of the skills that release something at the
+target (place, pour) draw their pixel from the floor of a target deeper than ``DEEP`` instead
+(mask pixels within ``FLOOR_BAND`` of the lowest back-projected point): from above, a
+container's floor is a sliver of its mask, and with uniform pixels 300 trajectories per layout
+put the towel inside the microwave in none of 6300 states.
 
 Trajectory ``i`` explores layout ``layouts[i % len(layouts)]`` with the seed (dataset seed, i),
 so any prefix of the dataset is balanced over layouts and shard ``k`` depends only on its range.
