@@ -11,8 +11,8 @@ top of the other):
 * ``one_fixture``: an object rests on or is inside at most one fixture (fixtures do not overlap;
   in the data a second support is always an object, e.g. a towel over food and the counter).
 
-``benchmarks/invariant_check.py`` counts violations over a dataset's ground-truth labels (none in
-the 300-trajectory exploration data and the pretraining data it was measured on). A learned model,
+``benchmarks/invariant_check.py`` counts violations over a dataset's ground-truth labels: none in
+14,400 states (small pretraining data, two 300-trajectory Rearrangement exploration datasets). A learned model,
 far from its data after a few predicted steps, does predict such states ("held and in the sink",
 "on the counter, the sink and the stove at once"). Rejecting them is too blunt: nearly every
 predicted place also keeps a stale or neighbouring support (A on the stove *and* the counter), so
