@@ -30,35 +30,35 @@ from gentp_cli.plan.evaluate import current_trials, read_trials  # noqa: E402
 
 
 @functools.lru_cache(maxsize=None)
+def _configs(model: str) -> tuple[dict, dict]:
+    """(checkpoint config, config of the dataset it was trained on), each {} when unreadable."""
+    try:
+        cfg = json.loads((Path(model) / "config.json").read_text())
+    except (OSError, ValueError):
+        return {}, {}
+    try:
+        return cfg, json.loads((Path(cfg["data"]["root"]) / "manifest.json").read_text())["config"]
+    except (OSError, KeyError, ValueError, TypeError):
+        return cfg, {}
+
+
 def trajectories_per_layout(model: str) -> str:
     """'60traj' from the manifest of the dataset a checkpoint was trained on ('?traj' if unknown)."""
-    try:
-        cfg = json.loads((Path(model) / "config.json").read_text())
-        data = json.loads((Path(cfg["data"]["root"]) / "manifest.json").read_text())["config"]
-        per = int(cfg["train"].get("per_layout") or 0)
-        return f"{min(per, data['trajectories']) if per else data['trajectories']}traj"
-    except (OSError, KeyError, ValueError, TypeError):
+    cfg, data = _configs(model)
+    if "trajectories" not in data:
         return "?traj"
+    per = int((cfg.get("train") or {}).get("per_layout") or 0)
+    return f"{min(per, data['trajectories']) if per else data['trajectories']}traj"
 
 
-@functools.lru_cache(maxsize=None)
 def floor_share(model: str) -> float:
     """The ``floor_share`` of the exploration data a checkpoint was trained on (0 when unknown)."""
-    try:
-        cfg = json.loads((Path(model) / "config.json").read_text())
-        return float(json.loads((Path(cfg["data"]["root"]) / "manifest.json").read_text())["config"]
-                     .get("floor_share", 0.0))
-    except (OSError, KeyError, ValueError, TypeError):
-        return 0.0
+    return float(_configs(model)[1].get("floor_share", 0.0))
 
 
-@functools.lru_cache(maxsize=None)
 def mask_stats(model: str) -> bool:
     """Was the checkpoint's representation built with ``--mask-stats``? (False when unknown.)"""
-    try:
-        return bool(json.loads((Path(model) / "config.json").read_text())["model"].get("mask_stats", False))
-    except (OSError, KeyError, ValueError, TypeError):
-        return False
+    return bool((_configs(model)[0].get("model") or {}).get("mask_stats", False))
 
 
 def label(trial: dict) -> str:

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..symbols import BINARY, UNARY
+from .symbolic import flatten
 
 MAX_SUPPORTS = 2
 NAMES = ("one_held", "held_rests", "mutual", "supports", "one_fixture")
@@ -51,10 +52,10 @@ def _binary_index(n: int, p: int) -> np.ndarray:
 
 def label_truth(unary: np.ndarray, binary: np.ndarray) -> np.ndarray:
     """Stored labels unary (n, U), binary (n, n, Bn) (1 true, 0 false, -1 none) -> (A,) bool in the
-    flattened atom order."""
+    flattened atom order (:func:`~.symbolic.flatten`)."""
+    import torch
     n = unary.shape[0]
-    off = ~np.eye(n, dtype=bool)
-    return np.concatenate([unary.reshape(-1), binary[off].reshape(-1)]) == 1
+    return flatten(torch.from_numpy(unary)[None], torch.from_numpy(binary)[None], n)[0].numpy() == 1
 
 
 def _softplus(x: np.ndarray) -> np.ndarray:
