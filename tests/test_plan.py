@@ -447,3 +447,14 @@ def test_eval_summary_is_mean_and_std_over_training_seeds(tmp_path):
     path.write_text("".join(json.dumps(r) + "\n" for r in rows) + '{"torn": ')
     got = summarize(read_trials(path))["small.cooking.ours.seen"]
     assert got["mean"] == pytest.approx(0.75) and got["std"] == pytest.approx(0.25) and got["trials"] == 4
+
+
+def test_eval_summary_names_model_folders_pooled_into_one_seed():
+    from gentp_cli.plan.evaluate import summarize
+    rows = [{"task": "rearrangement", "method": "ours", "objects": "seen", "train_seed": 0, "model": m,
+             "success": ok} for m, ok in [("runs/a", True), ("runs/b", False), ("runs/a", True)]]
+    rows.append({"task": "rearrangement", "method": "ours", "objects": "seen", "train_seed": 1, "model": "runs/c",
+                 "success": True})
+    got = summarize(rows)["unknown.rearrangement.ours.seen"]
+    assert got["pooled"] == {"0": ["runs/a", "runs/b"]} and got["seeds"] == 2
+    assert "pooled" not in summarize(rows[:1] + rows[2:])["unknown.rearrangement.ours.seen"]

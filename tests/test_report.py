@@ -104,6 +104,15 @@ def test_success_table_layout(results):
     assert not any("-ours " in c or "-ours-seed" in c for c in t.commands)
 
 
+def test_cell_pooling_two_models_of_one_seed_is_marked(tmp_path):
+    """One method and seed trained twice (other data) and evaluated into one folder: the cell says so."""
+    folder = write_eval(tmp_path / "mixed", [_trial("cleaning", "ours", "seen", 0, 0, True, model="runs/a"),
+                                             _trial("cleaning", "ours", "seen", 0, 1, False, model="runs/b")])
+    t = success_table(load_results([folder]), "II", "cleaning", "C", "Cleaning", ("seen",))
+    assert dict(zip(METHODS, t.rows[0][1]))["ours"] == "0.50 ± 0.00 (2)*"
+    assert any("pools the trials of several model folders" in n for n in t.notes)
+
+
 def test_mean_unseen_needs_all_three(results):
     res = load_results([results])
     assert mean_unseen(res.cells, "rearrangement", "ours").mean == pytest.approx(0.75)

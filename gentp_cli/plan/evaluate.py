@@ -153,18 +153,28 @@ def same_settings(trial: dict, settings: dict[str, Any]) -> bool:
 
 
 def summarize(trials: Iterable[dict]) -> dict[str, Any]:
-    """<preset>.<task>.<method>.<objects> -> mean/std over training seeds of the per-seed success rate."""
+    """<preset>.<task>.<method>.<objects> -> mean/std over training seeds of the per-seed success rate.
+
+    A training seed whose trials come from more than one model folder (say, one method and seed
+    trained on two datasets) is pooled into one rate: the entry then lists those folders under
+    ``"pooled"`` (seed -> folders), so that a table built from it can say so."""
     groups: dict[tuple, dict[int, list[bool]]] = {}
+    folders: dict[tuple, dict[int, set[str]]] = {}
     for t in trials:
-        groups.setdefault((t.get("preset", "unknown"), t["task"], t["method"], t["objects"]), {}) \
-            .setdefault(t["train_seed"], []).append(t["success"])
+        key = (t.get("preset", "unknown"), t["task"], t["method"], t["objects"])
+        groups.setdefault(key, {}).setdefault(t["train_seed"], []).append(t["success"])
+        folders.setdefault(key, {}).setdefault(t["train_seed"], set()).add(str(t.get("model", "")))
     out = {}
     for (preset, task, method, objs), seeds in sorted(groups.items()):
         rates = [sum(v) / len(v) for v in seeds.values()]
         mean = sum(rates) / len(rates)
         std = math.sqrt(sum((r - mean) ** 2 for r in rates) / len(rates))
-        out[f"{preset}.{task}.{method}.{objs}"] = {"mean": mean, "std": std, "seeds": len(rates),
-                                          "trials": sum(len(v) for v in seeds.values())}
+        entry: dict[str, Any] = {"mean": mean, "std": std, "seeds": len(rates),
+                                 "trials": sum(len(v) for v in seeds.values())}
+        pooled = {str(s): sorted(m) for s, m in sorted(folders[(preset, task, method, objs)].items()) if len(m) > 1}
+        if pooled:
+            entry["pooled"] = pooled
+        out[f"{preset}.{task}.{method}.{objs}"] = entry
     return out
 
 
@@ -208,6 +218,9 @@ def run_eval(cfg: EvalConfig) -> dict[str, Any]:
     write_json(out / "summary.json", summary)
     for k, v in summary.items():
         click.echo(f"success.{k}: {v['mean']:.3f} +- {v['std']:.3f} ({v['seeds']} seed(s), {v['trials']} trials)")
+        for seed, models in v.get("pooled", {}).items():
+            click.echo(f"  note: training seed {seed} pools {len(models)} model folders ({', '.join(models)}); "
+                       f"give them separate --out folders to compare them", err=True)
     return summary
 
 

@@ -28,6 +28,8 @@ class Cell:
     seeds: int
     preset: str = "unknown"
     source: str = ""
+    pooled: bool = False
+    """A training seed's trials come from more than one model folder (see ``summarize``)."""
 
 
 @dataclass
@@ -61,7 +63,7 @@ def parse_summary(summary: dict[str, Any], source: str = "") -> dict[tuple[str, 
             continue
         preset, task, method, objs = ".".join(parts[:-3]), parts[-3], parts[-2], parts[-1]
         out[(task, method, objs)] = Cell(float(v["mean"]), float(v.get("std", 0.0)), int(v.get("trials", 0)),
-                                         int(v.get("seeds", 0)), preset, source)
+                                         int(v.get("seeds", 0)), preset, source, bool(v.get("pooled")))
     return out
 
 

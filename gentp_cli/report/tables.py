@@ -12,6 +12,7 @@ from .paper_values import (MEAN_UNSEEN, METHOD_LABELS, METHODS, ROW_LABELS, SEAR
 from .results import Cell, Results
 
 MISSING = "—"
+POOLED = "*"
 
 #: (table id, task, title, corner label, object rows), in the paper's order.
 SUCCESS_TABLES = (
@@ -43,12 +44,12 @@ def mean_unseen(cells: dict, task: str, method: str) -> Cell | None:
     if any(c is None for c in cs):
         return None
     return Cell(sum(c.mean for c in cs) / 3, math.sqrt(sum(c.std ** 2 for c in cs) / 3),
-                sum(c.trials for c in cs), min(c.seeds for c in cs))
+                sum(c.trials for c in cs), min(c.seeds for c in cs), pooled=any(c.pooled for c in cs))
 
 
 def success_text(cell: Cell | None, paper: float | None, vs_paper: bool) -> str:
     """``mean ± std (n)``, ``—`` when missing; with ``vs_paper`` `` [paper 0.47]`` after it."""
-    text = MISSING if cell is None else f"{cell.mean:.2f} ± {cell.std:.2f} ({cell.trials})"
+    text = MISSING if cell is None else f"{cell.mean:.2f} ± {cell.std:.2f} ({cell.trials}){POOLED * cell.pooled}"
     if vs_paper:
         text += f" [paper {'—' if paper is None else f'{paper:.2f}'}]"
     return text
@@ -57,18 +58,22 @@ def success_text(cell: Cell | None, paper: float | None, vs_paper: bool) -> str:
 def success_table(res: Results, ident: str, task: str, title: str, corner: str, rows: tuple[str, ...],
                   vs_paper: bool = False) -> Table:
     """Table I, II or III: object-set rows x the paper's five method columns."""
-    out_rows, missing = [], []
+    out_rows, missing, pooled = [], [], False
     for r in rows:
         texts = []
         for m in METHODS:
             cell = mean_unseen(res.cells, task, m) if r == MEAN_UNSEEN else res.cells.get((task, m, r))
             if cell is None:
                 missing.append((task, m, r))
+            pooled |= cell is not None and cell.pooled
             texts.append(success_text(cell, paper_success(task, r, m), vs_paper))
         out_rows.append((ROW_LABELS[r], texts))
     notes = ["cell: success rate, mean ± std over training seeds (trials)"]
     if any(r == MEAN_UNSEEN for r in rows):
         notes.append("Mean unseen: mean of Unseen 1-3 (std: root mean square of theirs)")
+    if pooled:
+        notes.append(f"{POOLED}: a training seed pools the trials of several model folders (same method and seed, "
+                     "other data or settings); eval them into separate folders to compare")
     return Table(ident, title, corner, [METHOD_LABELS[m] for m in METHODS], out_rows, fill_commands(missing), notes)
 
 
