@@ -9,7 +9,8 @@ per group ``<task>.<objects>.<method>-<label>``:
 ``plan_found`` is the share of trials with a plan, ``steps_ok`` the share of executed skills that
 succeeded, and ``planning_s`` the median search time. The label names the model's exploration
 trajectories per layout (``mask-stats`` for a representation built with it, ``floor0.5`` for
-exploration data with that ``floor_share``) and the settings that differ from the defaults (``pred-masks``,
+exploration data with that ``floor_share``, ``e40`` for a model trained for 40 epochs where its preset
+says otherwise) and the settings that differ from the defaults (``pred-masks``,
 ``no-snap``, ``conf-pixel``, ``free-fixtures``, ``no-invariants``, ``no-preconditions``, ``replan``, ``beam16`` ...), so the figures of one model under several planners sit side by side.
 
     python benchmarks/planner_ablation.py runs/exp300/eval-rearrangement [more eval folders]
@@ -61,10 +62,20 @@ def mask_stats(model: str) -> bool:
     return bool((_configs(model)[0].get("model") or {}).get("mask_stats", False))
 
 
+def epochs_label(model: str) -> list[str]:
+    """``["e40"]`` when the checkpoint trained for other epochs than its preset's, else ``[]``."""
+    from gentp_cli.train.config import TRANSITION_PRESETS
+    cfg = _configs(model)[0]
+    epochs, preset = (cfg.get("train") or {}).get("epochs"), TRANSITION_PRESETS.get(cfg.get("preset", ""))
+    return [f"e{epochs}"] if epochs is not None and preset is not None and epochs != preset.epochs else []
+
+
 def label(trial: dict) -> str:
-    """The model's data size (and ``mask-stats``), then the search settings that are not gentp's defaults."""
+    """The model's data size (``mask-stats``, epochs when not its preset's), then the search settings
+    that are not gentp's defaults."""
     s = trial.get("sampler") or {}
     parts = [trajectories_per_layout(trial["model"])] + (["mask-stats"] if mask_stats(trial["model"]) else [])
+    parts += epochs_label(trial["model"])
     if floor_share(trial["model"]) > 0:
         parts.append(f"floor{floor_share(trial['model']):g}")
     if not s.get("observed_masks", False):
