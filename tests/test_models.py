@@ -110,6 +110,37 @@ def test_transition_and_daf_shapes():
     assert g.param_kind == "pixel" and d.param_kind == "vector"
 
 
+def test_daf_param_features():
+    from gentp_cli.models.daf import PARAM_CENTRE, param_features
+    p = torch.tensor([[0.3, -0.2, 0.1], list(PARAM_CENTRE)])
+    assert torch.equal(param_features(p, 0), p)                                  # the paper's input, unchanged
+    f = param_features(p, 4)
+    assert f.shape == (2, 3 + 6 * 4)
+    assert torch.allclose(f[1], torch.cat([torch.zeros(15), torch.ones(12)]))      # the centre: sin 0, cos 1
+    # a point 15 cm away differs in the highest frequencies by far more than in the raw coordinates
+    q = p[:1] + torch.tensor([[0.15, 0.0, 0.0]])
+    assert (param_features(q, 4) - param_features(p[:1], 4)).abs().max() > 0.9
+
+
+def test_daf_with_fourier_parameter_builds_runs_and_round_trips(tmp_path):
+    from gentp_cli.train.checkpoint import load_model
+    from gentp_cli.train.config import TransitionConfig
+    from safetensors.torch import save_file
+    cfg = MODEL_PRESETS["debug"].with_overrides(input_size=16, max_objects=K)
+    tcfg = TRANSITION_PRESETS["debug"].with_overrides(param_freqs=3)
+    rep = Representation(cfg)
+    d = DAFModel(rep, tcfg)
+    x = rep.encode(_batch())
+    skill, target = torch.tensor([0, 2]), torch.tensor([1, 3])
+    a, b = torch.tensor([[0.1, 0.3, 0.05]] * 2), torch.tensor([[0.1, -0.3, 0.05]] * 2)
+    assert not torch.allclose(d.transition(x, skill, target, a), d.transition(x, skill, target, b))
+    assert TransitionConfig.from_dict({k: v for k, v in tcfg.to_dict().items() if k != "param_freqs"}).param_freqs == 0
+    save_file(d.state_dict(), tmp_path / "m.safetensors")
+    e = DAFModel(Representation(cfg), tcfg)
+    load_model(tmp_path / "m.safetensors", e)
+    assert torch.allclose(e.feasibility(x, skill, target, a), d.feasibility(x, skill, target, a))
+
+
 def _toy_frames(n=4, N=4, H=64, seed=0):
     """n frames of N coloured squares with fixed random labels."""
     rng = np.random.default_rng(seed)

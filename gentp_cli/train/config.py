@@ -114,6 +114,8 @@ class TransitionConfig(ConfigMixin):
     """Weight of the mask alignment through f_seg (methods with a segmentation head)."""
     feas_weight: float = 1.0
     """Weight of DAF's feasibility (skill success) loss."""
+    param_freqs: int = 0
+    """DAF: Fourier frequencies of its 3D-point parameter (0: the point in metres as it is)."""
     val_fraction: float = 0.25
     """Share of trajectories (the last ones) held out for validation."""
     per_layout: int = 0
@@ -129,6 +131,8 @@ class TransitionConfig(ConfigMixin):
 
     def validate(self) -> "TransitionConfig":
         check_positive(self, ("epochs", "batch_size", "rollout", "effect_dim", "map_size", "layers", "heads"))
+        if not 0 <= self.param_freqs <= 12:
+            raise UserError(f"--param-freqs must lie in 0..12 (got {self.param_freqs})")
         if not 0.0 <= self.val_fraction < 1.0:
             raise UserError(f"--val-fraction must lie in [0, 1) (got {self.val_fraction})")
         _check_device(self.device)
