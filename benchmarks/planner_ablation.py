@@ -10,7 +10,7 @@ per group ``<task>.<objects>.<method>-<label>``:
 succeeded, and ``planning_s`` the median search time. The label names the model's exploration
 trajectories per layout (``mask-stats`` for a representation built with it, ``floor0.5`` for
 exploration data with that ``floor_share``, ``e40`` for a model trained for 40 epochs where its preset
-says otherwise) and the settings that differ from the defaults (``pred-masks``,
+says otherwise, ``f4`` for DAF with 4 Fourier frequencies of its parameter) and the settings that differ from the defaults (``pred-masks``,
 ``no-snap``, ``conf-pixel``, ``free-fixtures``, ``no-invariants``, ``no-preconditions``, ``replan``, ``beam16`` ...), so the figures of one model under several planners sit side by side.
 
     python benchmarks/planner_ablation.py runs/exp300/eval-rearrangement [more eval folders]
@@ -70,12 +70,18 @@ def epochs_label(model: str) -> list[str]:
     return [f"e{epochs}"] if epochs is not None and preset is not None and epochs != preset.epochs else []
 
 
+def param_label(model: str) -> list[str]:
+    """``["f4"]`` for a DAF checkpoint with 4 Fourier frequencies of its parameter, else ``[]``."""
+    freqs = int((_configs(model)[0].get("train") or {}).get("param_freqs") or 0)
+    return [f"f{freqs}"] if freqs else []
+
+
 def label(trial: dict) -> str:
     """The model's data size (``mask-stats``, epochs when not its preset's), then the search settings
     that are not gentp's defaults."""
     s = trial.get("sampler") or {}
     parts = [trajectories_per_layout(trial["model"])] + (["mask-stats"] if mask_stats(trial["model"]) else [])
-    parts += epochs_label(trial["model"])
+    parts += epochs_label(trial["model"]) + param_label(trial["model"])
     if floor_share(trial["model"]) > 0:
         parts.append(f"floor{floor_share(trial['model']):g}")
     if not s.get("observed_masks", False):
