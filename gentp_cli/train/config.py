@@ -167,9 +167,9 @@ PRETRAIN_PRESETS: dict[str, PretrainConfig] = {
 #: debug and small weigh the predicate alignment 10x and add the changed-atom term: with the paper's
 #: weights and 60 exploration trajectories per layout the models learn "nothing changes" (changed
 #: atoms predicted: Cooking Ours 0.43 -> 0.88 with them, see benchmarks/RESULTS.md). They also feed
-#: DAF's 3D point as Fourier features (``param_freqs``): with the raw point DAF at 40 epochs predicts a
-#: place's support regardless of where it places and finds no Rearrangement plan; with them it plans
-#: 6 of 10 (benchmarks/RESULTS.md). The paper preset keeps the paper's loss and DAF's raw point.
+#: DAF's 3D point as Fourier features (``param_freqs``): with the raw point DAF (8 or 40 epochs) barely
+#: uses where it places and finds no Rearrangement plan; with them (40 epochs) it plans 6 of 10
+#: (benchmarks/RESULTS.md). The paper preset keeps the paper's loss and DAF's raw point.
 TRANSITION_PRESETS: dict[str, TransitionConfig] = {
     "debug": TransitionConfig(syb_weight=10.0, change_weight=10.0, param_freqs=4),
     "small": TransitionConfig(epochs=8, batch_size=8, lr=1e-3, rollout=2, effect_dim=64, map_size=32,
