@@ -10,8 +10,8 @@ per group ``<task>.<objects>.<method>-<label>``:
 succeeded, and ``planning_s`` the median search time. The label names the model's exploration
 trajectories per layout (``mask-stats`` for a representation built with it, ``floor0.5`` for
 exploration data with that ``floor_share``, ``e40`` for a model trained for 40 epochs where its preset
-says otherwise, ``f4`` for DAF with 4 Fourier frequencies of its parameter) and the settings that differ from the defaults (``pred-masks``,
-``no-snap``, ``conf-pixel``, ``free-fixtures``, ``no-invariants``, ``no-preconditions``, ``replan``, ``beam16`` ...), so the figures of one model under several planners sit side by side.
+says otherwise, ``f4`` for DAF with 4 Fourier frequencies of its parameter, ``cw0`` for a changed-atom weight other than its preset's) and the settings that differ from the defaults (``pred-masks``,
+``no-snap``, ``conf-pixel``, ``free-fixtures``, ``no-invariants``, ``no-preconditions``, ``effects``, ``replan``, ``beam16`` ...), so the figures of one model under several planners sit side by side.
 
     python benchmarks/planner_ablation.py runs/exp300/eval-rearrangement [more eval folders]
 """
@@ -72,8 +72,17 @@ def epochs_label(model: str) -> list[str]:
 
 def param_label(model: str) -> list[str]:
     """``["f4"]`` for a DAF checkpoint with 4 Fourier frequencies of its parameter, else ``[]``."""
-    freqs = int((_configs(model)[0].get("train") or {}).get("param_freqs") or 0)
-    return [f"f{freqs}"] if freqs else []
+    cfg = _configs(model)[0]
+    freqs = int((cfg.get("train") or {}).get("param_freqs") or 0)
+    return [f"f{freqs}"] if freqs and str(cfg.get("method", "")).startswith("daf") else []
+
+
+def change_weight_label(model: str) -> list[str]:
+    """``["cw0"]`` when the checkpoint trained with another changed-atom weight than its preset's, else ``[]``."""
+    from gentp_cli.train.config import TRANSITION_PRESETS
+    cfg = _configs(model)[0]
+    weight, preset = (cfg.get("train") or {}).get("change_weight"), TRANSITION_PRESETS.get(cfg.get("preset", ""))
+    return [f"cw{weight:g}"] if weight is not None and preset is not None and weight != preset.change_weight else []
 
 
 def label(trial: dict) -> str:
@@ -81,7 +90,7 @@ def label(trial: dict) -> str:
     that are not gentp's defaults."""
     s = trial.get("sampler") or {}
     parts = [trajectories_per_layout(trial["model"])] + (["mask-stats"] if mask_stats(trial["model"]) else [])
-    parts += epochs_label(trial["model"]) + param_label(trial["model"])
+    parts += epochs_label(trial["model"]) + param_label(trial["model"]) + change_weight_label(trial["model"])
     if floor_share(trial["model"]) > 0:
         parts.append(f"floor{floor_share(trial['model']):g}")
     if not s.get("observed_masks", False):
@@ -96,6 +105,8 @@ def label(trial: dict) -> str:
         parts.append("no-invariants")
     if not s.get("preconditions", False):
         parts.append("no-preconditions")
+    if s.get("effects", False):
+        parts.append("effects")
     if trial.get("beam"):
         parts.append(f"beam{trial['beam']}")
     if trial.get("replan"):

@@ -64,16 +64,21 @@ def _search_options(f):
                      help="Evaluate every skill on every target in every node. By default a (skill, target) "
                           "is skipped when the model's exploration data says it never succeeds with the "
                           "node's predicted hand (e.g. a pick while holding something)."),
+        click.option("--effects", is_flag=True,
+                     help="Keep, in every predicted state, the parent's value of each atom that no step of "
+                          "the model's exploration data with that (skill, target) ever changed (e.g. no "
+                          "Cooked(food) after a place in the bowl when only places on the pan cooked it). "
+                          "Off by default."),
     ]):
         f = o(f)
     return f
 
 
 def _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no_static_fixtures,
-             no_invariants, no_preconditions) -> SamplerConfig:
+             no_invariants, no_preconditions, effects) -> SamplerConfig:
     return SamplerConfig(max_pixels=max_pixels, threshold=threshold, pixelwise=pixelwise, pixel_choice=pixel_choice,
                          observed_masks=not predicted_masks, static_fixtures=not no_static_fixtures,
-                         invariants=not no_invariants, preconditions=not no_preconditions)
+                         invariants=not no_invariants, preconditions=not no_preconditions, effects=effects)
 
 
 @click.command("plan")
@@ -91,14 +96,14 @@ def _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no
 @_search_options
 def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, record, out,
          max_pixels, threshold, pixelwise, no_merge, time_limit, beam, pixel_choice, predicted_masks,
-         no_static_fixtures, no_invariants, no_preconditions) -> None:
+         no_static_fixtures, no_invariants, no_preconditions, effects) -> None:
     """Search a plan for GOAL with a learned transition model (Alg. 1 + 2), print it as a table,
     write plan.json; --execute runs it in the simulator."""
     from .plan.run import PlanConfig, check_goal, run_plan
     check_goal(task, goal)                                  # before anything heavy is loaded
     run_plan(PlanConfig(task, goal, model, objects, layout, seed, max_depth, execute or replan, replan, record, out,
                         _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no_static_fixtures,
-                                 no_invariants, no_preconditions), not no_merge, time_limit,
+                                 no_invariants, no_preconditions, effects), not no_merge, time_limit,
                         beam))
 
 
@@ -117,7 +122,7 @@ def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, r
 @click.pass_context
 def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, backend, ray_address, max_pixels,
           threshold, pixelwise, no_merge, time_limit, beam, pixel_choice, predicted_masks,
-         no_static_fixtures, no_invariants, no_preconditions) -> None:
+         no_static_fixtures, no_invariants, no_preconditions, effects) -> None:
     """Success of methods x seeds x trials x object sets on a task's goal; per-trial JSON lines
     (success, plan, planning time, nodes, model evaluations) and summary.json in --out."""
     if ctx.invoked_subcommand is not None:
@@ -129,7 +134,7 @@ def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, backen
         raise UserError("gentp eval needs --task and at least one --model (or the subcommand search-time)")
     run_eval(EvalConfig(task, tuple(models), tuple(s.strip() for s in objects.split(",") if s.strip()), trials,
                         seed, out, workers, replan, _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no_static_fixtures,
-                                 no_invariants, no_preconditions),
+                                 no_invariants, no_preconditions, effects),
                         not no_merge, time_limit, Backend(backend, ray_address), beam))
 
 

@@ -308,3 +308,21 @@ def test_a_damaged_shard_is_named_on_read(damage, fragment, pretrain_ref, tmp_pa
     else:
         shard.unlink()
     assert_user_error(cli(["data", "inspect", str(copy)]), "train/shard_00001.h5", fragment)
+
+
+@pytest.mark.sim
+def test_effects_count_the_atoms_each_attempted_step_changed(explore_ref):
+    from gentp_cli.data.reader import open_dataset
+    from gentp_cli.data.schema import NOT_VISIBLE, SKILLS
+    from gentp_cli.plan.effects import fit
+    from gentp_cli.plan.symbolic import atom_keys
+    trajs = list(open_dataset(explore_ref).trajectories())
+    names = list(trajs[0]["states"][0]["names"])
+    eff = fit(explore_ref, names)
+    keys = atom_keys(names)
+    steps = [(t, k) for t in trajs for k, r in enumerate(t["reasons"]) if r != NOT_VISIBLE]
+    assert eff.attempts.sum() == len(steps) > 0
+    held = keys.index(f"InHand({names[0]})")       # every successful pick of name 0 changed InHand(name 0)
+    picks = sum(1 for t, k in steps if t["skills"][k] == "pick" and t["targets"][k] == names[0] and t["success"][k])
+    assert eff.changed[SKILLS.index("pick"), 0, held] == picks
+    assert (eff.changed <= eff.attempts[..., None]).all()

@@ -458,3 +458,33 @@ def test_eval_summary_names_model_folders_pooled_into_one_seed():
     got = summarize(rows)["unknown.rearrangement.ours.seen"]
     assert got["pooled"] == {"0": ["runs/a", "runs/b"]} and got["seeds"] == 2
     assert "pooled" not in summarize(rows[:1] + rows[2:])["unknown.rearrangement.ours.seen"]
+
+
+def test_effects_keep_the_parent_value_of_atoms_the_data_never_saw_change(untrained):
+    from gentp_cli.data.schema import SKILLS
+    names = ["A", "B", "sink", "counter"]
+    keys = atom_keys(names)
+    torch.manual_seed(5)
+    x = torch.randn(1, 16, untrained.rep.dim)
+    x[:, 4:] = 0
+    cfg = SamplerConfig(max_pixels=8, threshold=0.0)
+    free = GroundedSampler(untrained, 4, ("place", "pick"), cfg)
+    free_cands = free.expand(x)
+    may = np.zeros((len(SKILLS) * 4, len(keys)), dtype=bool)            # nothing may change ...
+    a = keys.index("InHand(A)")
+    may[SKILLS.index("pick") * 4 + 0, a] = True                        # ... but picking A may change InHand(A)
+    s = GroundedSampler(untrained, 4, ("place", "pick"), cfg)           # not in SKILLS order
+    s.require_effects(may)
+    cands = s.expand(x)
+    with torch.no_grad():
+        root = s.decode(x)[0][0]
+    others = np.arange(len(keys)) != a
+    for c in cands:
+        if c.skill == "pick" and c.target == 0:
+            assert np.array_equal(c.symbols[others], root[others])
+        else:
+            assert np.array_equal(c.symbols, root)                      # the parent's state, unchanged
+    assert len({c.key for c in cands}) <= 2 < len({c.key for c in free_cands})
+    # a kept value carries down: a child of a kept node decodes as the root where nothing may change
+    deeper = s.expand(next(c for c in cands if c.skill == "place").state)
+    assert deeper and all(np.array_equal(d.symbols, root) for d in deeper if not (d.skill == "pick" and d.target == 0))

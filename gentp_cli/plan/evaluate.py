@@ -147,8 +147,14 @@ def search_settings(cfg: EvalConfig) -> dict[str, Any]:
             "replan": cfg.replan}
 
 
+#: Sampler settings added after trials were first recorded, with the value every earlier trial ran with.
+ADDED_SAMPLER_SETTINGS = {"effects": False}
+
+
 def same_settings(trial: dict, settings: dict[str, Any]) -> bool:
     """Did ``trial`` search with ``settings``? A trial from before the settings were recorded did not."""
+    if isinstance(trial.get("sampler"), dict):
+        trial = {**trial, "sampler": {**ADDED_SAMPLER_SETTINGS, **trial["sampler"]}}
     return all(trial.get(k) == settings[k] for k in SETTINGS)
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -19,6 +19,7 @@ from ..sim.camera import project
 from ..symbols import Goal
 from ..train.checkpoint import MODEL, data_content_sha256, load_model, read_config
 from ..train.config import METHODS, ModelConfig, TransitionConfig
+from .effects import fit as fit_effects
 from .invariants import Invariants
 from .preconditions import Preconditions
 from .preconditions import fit as fit_preconditions
@@ -36,11 +37,24 @@ class LoadedModel:
     path: Path
     preconditions: Preconditions | None = None
     """Read off the model's exploration data (None when that data is not on disk)."""
+    data_root: Path | None = None
+    """The exploration data the model was trained on, when it is on disk unchanged."""
+    _effects: dict = field(default_factory=dict, repr=False)
+
+    def effects(self, names: Sequence[str]) -> np.ndarray | None:
+        """(S * n, A) bool: may each (skill, target) change each atom over ``names``, read off the
+        model's exploration data (plan/effects.py; cached); None when that data is not on disk."""
+        if self.data_root is None:
+            return None
+        key = tuple(names)
+        if key not in self._effects:
+            self._effects[key] = fit_effects(self.data_root, names).may_change()
+        return self._effects[key]
 
 
-def data_preconditions(cfg: dict, path: Path) -> Preconditions | None:
-    """The skill preconditions of the exploration data a checkpoint was trained on; None (and a
-    one-line note on stderr) when that data is not on disk or is not the data it was trained on."""
+def verified_data_root(cfg: dict, path: Path) -> Path | None:
+    """The exploration data a checkpoint was trained on; None (and a one-line note on stderr) when
+    that data is not on disk or is not the data it was trained on."""
     ref = cfg.get("data") or {}
     root = Path(ref.get("root") or "")
     if not ref.get("root") or not (root / "manifest.json").is_file():
@@ -48,9 +62,9 @@ def data_preconditions(cfg: dict, path: Path) -> Preconditions | None:
     elif ref.get("content_sha256") not in (None, "missing") and data_content_sha256(root) != ref["content_sha256"]:
         why = "has changed since training"
     else:
-        return fit_preconditions(root)
+        return root
     click.echo(f"note: the exploration data of {path} ({ref.get('root')}) {why}; planning without skill "
-               f"preconditions", err=True)
+               f"preconditions and effects", err=True)
     return None
 
 
@@ -86,7 +100,8 @@ def load_planner_model(path: Path, task: str, n_names: int) -> LoadedModel:
     model = build_model(cfg["method"], Representation(mc), tc)
     load_model(Path(path) / MODEL, model)
     model.eval()
-    return LoadedModel(model, cfg["method"], cfg, Path(path), data_preconditions(cfg, Path(path)))
+    root = verified_data_root(cfg, Path(path))
+    return LoadedModel(model, cfg["method"], cfg, Path(path), None if root is None else fit_preconditions(root), root)
 
 
 def make_sampler(lm: LoadedModel, n: int, cfg: SamplerConfig, frame, names: Sequence[str], seed: int):
@@ -135,6 +150,8 @@ def plan_from_frame(lm: LoadedModel, frame, names: Sequence[str], goal: Goal, sc
         sampler.require(Invariants.build(n, n_roles))
     if scfg.preconditions and lm.preconditions is not None and n_roles is not None:
         sampler.require_preconditions(lm.preconditions, np.arange(n) >= n_roles)
+    if scfg.effects and (may_change := lm.effects(names[:n])) is not None:
+        sampler.require_effects(may_change)
     gm = GoalMask.build(goal, names)
     res = bfs(x, state_key(truth[0]), truth[0], gm, sampler, search.max_depth, merge=search.merge,
               time_limit=search.time_limit, keep_tree=keep_tree, beam=search.beam, progress=gm.progress)

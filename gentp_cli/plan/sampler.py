@@ -86,15 +86,43 @@ class _Base:
         self.static: tuple[torch.Tensor, torch.Tensor] | None = None
         self.invariants: Invariants | None = None
         self.preconditions: tuple[Preconditions, np.ndarray] | None = None
+        self.effects: torch.Tensor | None = None
+        self.kept_logits: dict[int, tuple[torch.Tensor, torch.Tensor]] = {}
         self.repaired = 0
 
     def require(self, invariants: Invariants) -> None:
         """Decode every predicted state as the most likely one that satisfies ``invariants``."""
         self.invariants = invariants
 
-    def decode(self, x_next: torch.Tensor) -> tuple[np.ndarray, np.ndarray]:
-        """x_next (P, n, D) -> truth (P, A) and confidence (P,) (projected, see :meth:`require`)."""
+    def require_effects(self, may_change: np.ndarray) -> None:
+        """``may_change`` (len(SKILLS) * n, A) bool over (skill, target), skills in :data:`SKILLS`
+        order (plan/effects.py): an atom the expanded pair may not change is decoded as in the parent
+        node. The decoded logits of every returned candidate are kept with its state, so a kept
+        value carries down the whole plan."""
+        m = np.asarray(may_change, dtype=bool).reshape(len(SKILLS), self.n, -1)
+        rows = [SKILLS.index(k) for k in self.skills]                   # this sampler's skill order
+        self.effects = torch.from_numpy(m[rows].reshape(len(rows) * self.n, -1))
+
+    def node_logits(self, x: torch.Tensor) -> torch.Tensor:
+        """x (1, K, D), a node's state -> its (1, A) atom logits (as decoded when it was predicted)."""
+        kept = self.kept_logits.get(id(x))
+        return kept[1] if kept is not None else self.logits(x[:, :self.n])
+
+    def next_logits(self, x_next: torch.Tensor, groups: np.ndarray, parent: torch.Tensor) -> torch.Tensor:
+        """x_next (P, n, D) predicted from ``parent`` (1, K, D) by the (P,) groups -> (P, A) logits,
+        the atoms a group may not change copied from the parent (see :meth:`require_effects`)."""
         logits = self.logits(x_next[:, :self.n])
+        if self.effects is None:
+            return logits
+        keep = ~self.effects[torch.from_numpy(np.asarray(groups, dtype=np.int64))]          # (P, A)
+        return torch.where(keep, self.node_logits(parent).expand_as(logits), logits)
+
+    def decode(self, x: torch.Tensor) -> tuple[np.ndarray, np.ndarray]:
+        """x (1, K, D), a node's state -> truth (1, A) and confidence (1,) (see :meth:`decode_logits`)."""
+        return self.decode_logits(self.node_logits(x))
+
+    def decode_logits(self, logits: torch.Tensor) -> tuple[np.ndarray, np.ndarray]:
+        """(P, A) logits -> truth (P, A) and confidence (P,) (projected, see :meth:`require`)."""
         truth, conf = truth_and_confidence(logits)
         if self.invariants is None:
             return truth, conf
@@ -132,8 +160,9 @@ class _Base:
         return logits
 
     def _finish(self, x_next: torch.Tensor, groups: np.ndarray, params: list, extra_score: np.ndarray | None,
-                pixels: np.ndarray) -> list[Candidate]:
-        truth, conf = self.decode(x_next)
+                pixels: np.ndarray, parent: torch.Tensor) -> list[Candidate]:
+        logits = self.next_logits(x_next, groups, parent)
+        truth, conf = self.decode_logits(logits)
         score = conf * extra_score if extra_score is not None else conf
         keys = [state_key(t) for t in truth]
         if self.record_maps and self.maps is None:
@@ -148,7 +177,10 @@ class _Base:
         out = []
         for i in rows:
             s, t = divmod(int(groups[i]), self.n)
-            out.append(Candidate(self.skills[s], t, params[i], x_next[i:i + 1], keys[i], truth[i], float(score[i]),
+            state = x_next[i:i + 1]
+            if self.effects is not None:                # the state is held too, so its id stays its own
+                self.kept_logits[id(state)] = (state, logits[i:i + 1])
+            out.append(Candidate(self.skills[s], t, params[i], state, keys[i], truth[i], float(score[i]),
                                  {"pixel": [int(v) for v in pixels[i]], "state_confidence": float(conf[i])}))
         return out
 
@@ -225,9 +257,9 @@ class GroundedSampler(_Base):
         Only the task's n slots are carried: f_trans masks padded slots as keys and zeroes their
         outputs, so dropping them changes no valid slot's prediction and saves (K - n) tokens."""
         m, n = self.model, self.n
-        at_root = x is self.root
+        at_root, node = x is self.root, x
         x = x[:, :n]
-        pairs = self._pairs(x)
+        pairs = self._pairs(node)
         if not pairs:
             return []
         xt = x[0, :n]                                                           # (n, D)
@@ -246,7 +278,7 @@ class GroundedSampler(_Base):
                             for j in torch.arange(len(g)).split(self.cfg.chunk)])
         self._count(len(g))
         pixels = map_to_pixel(c, m.cfg.map_size).numpy()
-        return self._finish(x_next, g.numpy(), [tuple(int(v) for v in p) for p in pixels], None, pixels)
+        return self._finish(x_next, g.numpy(), [tuple(int(v) for v in p) for p in pixels], None, pixels, node)
 
 
 class DAFSampler(_Base):
@@ -286,4 +318,4 @@ class DAFSampler(_Base):
             feas.append(torch.sigmoid(self.model.feasibility(xs, sk[j], tg[j], prm[j])))
         self._count(len(g))
         params = [tuple(float(v) for v in p) for p in pts]
-        return self._finish(torch.cat(outs), g, params, torch.cat(feas).numpy().astype(np.float64), pix)
+        return self._finish(torch.cat(outs), g, params, torch.cat(feas).numpy().astype(np.float64), pix, x)

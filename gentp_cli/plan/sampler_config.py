@@ -42,3 +42,7 @@ class SamplerConfig:
     """Do not evaluate a (skill, target) that the model's own exploration data says never succeeds
     with the node's predicted hand -- nothing held, the target held, another name held -- e.g. a
     pick while holding something (plan/preconditions.py; off when that data is not on disk)."""
+    effects: bool = False
+    """Decode each atom that the model's exploration data never saw the expanded (skill, target)
+    change as in the parent node (plan/effects.py; off when that data is not on disk), e.g. no
+    Cooked(food) after placing the food in a bowl when only places on the pan ever cooked it."""

@@ -1,0 +1,90 @@
+"""Skill effects read off the exploration data: which atoms a (skill, target) has ever changed.
+
+A transition model trained on random exploration predicts some atoms changing where no step of its
+data ever changed them: on the 200-trajectory Cooking data both Ours and DAF predict that placing
+the raw food in the bowl cooks it (p(Cooked) 0.92-0.97), though Cooked(food) became true in 65 of
+12,000 steps, every one a place on the pan (63) or the stove (2), and the representation reads the
+real frame after that place as raw (p 0.0 in 2 of 3 episodes, benchmarks/goal_atoms_diag.py). The
+search, which looks for the goal among the model's predictions, finds exactly those errors.
+
+The data says what a step can change. For every skill, target name and atom (in
+:func:`~.symbolic.flatten` order over the planner's names), the steps of that (skill, target) in
+which the atom's ground-truth value differs before and after are counted, with the steps
+attempted. With ``SamplerConfig.effects`` an atom that no step of a (skill, target) with at least
+``MIN_ATTEMPTS`` attempts ever changed keeps its value in the parent node (its logit is copied)
+when the model expands that (skill, target); a (skill, target) the data hardly tried may change
+anything (the data does not know). Nothing here names a task, an object, a predicate or a skill:
+a new task spec gets its own table from its own data.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from ..data.schema import NOT_VISIBLE, SKILLS
+from ..errors import UserError
+
+MIN_ATTEMPTS = 20
+
+
+def flat_labels(unary: np.ndarray, binary: np.ndarray, order: Sequence[int]) -> np.ndarray:
+    """unary (T, N, U), binary (T, N, N, B) labels, ``order`` (n,) slots of the planner's names ->
+    (T, A) bool in :func:`~.symbolic.flatten` order (unary row-major, then binary off-diagonal)."""
+    idx = np.asarray(order)
+    n = len(idx)
+    u = unary[:, idx] == 1
+    b = binary[:, idx][:, :, idx] == 1
+    off = ~np.eye(n, dtype=bool)
+    return np.concatenate([u.reshape(len(u), -1), b[:, off].reshape(len(b), -1)], axis=1)
+
+
+@dataclass(frozen=True)
+class Effects:
+    """changed (S, n, A) int: steps of (skill, target) that changed each atom; attempts (S, n) int."""
+
+    changed: np.ndarray
+    attempts: np.ndarray
+
+    def may_change(self) -> np.ndarray:
+        """(S * n, A) bool, rows skill-major like the sampler's groups: may the (skill, target) change
+        the atom (see the module docstring)."""
+        S, n, A = self.changed.shape
+        known = self.attempts >= MIN_ATTEMPTS
+        return ((self.changed > 0) | ~known[..., None]).reshape(S * n, A)
+
+
+def fit(root: Path, names: Sequence[str]) -> Effects:
+    """Count, over an exploration dataset, the atoms each (skill, target name) changed; ``names`` are
+    the planner's (the task's roles, then its fixtures). A name the data lacks is never a target."""
+    from ..data.reader import decode, open_dataset
+    from ..symbols import BINARY, UNARY
+    n = len(names)
+    A = n * len(UNARY) + n * (n - 1) * len(BINARY)
+    changed = np.zeros((len(SKILLS), n, A), dtype=np.int64)
+    attempts = np.zeros((len(SKILLS), n), dtype=np.int64)
+    ds = open_dataset(Path(root), "explore", verify=False)
+    for rec in ds.records():
+        with ds.open(rec) as h5:
+            for i in range(rec["start"], rec["stop"]):
+                g = h5[f"traj_{i}"]
+                data_names = decode(g["objects/names"][()])
+                if not set(names) <= set(data_names):
+                    continue
+                order = [data_names.index(nm) for nm in names]
+                where = {slot: k for k, slot in enumerate(order)}
+                atoms = flat_labels(g["labels/unary"][()], g["labels/binary"][()], order)   # (T + 1, A)
+                delta = atoms[1:] != atoms[:-1]
+                reasons = decode(g["reason"][()])
+                for t, (s, tg) in enumerate(zip(g["actions/skill"][()], g["actions/target"][()])):
+                    if reasons[t] == NOT_VISIBLE or int(tg) not in where:
+                        continue
+                    k = where[int(tg)]
+                    attempts[int(s), k] += 1
+                    changed[int(s), k] += delta[t]
+    if attempts.sum() == 0:
+        raise UserError(f"exploration dataset {root} has no attempted skill on the names {', '.join(names)}")
+    return Effects(changed, attempts)
