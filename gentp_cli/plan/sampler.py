@@ -27,6 +27,9 @@ predicted symbolic state (``pixelwise=True``: keep every parameter).
 * After :meth:`_Base.require_preconditions` (``SamplerConfig.preconditions``) a (skill, target) that
   the exploration data says never succeeds with the node's predicted hand (nothing held, the target
   held, another name held; :mod:`gentp_cli.plan.preconditions`) is not evaluated at all.
+* After :meth:`_Base.require_effects` (``SamplerConfig.effects``, both samplers alike) an atom that
+  no step of the exploration data with the expanded (skill, target) ever changed is decoded as in
+  the parent node (:mod:`gentp_cli.plan.effects`); the decoded logits travel with the state.
 * :class:`DAFSampler`: no pixel map; ``max_pixels`` parameters per (skill, target) are sampled
   once per plan (seeded) from the target's **true** mask in the observed frame and back-projected
   to 3D points with the frame's depth -- the same proposal the exploration data used, and the same
