@@ -22,7 +22,7 @@ from gentp_cli.plan.execute import execute_steps  # noqa: E402
 from gentp_cli.plan.observe import frame_batch  # noqa: E402
 from gentp_cli.plan.planner import SearchConfig, load_planner_model, plan_from_frame, step_rows  # noqa: E402
 from gentp_cli.plan.sampler_config import SamplerConfig  # noqa: E402
-from gentp_cli.plan.symbolic import atom_keys, flatten  # noqa: E402
+from gentp_cli.plan.symbolic import GoalMask, atom_keys, flatten  # noqa: E402
 from gentp_cli.sim.oracle_bench import make_env  # noqa: E402
 from gentp_cli.sim.spec import load_spec  # noqa: E402
 from gentp_cli.symbols import parse_goal  # noqa: E402
@@ -48,9 +48,8 @@ def main() -> None:
     names = list(spec.names)
     goal = parse_goal(spec.goal, names)
     lm = load_planner_model(args.model, args.task, len(names))
-    keys = [str(k) for k in atom_keys(names)]
-    wanted = {lit.strip().lstrip("!").replace(" ", "") for lit in str(goal).split("&")}
-    index = [i for i, k in enumerate(keys) if k.replace(" ", "") in wanted]
+    keys = atom_keys(names)
+    index = [int(i) for i in GoalMask.build(goal, names).index]
     print("goal atoms:", [keys[i] for i in index])
     env = make_env(args.task, args.objects)
     for ep in range(args.episodes):
@@ -63,7 +62,7 @@ def main() -> None:
         print(f"episode {ep}: {'plan' if res.found else 'no plan'}")
         for cand, row in zip(res.plan, rows):
             with torch.no_grad():
-                p = torch.sigmoid(sampler.logits(cand.state[:, :sampler.n]))[0]
+                p = torch.sigmoid(sampler.node_logits(cand.state))[0]
             out = execute_steps(env, [row], goal)["steps"][0]
             print(f"  {row['skill']} {row['target']:<8} predicted {[round(float(p[i]), 3) for i in index]}  "
                   f"real {real_probs(lm, env.observe(), names, index)}  ({out['reason']})")

@@ -273,6 +273,14 @@ def test_required_invariants_decode_only_possible_states(untrained):
             assert c.key != d.key and d.confidence < c.confidence
 
 
+def _random_node(model, seed: int, n: int = 4) -> torch.Tensor:
+    """A seeded random state (1, 16, D) with n valid slots (the rest zero)."""
+    torch.manual_seed(seed)
+    x = torch.randn(1, 16, model.rep.dim)
+    x[:, n:] = 0
+    return x
+
+
 def test_preconditions_skip_what_the_data_never_saw_succeed():
     from gentp_cli.plan.preconditions import Preconditions, hand_cell
     held = np.array([False, True, False])
@@ -295,9 +303,7 @@ def test_sampler_with_preconditions_evaluates_only_allowed_pairs(untrained):
     from gentp_cli.plan.preconditions import Preconditions
     names = ["A", "B", "sink", "counter"]
     keys = atom_keys(names)
-    torch.manual_seed(4)
-    x = torch.randn(1, 16, untrained.rep.dim)
-    x[:, 4:] = 0
+    x = _random_node(untrained, 4)
     counts = np.zeros((3, 3, 2, 2), dtype=np.int64)
     counts[..., 1] = 100
     counts[..., 0] = 50
@@ -464,9 +470,7 @@ def test_effects_keep_the_parent_value_of_atoms_the_data_never_saw_change(untrai
     from gentp_cli.data.schema import SKILLS
     names = ["A", "B", "sink", "counter"]
     keys = atom_keys(names)
-    torch.manual_seed(5)
-    x = torch.randn(1, 16, untrained.rep.dim)
-    x[:, 4:] = 0
+    x = _random_node(untrained, 5)
     cfg = SamplerConfig(max_pixels=8, threshold=0.0)
     free = GroundedSampler(untrained, 4, ("place", "pick"), cfg)
     free_cands = free.expand(x)

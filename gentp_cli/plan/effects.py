@@ -24,22 +24,21 @@ from pathlib import Path
 from typing import Sequence
 
 import numpy as np
+import torch
 
 from ..data.schema import NOT_VISIBLE, SKILLS
 from ..errors import UserError
+from .symbolic import flatten
 
 MIN_ATTEMPTS = 20
 
 
 def flat_labels(unary: np.ndarray, binary: np.ndarray, order: Sequence[int]) -> np.ndarray:
-    """unary (T, N, U), binary (T, N, N, B) labels, ``order`` (n,) slots of the planner's names ->
-    (T, A) bool in :func:`~.symbolic.flatten` order (unary row-major, then binary off-diagonal)."""
+    """unary (T, N, U), binary (T, N, N, B) labels (1 true), ``order`` (n,) slots of the planner's
+    names -> (T, A) bool in :func:`~.symbolic.flatten` order."""
     idx = np.asarray(order)
-    n = len(idx)
-    u = unary[:, idx] == 1
-    b = binary[:, idx][:, :, idx] == 1
-    off = ~np.eye(n, dtype=bool)
-    return np.concatenate([u.reshape(len(u), -1), b[:, off].reshape(len(b), -1)], axis=1)
+    u, b = torch.from_numpy(unary[:, idx]), torch.from_numpy(binary[:, idx][:, :, idx])
+    return flatten(u, b, len(idx)).numpy() == 1
 
 
 @dataclass(frozen=True)
