@@ -9,7 +9,7 @@ per group ``<task>.<objects>.<method>-<label>``:
 ``plan_found`` is the share of trials with a plan, ``steps_ok`` the share of executed skills that
 succeeded, and ``planning_s`` the median search time. The label names the model's exploration
 trajectories per layout (``mask-stats`` for a representation built with it, ``floor0.5`` for
-exploration data with that ``floor_share``, ``e40`` for a model trained for 40 epochs where its preset
+exploration data with that ``floor_share``, ``thompson`` for data explored with that ``skill_choice``, ``e40`` for a model trained for 40 epochs where its preset
 says otherwise, ``f4`` for DAF with 4 Fourier frequencies of its parameter, ``cw0`` for a changed-atom weight other than its preset's) and the settings that differ from the defaults (``pred-masks``,
 ``no-snap``, ``conf-pixel``, ``free-fixtures``, ``no-invariants``, ``no-preconditions``, ``effects``, ``replan``, ``beam16`` ...), so the figures of one model under several planners sit side by side.
 
@@ -57,6 +57,11 @@ def floor_share(model: str) -> float:
     return float(_configs(model)[1].get("floor_share", 0.0))
 
 
+def skill_choice(model: str) -> str:
+    """The ``skill_choice`` of the exploration data a checkpoint was trained on (uniform when unknown)."""
+    return str(_configs(model)[1].get("skill_choice", "uniform"))
+
+
 def mask_stats(model: str) -> bool:
     """Was the checkpoint's representation built with ``--mask-stats``? (False when unknown.)"""
     return bool((_configs(model)[0].get("model") or {}).get("mask_stats", False))
@@ -93,6 +98,8 @@ def label(trial: dict) -> str:
     parts += epochs_label(trial["model"]) + param_label(trial["model"]) + change_weight_label(trial["model"])
     if floor_share(trial["model"]) > 0:
         parts.append(f"floor{floor_share(trial['model']):g}")
+    if skill_choice(trial["model"]) != "uniform":
+        parts.append(skill_choice(trial["model"]))
     if not s.get("observed_masks", False):
         parts.append("pred-masks")
     elif "snap" not in s:                          # trials from before objects snapped to their masks

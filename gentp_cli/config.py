@@ -22,6 +22,8 @@ from typing import Any
 from .errors import UserError
 
 PRESETS = ("debug", "small", "paper")
+#: How exploration draws the skill of each step (ExploreDataConfig.skill_choice).
+SKILL_CHOICES = ("uniform", "thompson")
 
 
 # ------------------------------------------------------------------------------------- helpers
@@ -193,12 +195,19 @@ class ExploreDataConfig(ConfigMixin):
     5 cm (its mask pixels within 3 cm of the lowest one, by depth) instead of the whole mask. Seen from above, a
     container's floor -- a sink's basin, a bowl's bottom, the microwave's cavity -- is a small part
     of its mask, and uniform pixels almost never put anything inside (0: uniform, the paper)."""
+    skill_choice: str = "uniform"
+    """How the skill of each step is drawn: uniform (the paper; never the same twice in a row) or
+    thompson (Thompson sampling of each skill's success so far in the current symbolic context --
+    the set of predicates that hold -- counted over the trajectories of one shard: place and pour
+    follow a pick and seldom an empty hand, a failed pick is retried)."""
 
     def validate(self) -> "ExploreDataConfig":
-        """UserError for counts below one or a share outside [0, 1]."""
+        """UserError for counts below one, a share outside [0, 1] or an unknown skill choice."""
         check_positive(self, ("trajectories", "steps", "shard_size", "image_size"))
         if not 0.0 <= self.floor_share <= 1.0:
             raise UserError(f"floor_share must lie in [0, 1] (got {self.floor_share})")
+        if self.skill_choice not in SKILL_CHOICES:
+            raise UserError(f"unknown --skill-choice '{self.skill_choice}'; valid: {', '.join(SKILL_CHOICES)}")
         return self
 
 

@@ -120,6 +120,35 @@ def test_release_skills_aim_at_the_floor_of_a_container_with_floor_share():
     assert [_choose(a, f, ["bowl"], None) for _ in range(20)] == [_choose(b, f, ["bowl"], None, 0.0) for _ in range(20)]
 
 
+def test_thompson_skill_choice_learns_which_skills_fail_in_a_context():
+    from gentp_cli.data.skill_odds import SkillOdds, context
+    from gentp_cli.symbols import BINARY, UNARY
+    u, b = np.zeros((3, len(UNARY)), np.int8), np.zeros((3, 3, len(BINARY)), np.int8)
+    b[0, 1, BINARY.index("OnTop")] = 1
+    empty = context(u, b)
+    u[0, UNARY.index("InHand")] = 1
+    holding = context(u, b)
+    assert empty == ("OnTop",) and holding == ("InHand", "OnTop")
+    works = {empty: {"pick"}, holding: {"place", "pour"}}          # what can succeed in each context
+
+    def explore(seed: int) -> list[tuple[str, bool]]:
+        rng, odds, ctx, out = np.random.default_rng(seed), SkillOdds(("pick", "place", "pour")), empty, []
+        for _ in range(200):
+            skill = odds.draw(rng, ctx)
+            ok = skill in works[ctx] and rng.random() < 0.7
+            odds.update(ctx, skill, ok)
+            out.append((skill, skill in works[ctx]))
+            ctx = (holding if ctx == empty else empty) if ok else ctx
+        return out
+
+    steps = explore(0)
+    doomed = [not can for _, can in steps[100:]]
+    assert sum(doomed) / len(doomed) < 0.1                          # uniform, never twice in a row: 0.3-0.55
+    assert any(a[0] == b[0] == "pick" for a, b in zip(steps, steps[1:]))    # a failed pick is retried
+    assert any(doomed)                                              # failures are still tried now and then
+    assert explore(0) == steps and explore(1) != steps              # seeded
+
+
 def test_dense_labels_round_trip():
     from gentp_cli import symbols
     from gentp_cli.data.labels import dense_labels, truth_from_dense
@@ -152,6 +181,17 @@ def test_two_workers_give_the_same_bytes_as_one(kind, pretrain_ref, explore_ref,
 
 
 @pytest.mark.sim
+@pytest.mark.sim
+def test_thompson_exploration_is_seeded_recorded_and_changes_the_data(tmp_path):
+    args = ["--task", "rearrangement", "--trajectories", "2", "--steps", "4", "--shard-size", "2"]
+    for name, extra in (("a", ["--skill-choice", "thompson"]), ("b", ["--skill-choice", "thompson"]), ("u", [])):
+        _generate("explore", tmp_path / name, args + extra)
+    assert _shas(tmp_path / "a") == _shas(tmp_path / "b")               # the odds are seeded with the shard
+    assert _shas(tmp_path / "a") != _shas(tmp_path / "u")
+    config = json.loads((tmp_path / "a" / "manifest.json").read_text())["config"]
+    assert config["skill_choice"] == "thompson"
+
+
 def test_a_killed_run_resumes_to_the_uninterrupted_dataset(pretrain_ref, tmp_path):
     out = tmp_path / "killed"
     proc = subprocess.Popen([sys.executable, "-m", "gentp_cli.cli_data", "gen-data", "pretrain", *TINY_PRETRAIN,
@@ -277,6 +317,8 @@ def test_shard_parts_merge_into_the_whole_dataset(explore_ref, tmp_path):
 @pytest.mark.parametrize("args, fragment", [
     (["gen-data", "explore", "--task", "nosuch"], "unknown task 'nosuch'"),
     (["gen-data", "explore", "--task", "cooking", "--trajectories", "0"], "--trajectories must be at least 1"),
+    (["gen-data", "explore", "--task", "cooking", "--skill-choice", "greedy"],
+     "unknown --skill-choice 'greedy'; valid: uniform, thompson"),
     (["gen-data", "pretrain", "--train-frames", "-3"], "--train-frames must be 0 or more"),
     (["gen-data", "pretrain", "--train-frames", "0", "--val-frames", "0"], "nothing to generate"),
     (["gen-data", "pretrain", "--workers", "0"], "--workers must be at least 1"),

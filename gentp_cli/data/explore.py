@@ -11,6 +11,11 @@ target (place, pour) draw their pixel from the floor of a target deeper than ``D
 container's floor is a sliver of its mask, and with uniform pixels 300 trajectories per layout
 put the towel inside the microwave in none of 6300 states.
 
+Beyond the paper (off by default), ``skill_choice`` thompson draws the skill from its success so
+far in the current symbolic context (:mod:`.skill_odds`; a skill may then follow itself); the
+counts carry over the trajectories of one shard and restart with the next, so a shard still
+depends only on its range and the config.
+
 Trajectory ``i`` explores layout ``layouts[i % len(layouts)]`` with the seed (dataset seed, i),
 so any prefix of the dataset is balanced over layouts and shard ``k`` depends only on its range.
 """
@@ -28,6 +33,7 @@ from ..errors import UserError
 from .h5io import put_all, write_file
 from .labels import truth_from_dense
 from .schema import NOT_VISIBLE, SKILLS
+from .skill_odds import SkillOdds, context
 from .snapshot import object_table, snapshot, stack
 
 #: The paper's small Seen subset (1 food, 2 household objects, 1 bowl) plus the towel and the pan
@@ -90,11 +96,12 @@ def floor_pixels(frame, mask: np.ndarray) -> np.ndarray:
 
 
 def _choose(rng: np.random.Generator, frame, names, prev: str | None,
-            floor_share: float = 0.0) -> tuple[str, str, tuple[int, int] | None]:
-    """Skill (not ``prev``), target name and a pixel uniform in its true mask, or with probability
-    ``floor_share`` for a release skill in its floor (None if invisible)."""
-    skills = [s for s in SKILLS if s != prev]
-    skill = skills[int(rng.integers(len(skills)))]
+            floor_share: float = 0.0, skill: str | None = None) -> tuple[str, str, tuple[int, int] | None]:
+    """Skill (not ``prev``; ``skill`` when given), target name and a pixel uniform in its true mask,
+    or with probability ``floor_share`` for a release skill in its floor (None if invisible)."""
+    if skill is None:
+        skills = [s for s in SKILLS if s != prev]
+        skill = skills[int(rng.integers(len(skills)))]
     target = names[int(rng.integers(len(names)))]
     rc = np.argwhere(frame.masks[target])
     if len(rc) == 0:
@@ -105,8 +112,10 @@ def _choose(rng: np.random.Generator, frame, names, prev: str | None,
     return skill, target, (int(rc[j][0]), int(rc[j][1]))
 
 
-def run_trajectory(env, cfg: ExploreDataConfig, i: int, rebuild: bool, tick: Callable[[int], None]) -> dict:
-    """Reset for trajectory ``i`` and explore ``cfg.steps`` skills; arrays and attributes."""
+def run_trajectory(env, cfg: ExploreDataConfig, i: int, rebuild: bool, tick: Callable[[int], None],
+                   odds: SkillOdds | None = None) -> dict:
+    """Reset for trajectory ``i`` and explore ``cfg.steps`` skills; arrays and attributes. With
+    ``odds`` (``skill_choice`` thompson) the skill is drawn from its success counts, updated here."""
     from ..sim.skills import execute
     ss = np.random.SeedSequence([cfg.seed, i])
     seed = int(ss.generate_state(1)[0] % (2**31 - 1))
@@ -117,12 +126,16 @@ def run_trajectory(env, cfg: ExploreDataConfig, i: int, rebuild: bool, tick: Cal
     frame = env.observe()
     points, acts, prev = [snapshot(env, frame, names, len(names))], [], None
     for _ in range(cfg.steps):
-        skill, target, pixel = _choose(rng, frame, names, prev, cfg.floor_share)
+        ctx = context(points[-1]["labels/unary"], points[-1]["labels/binary"]) if odds is not None else ()
+        drawn = odds.draw(rng, ctx) if odds is not None else None
+        skill, target, pixel = _choose(rng, frame, names, prev, cfg.floor_share, drawn)
         prev = skill
         if pixel is None:
             acts.append((skill, target, (-1, -1), (np.nan,) * 3, False, NOT_VISIBLE, 0, ""))
         else:
             r = execute(env, frame, skill, pixel)
+            if odds is not None:
+                odds.update(ctx, skill, r.success)
             point = r.point if r.point is not None else (np.nan,) * 3
             acts.append((skill, target, r.pixel, point, r.success, r.reason, r.steps,
                          ",".join(f"{a}:{b}" for a, b in r.effects)))
@@ -156,7 +169,8 @@ def generate_shard(cfg: ExploreDataConfig, split: str, start: int, stop: int, pa
                    tick: Callable[[int], None]) -> dict:
     """Trajectories ``start:stop`` into the HDF5 file ``path`` as ``traj_<i>`` groups; the stats."""
     env = _env(cfg)
-    trajs = [run_trajectory(env, cfg, i, rebuild=(i == start), tick=tick) for i in range(start, stop)]
+    odds = SkillOdds(SKILLS) if cfg.skill_choice == "thompson" else None
+    trajs = [run_trajectory(env, cfg, i, rebuild=(i == start), tick=tick, odds=odds) for i in range(start, stop)]
 
     def fill(h5):
         h5.attrs.update({"kind": "explore", "split": split, "start": start, "stop": stop, "task": cfg.task})
