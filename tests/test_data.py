@@ -192,6 +192,21 @@ def test_thompson_exploration_is_seeded_recorded_and_changes_the_data(tmp_path):
     assert config["skill_choice"] == "thompson"
 
 
+@pytest.mark.sim
+def test_a_dataset_written_before_skill_choice_existed_is_still_the_same_dataset(explore_ref, tmp_path):
+    import shutil
+    old = tmp_path / "old"
+    shutil.copytree(explore_ref, old)
+    man = json.loads((old / "manifest.json").read_text())
+    del man["config"]["skill_choice"]
+    (old / "manifest.json").write_text(json.dumps(man))
+    _generate("explore", old, TINY_EXPLORE, resume=True)                # nothing to do, no "different dataset"
+    assert _shas(old) == _shas(explore_ref)
+    line = assert_user_error(cli(["gen-data", "explore", *TINY_EXPLORE, "--skill-choice", "thompson", "--out", str(old)]),
+                             "already holds a different dataset")
+    assert "skill_choice = 'uniform' vs 'thompson'" in line
+
+
 def test_a_killed_run_resumes_to_the_uninterrupted_dataset(pretrain_ref, tmp_path):
     out = tmp_path / "killed"
     proc = subprocess.Popen([sys.executable, "-m", "gentp_cli.cli_data", "gen-data", "pretrain", *TINY_PRETRAIN,

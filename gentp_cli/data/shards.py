@@ -94,6 +94,11 @@ def manifest_config(kind: str, cfg: Any) -> dict[str, Any]:
     return out
 
 
+#: Config fields added since datasets were first written, with the value every dataset written
+#: before had: a manifest without the field is the same dataset as one with that value.
+ADDED_CONFIG = {"explore": {"skill_choice": "uniform"}}
+
+
 def prepare(kind: str, cfg: Any, preset: str, opts: RunOptions) -> Manifest:
     """The manifest to continue: a new one, or the folder's own when it is this dataset."""
     new = Manifest(kind=kind, config=manifest_config(kind, cfg), preset=preset, plan=plan(kind, cfg),
@@ -103,6 +108,8 @@ def prepare(kind: str, cfg: Any, preset: str, opts: RunOptions) -> Manifest:
         raise UserError(f"--out {out} is a file; give a folder for the dataset")
     if (out / MANIFEST).is_file():
         old = load_manifest(out)
+        for key, value in ADDED_CONFIG.get(kind, {}).items():
+            old.config.setdefault(key, value)
         diff = old.difference(new)
         if diff:
             raise UserError(f"{out} already holds a different dataset ({diff}); choose another --out or delete it")
