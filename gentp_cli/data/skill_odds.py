@@ -13,10 +13,11 @@ skill is drawn by Thompson sampling: a success rate from Beta(1 + successes, 1 +
 skill, and the highest wins. The paper's rule "never the same skill twice in a row" is dropped: the
 counts learn that a pick after a successful pick fails, and with the rule every failed pick (a
 third of the picks: nothing grasped, blocked, unreachable) is followed by a place or a pour with
-an empty hand, which cannot succeed (on the data above, with the rule: 997 of 2,070 places).
-A skill that fails in a context is tried there less and less, but never not at all: the data
-still holds the failures the planner learns preconditions from. Nothing here names a skill, a predicate or a task; the
-contexts are whatever the task's vocabulary gives. The target and the pixel stay uniform.
+an empty hand, which cannot succeed (a first Thompson run on the same task that kept the rule:
+997 of its 2,070 places had an empty hand). A skill that fails in a context is tried there less
+and less, but never not at all: the data still holds the failures the planner learns
+preconditions from. Nothing here names a skill, a predicate or a task; the contexts are whatever
+the task's vocabulary gives. The target and the pixel stay uniform.
 """
 
 from __future__ import annotations
