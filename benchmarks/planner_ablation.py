@@ -11,7 +11,7 @@ succeeded, and ``planning_s`` the median search time. The label names the model'
 trajectories per layout (``mask-stats`` for a representation built with it, ``floor0.5`` for
 exploration data with that ``floor_share``, ``thompson`` for data explored with that ``skill_choice``, ``e40`` for a model trained for 40 epochs where its preset
 says otherwise, ``f4`` for DAF with 4 Fourier frequencies of its parameter, ``cw0`` for a changed-atom weight other than its preset's) and the settings that differ from the defaults (``pred-masks``,
-``no-snap``, ``conf-pixel``, ``free-fixtures``, ``no-invariants``, ``no-preconditions``, ``effects``, ``replan``, ``beam16`` ...), so the figures of one model under several planners sit side by side.
+``no-snap``, ``conf-pixel``, ``free-fixtures``, ``no-invariants``, ``no-preconditions``, ``effects``, ``replan``, ``partial``, ``beam16`` ...), so the figures of one model under several planners sit side by side.
 
     python benchmarks/planner_ablation.py runs/exp300/eval-rearrangement [more eval folders]
 """
@@ -118,6 +118,8 @@ def label(trial: dict) -> str:
         parts.append(f"beam{trial['beam']}")
     if trial.get("replan"):
         parts.append("replan")
+    if trial.get("partial"):
+        parts.append("partial")
     return "-".join(parts)
 
 

@@ -91,20 +91,22 @@ def _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no
 @click.option("--max-depth", type=int, default=None, help="Most skills in the plan (default: the task's).")
 @click.option("--execute", is_flag=True, help="Run the plan in the simulator; success from the true predicates.")
 @click.option("--replan", is_flag=True, help="With --execute: re-encode and search again after every skill.")
+@click.option("--partial", is_flag=True,
+              help="With --execute: when no plan reaches the goal, execute the plan that satisfies most of its literals (then the shortest, the most confident) and search again from the real observation once it is done, within the task's step budget.")
 @click.option("--record", is_flag=True, help="Write plan.rrd (search tree, effect/confidence maps, episode).")
 @click.option("--out", type=click.Path(path_type=Path), default=None, help="Output folder (default: runs/plan/...).")
 @_search_options
-def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, record, out,
+def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, partial, record, out,
          max_pixels, threshold, pixelwise, no_merge, time_limit, beam, pixel_choice, predicted_masks,
          no_static_fixtures, no_invariants, no_preconditions, effects) -> None:
     """Search a plan for GOAL with a learned transition model (Alg. 1 + 2), print it as a table,
     write plan.json; --execute runs it in the simulator."""
     from .plan.run import PlanConfig, check_goal, run_plan
     check_goal(task, goal)                                  # before anything heavy is loaded
-    run_plan(PlanConfig(task, goal, model, objects, layout, seed, max_depth, execute or replan, replan, record, out,
-                        _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no_static_fixtures,
-                                 no_invariants, no_preconditions, effects), not no_merge, time_limit,
-                        beam))
+    run_plan(PlanConfig(task, goal, model, objects, layout, seed, max_depth, execute or replan or partial, replan,
+                        record, out, _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks,
+                                              no_static_fixtures, no_invariants, no_preconditions, effects),
+                        not no_merge, time_limit, beam, partial))
 
 
 @click.group("eval", invoke_without_command=True)
@@ -117,10 +119,13 @@ def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, r
 @click.option("--out", type=click.Path(path_type=Path), default=None, help="Results folder (resumable).")
 @click.option("--workers", type=int, default=1, show_default=True, help="Worker processes (spawned).")
 @click.option("--replan", is_flag=True, help="Closed loop: replan after every executed skill.")
+@click.option("--partial", is_flag=True,
+              help="When no plan reaches the goal, execute the plan that satisfies most of its literals and "
+                   "search again from the real observation once it is done (within the step budget).")
 @with_backend_options
 @_search_options
 @click.pass_context
-def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, backend, ray_address, max_pixels,
+def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, partial, backend, ray_address, max_pixels,
           threshold, pixelwise, no_merge, time_limit, beam, pixel_choice, predicted_masks,
          no_static_fixtures, no_invariants, no_preconditions, effects) -> None:
     """Success of methods x seeds x trials x object sets on a task's goal; per-trial JSON lines
@@ -135,7 +140,7 @@ def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, backen
     run_eval(EvalConfig(task, tuple(models), tuple(s.strip() for s in objects.split(",") if s.strip()), trials,
                         seed, out, workers, replan, _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no_static_fixtures,
                                  no_invariants, no_preconditions, effects),
-                        not no_merge, time_limit, Backend(backend, ray_address), beam))
+                        not no_merge, time_limit, Backend(backend, ray_address), beam, partial))
 
 
 @eval_.command("search-time")

@@ -60,6 +60,22 @@ def test_search_respects_the_depth_and_says_when_nothing_is_found():
     assert [c.skill for c in res.plan] == ["a", "b", "c"] and res.confidence == pytest.approx(0.9 ** 3)
 
 
+def test_the_best_partial_plan_satisfies_most_literals_then_is_shortest_then_most_confident():
+    graph = {"s": [("a", "x", 0.9), ("b", "p", 0.5), ("c", "r", 0.6)], "x": [("d", "q", 0.9), ("e", "q2", 0.8)],
+             "p": [("f", "G", 0.9)]}
+    literals = {"p": 1, "q": 1, "q2": 2, "r": 1, "G": 3}.get    # how many of the goal's 3 literals hold
+    res = bfs("s", "s", "s", lambda sym: sym == "G", GraphSampler(graph), 1, progress=lambda sym: literals(sym, 0))
+    assert not res.found and [c.skill for c in res.partial] == ["c"]        # r and p tie: r is more confident
+    res = bfs("s", "s", "s", lambda sym: sym == "G", GraphSampler({"s": graph["s"], "x": graph["x"]}), 2,
+              progress=lambda sym: literals(sym, 0))
+    assert not res.found and [c.skill for c in res.partial] == ["a", "e"]   # 2 literals beat a shorter plan's 1
+    res = bfs("s", "s", "s", lambda sym: sym == "G", GraphSampler(graph), 1)
+    assert res.partial == ()                                                # no progress function, no partial plan
+    nothing = {"s": [("a", "x", 0.9)], "x": [("b", "s", 0.9)]}
+    res = bfs("s", "s", "s", lambda sym: sym == "G", GraphSampler(nothing), 3, progress=lambda sym: 0)
+    assert res.partial == ()                                                # nothing improves on the start
+
+
 def test_merge_dedups_states_and_keeps_the_best_plan():
     plain, sp = _search(3, merge=False, stop_at_goal_depth=False)
     merged, sm = _search(3, merge=True, stop_at_goal_depth=False)

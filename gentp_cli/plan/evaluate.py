@@ -6,7 +6,7 @@ training seed, objects, episode seed, success, plan, planning time, nodes expand
 evaluations, the executed steps and the true atoms after them, the search settings, the model's
 weights checksum; resumable: finished ids are skipped, unless the model
 has been retrained in its folder since or the trial searched with other settings (sampler,
-merge, beam, time limit, replan): those trials move to ``trials.stale.jsonl`` and rerun),
+merge, beam, time limit, replan, partial): those trials move to ``trials.stale.jsonl`` and rerun),
 ``summary.json`` (success mean/std over the training seeds, per (task, method, objects)) and
 ``config.json``.
 """
@@ -53,6 +53,8 @@ class EvalConfig:
     """local processes or Ray tasks (one trial each); the trial records are the same."""
     beam: int = 0
     """Nodes kept per search level (0: all)."""
+    partial: bool = False
+    """When no plan reaches the goal, execute the best partial plan and search again (closed_loop.py)."""
 
 
 _CACHE: dict[str, Any] = {}
@@ -70,7 +72,7 @@ def run_trial(job: dict) -> dict[str, Any]:
     """One episode: reset, plan the task's goal, execute; the trial's JSON record."""
     from ..sim.spec import load_spec
     from ..symbols import parse_goal
-    from .closed_loop import execute_or_replan
+    from .closed_loop import execute_or_replan, rows_to_execute
     spec = load_spec(job["task"])
     names, goal = list(spec.names), parse_goal(job["goal"], spec.names)
     mkey = f"model/{job['model']}"
@@ -84,13 +86,19 @@ def run_trial(job: dict) -> dict[str, Any]:
     res, _ = plan_from_frame(lm, frame, names, goal, scfg, search, job["episode"], n_roles=len(spec.roles))
     rows = step_rows(res, names, frame, lm.model.param_kind)
     rec = {k: job.get(k) for k in ("id", "task", "preset", "method", "train_seed", "objects", "episode", "model",
-                                    "model_sha256", "sampler", "merge", "beam", "time_limit", "replan")}
+                                    "model_sha256", "sampler", "merge", "beam", "time_limit", "replan",
+                                    "partial")}
     rec.update({"found": res.found, "plan": rows, "planning_s": res.seconds, "nodes_expanded": res.nodes_expanded,
                 "model_evaluations": res.evaluations, "timed_out": res.timed_out, "success": False})
-    if res.found or job["replan"]:
-        ns = type("C", (), {"replan": job["replan"], "sampler": scfg, "seed": job["episode"]})
-        ex = execute_or_replan(env, lm, names, goal, rows, ns, search, [], len(spec.roles))
-        rec.update({"success": ex["success"], "execution": ex["steps"], "final_true_atoms": ex["final_true_atoms"]})
+    partial = bool(job.get("partial", False))
+    if res.found or job["replan"] or partial:
+        todo = rows_to_execute(res, names, frame, lm.model.param_kind, partial)
+        if not res.found and partial:
+            rec["partial_plan"] = todo
+        ns = type("C", (), {"replan": job["replan"], "partial": partial, "sampler": scfg, "seed": job["episode"]})
+        ex = execute_or_replan(env, lm, names, goal, todo, ns, search, [], len(spec.roles))
+        rec.update({"success": ex["success"], "execution": ex["steps"], "final_true_atoms": ex["final_true_atoms"],
+                    "replans": ex.get("replans", 0)})
     return rec
 
 
@@ -138,23 +146,25 @@ def current_trials(trials: Iterable[dict]) -> list[dict]:
 
 
 #: What a trial records of how it searched; a trial run with other settings is not this eval's.
-SETTINGS = ("sampler", "merge", "beam", "time_limit", "replan")
+SETTINGS = ("sampler", "merge", "beam", "time_limit", "replan", "partial")
 
 
 def search_settings(cfg: EvalConfig) -> dict[str, Any]:
     """The search settings an eval's trials run with (as recorded in each trial)."""
     return {"sampler": asdict(cfg.sampler), "merge": cfg.merge, "beam": cfg.beam, "time_limit": cfg.time_limit,
-            "replan": cfg.replan}
+            "replan": cfg.replan, "partial": cfg.partial}
 
 
 #: Sampler settings added after trials were first recorded, with the value every earlier trial ran with.
 ADDED_SAMPLER_SETTINGS = {"effects": False}
+#: Search settings added after trials were first recorded, likewise.
+ADDED_SETTINGS = {"partial": False}
 
 
 def same_settings(trial: dict, settings: dict[str, Any]) -> bool:
     """Did ``trial`` search with ``settings``? A trial from before the settings were recorded did not."""
     if isinstance(trial.get("sampler"), dict):
-        trial = {**trial, "sampler": {**ADDED_SAMPLER_SETTINGS, **trial["sampler"]}}
+        trial = {**ADDED_SETTINGS, **trial, "sampler": {**ADDED_SAMPLER_SETTINGS, **trial["sampler"]}}
     return all(trial.get(k) == settings[k] for k in SETTINGS)
 
 

@@ -12,7 +12,7 @@ import click
 from ..errors import UserError
 from ..provenance import git_revision, now_iso, write_json
 from ..symbols import parse_goal
-from .execute import execute_steps
+from .closed_loop import execute_or_replan, rows_to_execute
 from .planner import SearchConfig, load_planner_model, plan_from_frame, step_rows
 from .sampler import SamplerConfig
 
@@ -47,6 +47,8 @@ class PlanConfig:
     merge: bool = True
     time_limit: float = 1000.0
     beam: int = 0
+    partial: bool = False
+    """With ``execute``: when no plan reaches the goal, execute the best partial plan and search again."""
 
 
 def check_goal(task: str, text: str):
@@ -73,6 +75,7 @@ def run_plan(cfg: PlanConfig) -> dict[str, Any]:
     res, info = plan_from_frame(lm, frame, names, goal, cfg.sampler, search, cfg.seed, keep_tree=cfg.record,
                                 n_roles=len(spec.roles))
     rows = step_rows(res, names, frame, lm.model.param_kind)
+    todo = rows_to_execute(res, names, frame, lm.model.param_kind, cfg.partial)
     report = {"task": cfg.task, "goal": str(goal), "method": lm.method, "model": str(cfg.model), "seed": cfg.seed,
               "objects": cfg.objects, "found": res.found, "confidence": res.confidence, "plan": rows,
               "planning_s": res.seconds, "nodes_expanded": res.nodes_expanded, "model_evaluations": res.evaluations,
@@ -81,9 +84,12 @@ def run_plan(cfg: PlanConfig) -> dict[str, Any]:
               "config": {k: (str(v) if isinstance(v, Path) else v) for k, v in asdict(cfg).items()}}
     click.echo(format_plan(report))
     episode = []
-    if cfg.execute and (res.found or cfg.replan):
-        from .closed_loop import execute_or_replan
-        report["execution"] = execute_or_replan(env, lm, names, goal, rows, cfg, search, episode, len(spec.roles))
+    if cfg.execute and not res.found and cfg.partial:
+        report["partial_plan"] = todo
+        click.echo("partial plan: " + (", ".join(f"{r['skill']} {r['target']}" for r in todo) or
+                                       "none (no predicted state satisfies more of the goal than the start)"))
+    if cfg.execute and (res.found or cfg.replan or cfg.partial):
+        report["execution"] = execute_or_replan(env, lm, names, goal, todo, cfg, search, episode, len(spec.roles))
         ex = report["execution"]
         click.echo(f"executed {len(ex['steps'])} step(s): " + ", ".join(
             f"{s['skill']} {s['hit'] or '-'}:{'ok' if s['success'] else s['reason']}" for s in ex["steps"]))

@@ -22,6 +22,11 @@ off; all off gives the paper's Alg. 2):
 
 A ``time_limit`` (seconds, checked between node expansions) ends the search with
 ``timed_out=True`` and the best plan found so far.
+
+With a ``progress`` function the result also holds the best *partial* plan: among the candidates
+that satisfy more of the goal's literals than the root, those satisfying most, then the shortest,
+then the most confident (``SearchResult.partial``; empty when no candidate improves on the root).
+``gentp plan/eval --partial`` execute it when no plan reaches the goal, and search again.
 """
 
 from __future__ import annotations
@@ -82,6 +87,8 @@ class SearchResult:
     timed_out: bool
     depth_reached: int
     tree: list[dict] = field(default_factory=list)
+    partial: tuple[Candidate, ...] = ()
+    """The best plan towards the goal (most literals, shortest, most confident; see the module docstring)."""
 
 
 def better(a: tuple[float, int, int], b: tuple[float, int, int] | None) -> bool:
@@ -114,6 +121,7 @@ def bfs(root_state: Any, root_key: Hashable, root_symbols: Any, goal: Callable[[
     level, best, best_rank, expanded, timed_out, depth, order = [root], None, None, 0, False, 0, 0
     tree: list[dict] = []
     next_id = 1
+    partial, partial_rank = (), (progress(root_symbols), 0, 0.0) if progress is not None else None
     while level and depth < max_depth and not timed_out:
         nxt: dict[Hashable, Node] | list[Node] = {} if merge else []
         for node in level:
@@ -134,6 +142,10 @@ def bfs(root_state: Any, root_key: Hashable, root_symbols: Any, goal: Callable[[
                     order += 1
                     if better(rank, best_rank):
                         best, best_rank = child, rank
+                elif partial_rank is not None:
+                    rank = (progress(c.symbols), -len(child.plan), conf)
+                    if rank > partial_rank:
+                        partial, partial_rank = child.plan, rank
                 if merge:
                     if seen.get(c.key, depth + 2) <= depth:
                         continue                      # reached at a smaller depth already
@@ -153,4 +165,4 @@ def bfs(root_state: Any, root_key: Hashable, root_symbols: Any, goal: Callable[[
             break
     plan = best.plan if best is not None else ()
     return SearchResult(plan, best.confidence if best is not None else 0.0, best is not None, expanded,
-                        sampler.evaluations - e0, clock() - t0, timed_out, depth, tree)
+                        sampler.evaluations - e0, clock() - t0, timed_out, depth, tree, partial)
