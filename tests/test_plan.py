@@ -76,6 +76,61 @@ def test_the_best_partial_plan_satisfies_most_literals_then_is_shortest_then_mos
     assert res.partial == ()                                                # nothing improves on the start
 
 
+def test_partial_executes_the_partial_plan_then_searches_again_within_the_step_budget(monkeypatch):
+    from types import SimpleNamespace
+    from gentp_cli.plan import closed_loop
+    from gentp_cli.plan.planner import SearchConfig
+    from gentp_cli.plan.search import SearchResult
+    from gentp_cli.sim.skills import SkillResult
+    done, searches = [], []
+
+    def execute(env, frame, skill, pixel):
+        done.append(skill)
+        return SkillResult(skill, pixel, None, "A", True, "ok", 1)
+
+    def search_again(answer):
+        def plan_from_frame(lm, frame, names, goal, sampler, search, seed, n_roles=None):
+            searches.append(search.max_depth)
+            return answer(), {}
+        return plan_from_frame
+
+    def row(skill):
+        return {"skill": skill, "target": "A", "pixel": [0, 0]}
+
+    def rows(res, names, frame, kind):
+        return [row(c.skill) for c in res.plan]
+
+    def cand(skill):
+        return Candidate(skill, 0, (0, 0), None, skill, skill, 0.9)
+
+    def result(found, plan=(), partial=()):
+        return SearchResult(plan if found else (), 0.5, found, 1, 1, 0.0, False, 1, [], partial)
+
+    monkeypatch.setattr(closed_loop, "skills", SimpleNamespace(execute=execute))
+    monkeypatch.setattr(closed_loop, "step_rows", rows)
+    monkeypatch.setattr(closed_loop, "goal_holds", lambda env, goal: len(done) >= 4 and done[-1] == "place")
+    monkeypatch.setattr(closed_loop, "execute_steps", lambda env, r, goal: {"success": len(done) >= 4})
+    env = SimpleNamespace(observe=lambda: SimpleNamespace(rgb=None))
+    lm = SimpleNamespace(model=SimpleNamespace(param_kind="pixel"))
+    cfg = SimpleNamespace(replan=False, partial=True, sampler=None, seed=0)
+    search = SearchConfig(max_depth=4)
+    # the partial plan (2 steps), then a search from the real frame with the 2 steps left finds the rest
+    monkeypatch.setattr(closed_loop, "plan_from_frame",
+                        search_again(lambda: result(True, (cand("pick"), cand("place")))))
+    out = closed_loop.execute_or_replan(env, lm, [], None, [row("pick"), row("place")], cfg, search, [])
+    assert done == ["pick", "place", "pick", "place"] and searches == [2] and out["replans"] == 1 and out["success"]
+    # a search that finds neither a plan nor a partial plan ends the episode
+    done.clear(), searches.clear()
+    monkeypatch.setattr(closed_loop, "plan_from_frame", search_again(lambda: result(False)))
+    out = closed_loop.execute_or_replan(env, lm, [], None, [row("pick")], cfg, search, [])
+    assert done == ["pick"] and searches == [3] and not out["success"]
+    # partial plans that never reach the goal stop at the budget
+    done.clear(), searches.clear()
+    monkeypatch.setattr(closed_loop, "plan_from_frame", search_again(lambda: result(False, partial=(cand("pick"),))))
+    closed_loop.execute_or_replan(env, lm, [], None, [row("pick")], cfg, search, [])
+    assert done == ["pick"] * 4 and searches == [3, 2, 1]
+
+
 def test_merge_dedups_states_and_keeps_the_best_plan():
     plain, sp = _search(3, merge=False, stop_at_goal_depth=False)
     merged, sm = _search(3, merge=True, stop_at_goal_depth=False)

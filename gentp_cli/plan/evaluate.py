@@ -165,6 +165,7 @@ def same_settings(trial: dict, settings: dict[str, Any]) -> bool:
     """Did ``trial`` search with ``settings``? A trial from before the settings were recorded did not."""
     if isinstance(trial.get("sampler"), dict):
         trial = {**ADDED_SETTINGS, **trial, "sampler": {**ADDED_SAMPLER_SETTINGS, **trial["sampler"]}}
+    settings = {**ADDED_SETTINGS, **settings}
     return all(trial.get(k) == settings[k] for k in SETTINGS)
 
 
