@@ -90,9 +90,11 @@ def _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no
 @click.option("--seed", type=int, default=0, show_default=True, help="Episode seed.")
 @click.option("--max-depth", type=int, default=None, help="Most skills in the plan (default: the task's).")
 @click.option("--execute", is_flag=True, help="Run the plan in the simulator; success from the true predicates.")
-@click.option("--replan", is_flag=True, help="With --execute: re-encode and search again after every skill.")
+@click.option("--replan", is_flag=True, help="Execute (implies --execute), re-encoding and searching again after every skill.")
 @click.option("--partial", is_flag=True,
-              help="With --execute: when no plan reaches the goal, execute the plan that satisfies most of its literals (then the shortest, the most confident) and search again from the real observation once it is done, within the task's step budget.")
+              help="Execute (implies --execute) and, when no plan reaches the goal, execute the plan that "
+                   "satisfies most of its literals (then the shortest, the most confident), then search again "
+                   "from the real observation once it is done, within the task's step budget.")
 @click.option("--record", is_flag=True, help="Write plan.rrd (search tree, effect/confidence maps, episode).")
 @click.option("--out", type=click.Path(path_type=Path), default=None, help="Output folder (default: runs/plan/...).")
 @_search_options
