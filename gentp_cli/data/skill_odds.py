@@ -3,8 +3,9 @@ each skill's success in the current symbolic context.
 
 Uniform random skills waste half of the exploration on skills that cannot succeed where the robot
 is: in the 300-trajectory Rearrangement data (uniform, 6,000 steps) 3,028 steps were a place or a
-pour with nothing held or a pick while holding something, and only 13 steps put B on the sink and
-9 put A on the stove, the two effects the task's goal is made of.
+pour with nothing held or a pick while holding something, and only 21 steps left B on the sink and
+18 A on the stove, the two effects the task's goal is made of (thompson: 1,616, 43 and 36;
+``benchmarks/explore_stats.py``).
 
 :class:`SkillOdds` counts, for every skill and *context*, how often the skill was tried and how
 often it succeeded; the context is the set of predicate names that hold for some atom of the true
