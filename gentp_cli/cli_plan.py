@@ -90,7 +90,8 @@ def _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no
 @click.option("--seed", type=int, default=0, show_default=True, help="Episode seed.")
 @click.option("--max-depth", type=int, default=None, help="Most skills in the plan (default: the task's).")
 @click.option("--execute", is_flag=True, help="Run the plan in the simulator; success from the true predicates.")
-@click.option("--replan", is_flag=True, help="Execute (implies --execute), re-encoding and searching again after every skill.")
+@click.option("--replan", is_flag=True,
+              help="Execute (implies --execute), re-encoding and searching again after every skill.")
 @click.option("--partial", is_flag=True,
               help="Execute (implies --execute) and, when no plan reaches the goal, execute the plan that "
                    "satisfies most of its literals (then the shortest, the most confident), then search again "

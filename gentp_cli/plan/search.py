@@ -121,7 +121,8 @@ def bfs(root_state: Any, root_key: Hashable, root_symbols: Any, goal: Callable[[
     level, best, best_rank, expanded, timed_out, depth, order = [root], None, None, 0, False, 0, 0
     tree: list[dict] = []
     next_id = 1
-    partial, partial_rank = (), (progress(root_symbols), 0, 0.0) if progress is not None else None
+    partial: tuple[Candidate, ...] = ()
+    partial_rank = None if progress is None else (progress(root_symbols), 0, 0.0)    # what a partial plan must beat
     while level and depth < max_depth and not timed_out:
         nxt: dict[Hashable, Node] | list[Node] = {} if merge else []
         for node in level:
