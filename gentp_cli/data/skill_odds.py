@@ -12,9 +12,9 @@ often it succeeded; the context is the set of predicate names that hold for some
 state (e.g. ``{OnTop, Inside}`` with the hand empty, ``{InHand, OnTop}`` while holding). The next
 skill is drawn by Thompson sampling: a success rate from Beta(1 + successes, 1 + failures) for every
 skill, and the highest wins. The paper's rule "never the same skill twice in a row" is dropped: the
-counts learn that a pick after a successful pick fails, and with the rule every failed pick (a
-third of the picks: nothing grasped, blocked, unreachable) is followed by a place or a pour with
-an empty hand, which cannot succeed (a first Thompson run on the same task that kept the rule:
+counts learn that a pick after a successful pick fails, and with the rule every failed pick (982
+of the 1,509 empty-hand picks of the uniform data: nothing grasped, blocked, unreachable, a
+fixture as target) is followed by a place or a pour with an empty hand, which cannot succeed (a first Thompson run on the same task that kept the rule:
 997 of its 2,070 places had an empty hand). A skill that fails in a context is tried there less
 and less, but never not at all: the data still holds the failures the planner learns
 preconditions from. Nothing here names a skill, a predicate or a task; the contexts are whatever
