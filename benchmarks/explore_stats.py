@@ -21,8 +21,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from benchmarks.results import record  # noqa: E402
-from gentp_cli.data.reader import decode, open_dataset  # noqa: E402
-from gentp_cli.plan.effects import flat_labels  # noqa: E402
+from gentp_cli.plan.effects import trajectory_atoms  # noqa: E402
 from gentp_cli.plan.symbolic import GoalMask  # noqa: E402
 from gentp_cli.sim.spec import load_spec  # noqa: E402
 from gentp_cli.symbols import parse_goal  # noqa: E402
@@ -41,19 +40,12 @@ def goal_events(root: Path) -> tuple[dict, dict]:
     goal = parse_goal(spec.goal, names)
     gm = GoalMask.build(goal, names)
     counts = {"steps": 0, "ok_steps": 0, **{_key(lit): 0 for lit in goal.literals}}
-    ds = open_dataset(root, "explore", verify=False)
-    for rec in ds.records():
-        with ds.open(rec) as h5:
-            for i in range(rec["start"], rec["stop"]):
-                g = h5[f"traj_{i}"]
-                data_names = decode(g["objects/names"][()])
-                atoms = flat_labels(g["labels/unary"][()], g["labels/binary"][()],
-                                    [data_names.index(nm) for nm in names])
-                holds = atoms[:, gm.index] == gm.value                        # (T + 1, literals)
-                counts["steps"] += len(atoms) - 1
-                counts["ok_steps"] += int(np.sum(g["success"][()]))
-                for k, lit in enumerate(goal.literals):
-                    counts[_key(lit)] += int(np.sum(holds[1:, k] & ~holds[:-1, k]))
+    for g, _, atoms in trajectory_atoms(root, names):
+        holds = atoms[:, gm.index] == gm.value                                # (T + 1, literals)
+        counts["steps"] += len(atoms) - 1
+        counts["ok_steps"] += int(np.sum(g["success"][()]))
+        for k, lit in enumerate(goal.literals):
+            counts[_key(lit)] += int(np.sum(holds[1:, k] & ~holds[:-1, k]))
     return config, counts
 
 

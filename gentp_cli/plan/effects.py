@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence
+from typing import Any, Iterator, Sequence
 
 import numpy as np
 import torch
@@ -56,15 +56,10 @@ class Effects:
         return ((self.changed > 0) | ~known[..., None]).reshape(S * n, A)
 
 
-def fit(root: Path, names: Sequence[str]) -> Effects:
-    """Count, over an exploration dataset, the atoms each (skill, target name) changed; ``names`` are
-    the planner's (the task's roles, then its fixtures). A name the data lacks is never a target."""
+def trajectory_atoms(root: Path, names: Sequence[str]) -> Iterator[tuple[Any, list[int], np.ndarray]]:
+    """Every trajectory of an exploration dataset that has all ``names``: (its HDF5 group, the data
+    slot of each name, its ground-truth atoms (T + 1, A) in :func:`~.symbolic.flatten` order)."""
     from ..data.reader import decode, open_dataset
-    from ..symbols import BINARY, UNARY
-    n = len(names)
-    A = n * len(UNARY) + n * (n - 1) * len(BINARY)
-    changed = np.zeros((len(SKILLS), n, A), dtype=np.int64)
-    attempts = np.zeros((len(SKILLS), n), dtype=np.int64)
     ds = open_dataset(Path(root), "explore", verify=False)
     for rec in ds.records():
         with ds.open(rec) as h5:
@@ -74,16 +69,28 @@ def fit(root: Path, names: Sequence[str]) -> Effects:
                 if not set(names) <= set(data_names):
                     continue
                 order = [data_names.index(nm) for nm in names]
-                where = {slot: k for k, slot in enumerate(order)}
-                atoms = flat_labels(g["labels/unary"][()], g["labels/binary"][()], order)   # (T + 1, A)
-                delta = atoms[1:] != atoms[:-1]
-                reasons = decode(g["reason"][()])
-                for t, (s, tg) in enumerate(zip(g["actions/skill"][()], g["actions/target"][()])):
-                    if reasons[t] == NOT_VISIBLE or int(tg) not in where:
-                        continue
-                    k = where[int(tg)]
-                    attempts[int(s), k] += 1
-                    changed[int(s), k] += delta[t]
+                yield g, order, flat_labels(g["labels/unary"][()], g["labels/binary"][()], order)
+
+
+def fit(root: Path, names: Sequence[str]) -> Effects:
+    """Count, over an exploration dataset, the atoms each (skill, target name) changed; ``names`` are
+    the planner's (the task's roles, then its fixtures). A name the data lacks is never a target."""
+    from ..data.reader import decode
+    from ..symbols import BINARY, UNARY
+    n = len(names)
+    A = n * len(UNARY) + n * (n - 1) * len(BINARY)
+    changed = np.zeros((len(SKILLS), n, A), dtype=np.int64)
+    attempts = np.zeros((len(SKILLS), n), dtype=np.int64)
+    for g, order, atoms in trajectory_atoms(root, names):
+        where = {slot: k for k, slot in enumerate(order)}
+        delta = atoms[1:] != atoms[:-1]
+        reasons = decode(g["reason"][()])
+        for t, (s, tg) in enumerate(zip(g["actions/skill"][()], g["actions/target"][()])):
+            if reasons[t] == NOT_VISIBLE or int(tg) not in where:
+                continue
+            k = where[int(tg)]
+            attempts[int(s), k] += 1
+            changed[int(s), k] += delta[t]
     if attempts.sum() == 0:
         raise UserError(f"exploration dataset {root} has no attempted skill on the names {', '.join(names)}")
     return Effects(changed, attempts)
