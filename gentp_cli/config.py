@@ -149,6 +149,9 @@ class PretrainDataConfig(ConfigMixin):
     """Chance that a food is Cooked and that a towel is Soaked."""
     p_in_hand: float = 0.15
     """Chance that the robot picks one object (the real pick skill) before the frame is rendered."""
+    pick_categories: tuple[str, ...] = ("food", "household", "towel", "bowl", "pan")
+    """Categories that pick may take (the held object hides under the hand at the home pose, but a
+    held bowl or pan shows: exploration picks both, so pretraining must show them held)."""
 
     def validate(self) -> "PretrainDataConfig":
         """UserError for counts below zero, an empty dataset or inconsistent sizes."""
@@ -165,9 +168,19 @@ class PretrainDataConfig(ConfigMixin):
             raise UserError(f"--shard-size ({self.shard_size}) must be a multiple of --frames-per-scene "
                             f"({self.frames_per_scene})")
         check_fraction(self, ("p_container", "p_stack", "p_state", "p_in_hand"))
+        _check_pick_categories(self.pick_categories)
         if self.p_container + self.p_stack > 1.0:
             raise UserError(f"--p-container + --p-stack must be at most 1 (got {self.p_container + self.p_stack})")
         return self
+
+
+def _check_pick_categories(cats: tuple[str, ...]) -> None:
+    """UserError for an empty, repeated or unknown category of --pick-categories."""
+    from .sim.spec import ROLE_CATEGORIES
+    bad = [c for c in cats if c not in ROLE_CATEGORIES]
+    if bad or not cats or len(set(cats)) != len(cats):
+        raise UserError(f"--pick-categories must name distinct categories of {', '.join(ROLE_CATEGORIES)} "
+                        f"(got {','.join(cats) or 'nothing'})")
 
 
 @dataclass(frozen=True)
@@ -213,8 +226,8 @@ class ExploreDataConfig(ConfigMixin):
 
 PRETRAIN_PRESETS: dict[str, PretrainDataConfig] = {
     "debug": PretrainDataConfig(),
-    "small": PretrainDataConfig(train_frames=1500, val_frames=300, shard_size=100),
-    "paper": PretrainDataConfig(train_frames=10_000, val_frames=1_000, shard_size=200),
+    "small": PretrainDataConfig(train_frames=1500, val_frames=300, shard_size=100, p_in_hand=0.35),
+    "paper": PretrainDataConfig(train_frames=10_000, val_frames=1_000, shard_size=200, p_in_hand=0.35),
 }
 
 EXPLORE_PRESETS: dict[str, ExploreDataConfig] = {

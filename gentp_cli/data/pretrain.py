@@ -18,7 +18,6 @@ from .h5io import put, put_all, write_file
 from .schema import FIXTURES, SPLIT_IDS
 from .snapshot import object_table, snapshot, stack
 
-PICKABLE = ("food", "household", "towel")
 _ENV: dict = {}
 
 
@@ -43,13 +42,13 @@ def _env(cfg: PretrainDataConfig, scene):
     return _ENV[key]
 
 
-def _maybe_pick(env, frame, scene, rng: np.random.Generator, p: float):
-    """With chance ``p`` run the real pick skill on a random visible object; the new frame."""
+def _maybe_pick(env, frame, scene, rng: np.random.Generator, p: float, categories: tuple[str, ...]):
+    """With chance ``p`` run the real pick skill on a random visible object of ``categories``; the new frame."""
     if rng.random() >= p:
         return frame
     from ..sim.oracle import pick_pixel
     from ..sim.skills import execute
-    roles = [r for r, i in scene.instances.items() if i.category in PICKABLE and frame.masks[r].any()]
+    roles = [r for r, i in scene.instances.items() if i.category in categories and frame.masks[r].any()]
     if not roles:
         return frame
     role = roles[int(rng.integers(len(roles)))]
@@ -72,7 +71,7 @@ def render_frame(env, scene, cfg: PretrainDataConfig, rng: np.random.Generator, 
     env.reset(seed=int(rng.integers(2**31 - 1)), options=options)
     for role, flag in draw_flags(scene, cfg, rng):
         set_flag(env, role, flag, True)
-    frame = _maybe_pick(env, env.observe(), scene, rng, cfg.p_in_hand)
+    frame = _maybe_pick(env, env.observe(), scene, rng, cfg.p_in_hand, cfg.pick_categories)
     names = scene.names
     point = snapshot(env, frame, names, n_slots(cfg))
     point.update(object_table(env, names, n_slots(cfg)))
