@@ -1,18 +1,24 @@
-"""How well a transition checkpoint's representation reads the real frames of its exploration data.
+"""How well a representation reads the real frames of an exploration dataset.
 
 The representation is pretrained on static scenes and frozen; the planner decodes real frames
 with it at the root (and after every step with ``--replan``), and the skill preconditions read
-the hand from it. For every ``--every``-th trajectory of the checkpoint's exploration data each
-stored state is encoded and decoded, and accuracy and F1 per predicate are computed against the
-ground-truth labels. Records ``diag.rep_on_explore.<task>.<method>.f1.<predicate>`` and the
-positive count ``.positives.<predicate>``.
+the hand from it. For every ``--every``-th trajectory each stored state is encoded and decoded,
+and accuracy and F1 per predicate are computed against the ground-truth labels, with the recall
+of true atoms split by whether their objects are visible (a held object hides under the hand).
+
+Give a transition checkpoint (its frozen representation and its exploration data), or a
+representation checkpoint with ``--data``. Records
+``diag.rep_on_explore.<task>.<label>.f1.<predicate>`` and ``.positives.<predicate>``, where the
+label is the transition method or the representation folder's name.
 
     python benchmarks/rep_on_explore_diag.py runs/exp200/train/rearrangement-ts-ours-s0
+    python benchmarks/rep_on_explore_diag.py runs/exp200/train/rep-v2-hybrid-s0 --data runs/exp200/data/explore-cooking-ts
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
@@ -22,39 +28,82 @@ import torch
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from benchmarks.results import record  # noqa: E402
 from benchmarks.transition_diag import load_checkpoint  # noqa: E402
+from gentp_cli.models.representation import Representation  # noqa: E402
+from gentp_cli.symbols import BINARY, UNARY  # noqa: E402
+from gentp_cli.train.checkpoint import MODEL, load_model, read_config  # noqa: E402
+from gentp_cli.train.config import ModelConfig  # noqa: E402
+from gentp_cli.train.frames import load_trajectories, open_checked  # noqa: E402
 from gentp_cli.train.metrics import PredicateCounter  # noqa: E402
 
 
+def visible_recall(unary, binary, f) -> dict[str, np.ndarray]:
+    """Per predicate, counts [visible?][recalled?] of its true atoms in frame batch ``f``."""
+    seen = f["masks"].sum(dim=(2, 3)) > 0.5                        # (B, K)
+    pair = (seen.unsqueeze(2) & seen.unsqueeze(1)).unsqueeze(-1)    # (B, K, K, 1)
+    out = {}
+    for logits, labels, vis, names in ((unary, f["unary"], seen.unsqueeze(-1), UNARY),
+                                       (binary, f["binary"], pair, BINARY)):
+        vis = vis.expand_as(labels)
+        for p, name in enumerate(names):
+            true = labels[..., p] == 1
+            c = np.zeros((2, 2), np.int64)
+            np.add.at(c, (vis[..., p][true].long().numpy(), (logits[..., p][true] > 0).long().numpy()), 1)
+            out[name] = c
+    return out
+
+
 @torch.no_grad()
-def read_states(model, trajs, every: int) -> PredicateCounter:
-    """Decode every state of every ``every``-th trajectory; the per-predicate confusion counts."""
-    c = PredicateCounter()
+def read_states(rep, trajs, every: int) -> tuple[PredicateCounter, dict[str, np.ndarray]]:
+    """Decode every state of every ``every``-th trajectory: confusion counts and visible recall."""
+    c, vis = PredicateCounter(), {}
     for i in range(0, len(trajs.length), every):
         frames, _ = trajs.window_batch(np.asarray([[i, 0]]), int(trajs.length[i]), "cpu")
         for f in frames:
-            c.update(*model.decode_symbols(model.encode(f)), f)
-    return c
+            u, b = rep.decode_symbols(rep.encode(f))
+            c.update(u, b, f)
+            for name, counts in visible_recall(u, b, f).items():
+                vis[name] = vis.get(name, 0) + counts
+    return c, vis
+
+
+def load(model: Path, data: Path | None):
+    """(task, label, representation, trajectories) from a transition or representation checkpoint."""
+    if data is None:
+        cfg, m, trajs = load_checkpoint(model)
+        return cfg["task"], cfg["method"], m.rep, trajs
+    rc = read_config(model, "representation")
+    rep = Representation(ModelConfig.from_dict(rc["model"]))
+    load_model(model / MODEL, rep)
+    rep.eval()
+    ds = open_checked(data, "explore")
+    trajs = load_trajectories(ds, rep.cfg.input_size, rep.cfg.max_objects)
+    return ds.config["task"], model.name, rep, trajs
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("model", type=Path)
+    ap.add_argument("model", type=Path, help="a transition checkpoint, or a representation one with --data")
+    ap.add_argument("--data", type=Path, help="exploration dataset (with a representation checkpoint)")
     ap.add_argument("--every", type=int, default=10, help="use every N-th trajectory")
     a = ap.parse_args()
     torch.set_num_threads(1)
-    cfg, model, trajs = load_checkpoint(a.model)
-    c = read_states(model, trajs, a.every)
+    task, label, rep, trajs = load(a.model, a.data)
+    c, vis = read_states(rep, trajs, a.every)
     s = c.summary()
-    key = f"diag.rep_on_explore.{cfg['task']}.{cfg['method']}"
-    cmd = f"python benchmarks/rep_on_explore_diag.py {a.model} --every {a.every}"
+    key = f"diag.rep_on_explore.{task}.{label}"
+    cmd = f"python benchmarks/rep_on_explore_diag.py {a.model}" + (f" --data {a.data}" if a.data else "") \
+        + f" --every {a.every}"
     for p, name in enumerate(c.names):
         pos = int(c.conf[p][1].sum())
         if f"f1/{name}" not in s or pos == 0:              # no true atom: F1 says nothing
             continue
-        print(f"{name}: acc {s[f'acc/{name}']:.3f}, F1 {s[f'f1/{name}']:.3f} ({pos} true atoms)")
+        v = vis[name]
+        print(f"{name}: acc {s[f'acc/{name}']:.3f}, F1 {s[f'f1/{name}']:.3f} ({pos} true atoms; recalled "
+              f"{v[1, 1]}/{v[1].sum()} visible, {v[0, 1]}/{v[0].sum()} hidden)")
         record(f"{key}.f1.{name}", round(s[f"f1/{name}"], 4), "fraction", cmd,
-               f"frozen representation of {a.model} on the real frames of its exploration data")
+               f"frozen representation {a.model} on the real frames of {a.data or 'its exploration data'}")
         record(f"{key}.positives.{name}", pos, "atoms", cmd)
+    print(json.dumps({"task": task, "label": label}))
 
 
 if __name__ == "__main__":

@@ -207,6 +207,31 @@ def test_a_dataset_written_before_skill_choice_existed_is_still_the_same_dataset
     assert "skill_choice = 'uniform' vs 'thompson'" in line
 
 
+@pytest.mark.sim
+def test_a_pretraining_set_written_before_pick_categories_existed_is_still_the_same_dataset(pretrain_ref, tmp_path):
+    import shutil
+    old = tmp_path / "old"
+    shutil.copytree(pretrain_ref, old)
+    man = json.loads((old / "manifest.json").read_text())
+    man["config"].pop("pick_categories")
+    (old / "manifest.json").write_text(json.dumps(man))
+    line = assert_user_error(cli(["gen-data", "pretrain", *TINY_PRETRAIN, "--out", str(old)]),
+                             "already holds a different dataset")      # written when bowls were never picked
+    assert "pick_categories" in line
+    _generate("pretrain", old, TINY_PRETRAIN + ["--pick-categories", "food,household,towel"], resume=True)
+    assert _shas(old) == _shas(pretrain_ref)                             # nothing regenerated
+
+
+@pytest.mark.sim
+def test_pretraining_holds_only_the_pick_categories_and_holds_a_container(built_assets, tmp_path):
+    from gentp_cli.data.reader import open_dataset
+    out = tmp_path / "bowls"
+    _generate("pretrain", out, ["--train-frames", "8", "--val-frames", "0", "--shard-size", "4",
+                                "--frames-per-scene", "2", "--p-in-hand", "1.0", "--pick-categories", "bowl,pan"])
+    held = [s["categories"][s["held"]] for s in open_dataset(out).frames("train") if s["held"] >= 0]
+    assert held and set(held) <= {"bowl", "pan"}, held
+
+
 def test_a_killed_run_resumes_to_the_uninterrupted_dataset(pretrain_ref, tmp_path):
     out = tmp_path / "killed"
     proc = subprocess.Popen([sys.executable, "-m", "gentp_cli.cli_data", "gen-data", "pretrain", *TINY_PRETRAIN,
@@ -336,6 +361,8 @@ def test_shard_parts_merge_into_the_whole_dataset(explore_ref, tmp_path):
      "unknown --skill-choice 'greedy'; valid: uniform, thompson"),
     (["gen-data", "pretrain", "--train-frames", "-3"], "--train-frames must be 0 or more"),
     (["gen-data", "pretrain", "--train-frames", "0", "--val-frames", "0"], "nothing to generate"),
+    (["gen-data", "pretrain", "--pick-categories", "food,spoon"],
+     "--pick-categories must name distinct categories of food, household, bowl, towel, pan (got food,spoon)"),
     (["gen-data", "pretrain", "--workers", "0"], "--workers must be at least 1"),
     (["gen-data", "pretrain", "--shard", "2/2"], "--shard '2/2'"),
     (["data", "inspect", "/nonexistent/dataset"], "does not exist"),

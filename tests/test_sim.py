@@ -295,6 +295,20 @@ def test_every_pickable_role_can_be_picked_where_it_starts(envs, task):
         assert env.held == role, f"no pick of {role} at {pixels} succeeded: {reasons}"
 
 
+@pytest.mark.parametrize("layout", ["l1", "l2", "l3"])
+def test_the_oracle_picks_a_bowl_by_its_rim(envs, layout):
+    """Pretraining holds a container only when the oracle's pick pixel takes it: a grasp at the
+    bowl's centre closes on its floor (blocked); the rim pixel holds it."""
+    env = envs.get("cooking", layout=layout)
+    env.reset(seed=0)
+    frame = env.observe()
+    pixel = oracle_pixel(env, frame, "pick", "bowl")
+    top = env.symbolic_state().bodies["bowl"].box.hi[2]
+    assert frame.pixel_to_world(pixel)[2] > top - 0.02, "the pick pixel is not on the bowl's rim"
+    _check_result(execute(env, frame, "pick", pixel))
+    assert env.held == "bowl"
+
+
 def test_pick_while_holding_is_already_holding(envs):
     env = envs.get("rearrangement")
     env.reset(seed=0)

@@ -15,6 +15,7 @@ from .state import gather_state
 EDGE_MARGIN = 0.03      # m: keep drop points this far inside the drop region
 FLOOR_BAND = 0.03       # m: drop-region pixels must see a surface this close to its floor
 FINGER_ROOM = 0.03      # m: room left beside a placed object for the fingers to grasp it again
+RIM_BAND = 0.01         # m below a container's highest visible point that counts as its rim
 
 
 def _nearest_mask_pixel(mask: np.ndarray, rc: np.ndarray) -> tuple[int, int] | None:
@@ -26,8 +27,10 @@ def _nearest_mask_pixel(mask: np.ndarray, rc: np.ndarray) -> tuple[int, int] | N
 
 
 def pick_pixel(env, frame: Frame, role: str) -> tuple[int, int] | None:
-    """The pixel of ``role`` to grasp: its grasp point if the instance has one, else the mask
-    pixel whose surface point is closest (xy) to the object's centre."""
+    """The pixel of ``role`` to grasp: its grasp point if the instance has one; for an open
+    container (a cavity) the pixel of its rim (within ``RIM_BAND`` of its highest visible point)
+    nearest the hand's home; else the mask pixel whose surface point is closest (xy) to the
+    object's centre (a grasp at a bowl's centre closes on its floor and is blocked)."""
     mask = frame.masks.get(role)
     if mask is None or not mask.any():
         return None
@@ -40,6 +43,11 @@ def pick_pixel(env, frame: Frame, role: str) -> tuple[int, int] | None:
         world = R @ np.asarray(inst.grasp_point) + a.pose.p[0].cpu().numpy()
         return _nearest_mask_pixel(mask, project(world[None], frame.K, frame.extrinsic)[0])
     pix, pts = depth_points(frame, mask)
+    if body.cavity is not None:                 # a bowl: the fingers close on its wall, not its floor
+        rim = np.nonzero(pts[:, 2] > pts[:, 2].max() - RIM_BAND)[0]
+        home = np.asarray(env.home_tcp)[:2]
+        i = int(rim[np.argmin(np.linalg.norm(pts[rim, :2] - home, axis=1))])
+        return int(pix[i, 0]), int(pix[i, 1])
     centre = np.asarray(body.box.centre)
     i = int(np.argmin(np.linalg.norm(pts[:, :2] - centre[:2], axis=1)))
     return int(pix[i, 0]), int(pix[i, 1])
