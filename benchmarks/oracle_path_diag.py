@@ -22,15 +22,14 @@ import numpy as np
 import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from gentp_cli.plan.observe import frame_batch  # noqa: E402
-from gentp_cli.plan.planner import SearchConfig, load_planner_model, plan_from_frame  # noqa: E402
+from gentp_cli.plan.planner import encode_root, load_planner_model  # noqa: E402
 from gentp_cli.plan.sampler import SamplerConfig  # noqa: E402
 from gentp_cli.plan.symbolic import atom_keys  # noqa: E402
 from gentp_cli.sim.oracle import oracle_pixel  # noqa: E402
 from gentp_cli.sim.oracle_bench import make_env  # noqa: E402
 from gentp_cli.sim.skills import execute  # noqa: E402
 from gentp_cli.sim.spec import load_spec  # noqa: E402
-from gentp_cli.symbols import evaluate, parse_goal  # noqa: E402
+from gentp_cli.symbols import evaluate  # noqa: E402
 
 
 def true_vector(env, names) -> np.ndarray:
@@ -58,26 +57,20 @@ def describe(c, truth: np.ndarray, keys: list[str]) -> str:
 def run_episode(lm, task: str, objects: str, seed: int) -> None:
     spec = load_spec(task)
     names, n_roles = list(spec.names), len(spec.roles)
-    goal = parse_goal(spec.goal, names)
     keys = atom_keys(names)
     env = make_env(task, objects, None)
     env.reset(seed=seed)
-    rc = lm.model.rep.cfg
     imagined, sampler = None, None
     print(f"== episode {seed} ({objects})")
     for step in spec.oracle:
         frame = env.observe()
-        _, info = plan_from_frame(lm, frame, names, goal, SamplerConfig(), SearchConfig(1), seed, n_roles=n_roles)
-        real_sampler = info["sampler"]
-        x_real = real_sampler.root
+        x_real, _, _, real_sampler = encode_root(lm, frame, names, SamplerConfig(), seed, n_roles)
         if imagined is None:
             imagined, sampler = x_real, real_sampler
         pixel = oracle_pixel(env, frame, step.skill, step.target)
         r = execute(env, frame, step.skill, pixel)
         truth = true_vector(env, names)
         t = names.index(step.target)
-        if x_real is None:                                   # no observed masks: encode here
-            x_real = lm.model.encode(frame_batch(frame, names, rc.input_size, rc.max_objects))
         from_real = nearest(real_sampler.expand(x_real), step.skill, t, truth)
         from_imagined = nearest(sampler.expand(imagined), step.skill, t, truth)
         print(f"{step.skill} {step.target}: executed {r.reason}")

@@ -127,21 +127,19 @@ class SearchConfig:
 
 
 @torch.no_grad()
-def plan_from_frame(lm: LoadedModel, frame, names: Sequence[str], goal: Goal, scfg: SamplerConfig,
-                    search: SearchConfig, seed: int = 0, keep_tree: bool = False,
-                    n_roles: int | None = None) -> tuple[SearchResult, dict]:
-    """Encode ``frame``, search; returns the search result and the root's info (symbols, sampler).
+def encode_root(lm: LoadedModel, frame, names: Sequence[str], scfg: SamplerConfig, seed: int = 0,
+                n_roles: int | None = None):
+    """Encode ``frame`` and set up the sampler for searching from it: (x (1, K, D), root truth (1, A),
+    root confidence (1,), the configured sampler).
 
     ``names`` are the task's roles then its fixtures; with ``n_roles`` (the number of roles) and
     ``scfg.static_fixtures`` the atoms between fixtures keep their observed values in every node."""
-    t0 = time.perf_counter()
     rc = lm.model.rep.cfg
     x = lm.model.encode(frame_batch(frame, names, rc.input_size, rc.max_objects))
     n = len(names)
     logits = flatten(*lm.model.decode_symbols(x), n)
     truth, conf = truth_and_confidence(logits)
     sampler = make_sampler(lm, n, scfg, frame, names, seed)
-    sampler.record_maps = keep_tree
     if scfg.observed_masks and isinstance(sampler, GroundedSampler):
         sampler.observe(x, frame, names, n_roles)
     if scfg.static_fixtures and n_roles is not None:
@@ -152,6 +150,17 @@ def plan_from_frame(lm: LoadedModel, frame, names: Sequence[str], goal: Goal, sc
         sampler.require_preconditions(lm.preconditions, np.arange(n) >= n_roles)
     if scfg.effects and (may_change := lm.effects(names[:n])) is not None:
         sampler.require_effects(may_change)
+    return x, truth, conf, sampler
+
+
+def plan_from_frame(lm: LoadedModel, frame, names: Sequence[str], goal: Goal, scfg: SamplerConfig,
+                    search: SearchConfig, seed: int = 0, keep_tree: bool = False,
+                    n_roles: int | None = None) -> tuple[SearchResult, dict]:
+    """Encode ``frame`` (:func:`encode_root`), search; returns the search result and the root's
+    info (symbols, sampler)."""
+    t0 = time.perf_counter()
+    x, truth, conf, sampler = encode_root(lm, frame, names, scfg, seed, n_roles)
+    sampler.record_maps = keep_tree
     gm = GoalMask.build(goal, names)
     res = bfs(x, state_key(truth[0]), truth[0], gm, sampler, search.max_depth, merge=search.merge,
               time_limit=search.time_limit, keep_tree=keep_tree, beam=search.beam, progress=gm.progress)
