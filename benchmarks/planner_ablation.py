@@ -10,7 +10,9 @@ per group ``<task>.<objects>.<method>-<label>``:
 succeeded, and ``planning_s`` the median search time. The label names the model's exploration
 trajectories per layout (``mask-stats`` for a representation built with it, ``floor0.5`` for
 exploration data with that ``floor_share``, ``thompson`` for data explored with that ``skill_choice``, ``e40`` for a model trained for 40 epochs where its preset
-says otherwise, ``f4`` for DAF with 4 Fourier frequencies of its parameter, ``cw0`` for a changed-atom weight other than its preset's) and the settings that differ from the defaults (``pred-masks``,
+says otherwise, ``f4`` for DAF with 4 Fourier frequencies of its parameter, ``cw0`` for a changed-atom weight other than its preset's, ``hand0.35`` / ``held-containers``
+for a representation pretrained on data with that pick chance / with bowls and pans picked too)
+and the settings that differ from the defaults (``pred-masks``,
 ``no-snap``, ``conf-pixel``, ``free-fixtures``, ``no-invariants``, ``no-preconditions``, ``effects``, ``replan``, ``partial``, ``beam16`` ...), so the figures of one model under several planners sit side by side.
 
     python benchmarks/planner_ablation.py runs/exp300/eval-rearrangement [more eval folders]
@@ -67,6 +69,27 @@ def mask_stats(model: str) -> bool:
     return bool((_configs(model)[0].get("model") or {}).get("mask_stats", False))
 
 
+@functools.lru_cache(maxsize=None)
+def pretraining_config(model: str) -> dict:
+    """The config of the pretraining dataset behind a checkpoint's representation ({} when unknown)."""
+    rep = (_configs(model)[0].get("representation") or {}).get("path")
+    if not rep:
+        return {}
+    return _configs(rep)[1]
+
+
+def pretraining_label(model: str) -> list[str]:
+    """``["hand0.35", "held-containers"]`` when the representation's pretraining data picked with
+    another chance than the first small preset's (0.15) or also picked bowls and pans, else ``[]``."""
+    data = pretraining_config(model)
+    out = []
+    if data and float(data.get("p_in_hand", 0.15)) != 0.15:
+        out.append(f"hand{float(data['p_in_hand']):g}")
+    if {"bowl", "pan"} & set(data.get("pick_categories", ())):
+        out.append("held-containers")
+    return out
+
+
 def epochs_label(model: str) -> list[str]:
     """``["e40"]`` when the checkpoint trained for other epochs than its preset's, else ``[]``."""
     from gentp_cli.train.config import TRANSITION_PRESETS
@@ -96,6 +119,7 @@ def label(trial: dict) -> str:
     s = trial.get("sampler") or {}
     parts = [trajectories_per_layout(trial["model"])] + (["mask-stats"] if mask_stats(trial["model"]) else [])
     parts += epochs_label(trial["model"]) + param_label(trial["model"]) + change_weight_label(trial["model"])
+    parts += pretraining_label(trial["model"])
     if floor_share(trial["model"]) > 0:
         parts.append(f"floor{floor_share(trial['model']):g}")
     if skill_choice(trial["model"]) != "uniform":
