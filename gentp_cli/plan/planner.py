@@ -128,7 +128,7 @@ class SearchConfig:
 
 @torch.no_grad()
 def encode_root(lm: LoadedModel, frame, names: Sequence[str], scfg: SamplerConfig, seed: int = 0,
-                n_roles: int | None = None):
+                n_roles: int | None = None) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, Any]:
     """Encode ``frame`` and set up the sampler for searching from it: (x (1, K, D), root truth (1, A),
     root confidence (1,), the configured sampler).
 
