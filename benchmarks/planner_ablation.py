@@ -69,7 +69,6 @@ def mask_stats(model: str) -> bool:
     return bool((_configs(model)[0].get("model") or {}).get("mask_stats", False))
 
 
-@functools.lru_cache(maxsize=None)
 def pretraining_config(model: str) -> dict:
     """The config of the pretraining dataset behind a checkpoint's representation ({} when unknown)."""
     rep = (_configs(model)[0].get("representation") or {}).get("path")

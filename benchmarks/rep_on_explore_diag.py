@@ -28,12 +28,10 @@ import torch
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from benchmarks.results import record  # noqa: E402
 from benchmarks.transition_diag import load_checkpoint  # noqa: E402
-from gentp_cli.models.representation import Representation  # noqa: E402
 from gentp_cli.symbols import BINARY, UNARY  # noqa: E402
-from gentp_cli.train.checkpoint import MODEL, load_model, read_config  # noqa: E402
-from gentp_cli.train.config import ModelConfig  # noqa: E402
 from gentp_cli.train.frames import load_trajectories, open_checked  # noqa: E402
 from gentp_cli.train.metrics import PredicateCounter  # noqa: E402
+from gentp_cli.train.transition import load_frozen_representation  # noqa: E402
 
 
 def visible_recall(unary, binary, f) -> dict[str, np.ndarray]:
@@ -71,9 +69,7 @@ def load(model: Path, data: Path | None):
     if data is None:
         cfg, m, trajs = load_checkpoint(model)
         return cfg["task"], cfg["method"], m.rep, trajs
-    rc = read_config(model, "representation")
-    rep = Representation(ModelConfig.from_dict(rc["model"]))
-    load_model(model / MODEL, rep)
+    rep, _ = load_frozen_representation(model)
     rep.eval()
     ds = open_checked(data, "explore")
     trajs = load_trajectories(ds, rep.cfg.input_size, rep.cfg.max_objects)

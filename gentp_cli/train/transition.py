@@ -60,17 +60,23 @@ class TransitionRun:
     resume: bool = False
 
 
+def load_frozen_representation(rep_path: Path, methods: tuple[str, ...] | None = None,
+                               purpose: str = "here") -> tuple[Representation, dict]:
+    """A `gentp train pretrain` checkpoint (of one of ``methods``), loaded and frozen; with its config."""
+    rc = read_config(rep_path, "representation", methods, purpose)
+    rep = Representation(ModelConfig.from_dict(rc["model"]))
+    load_model(Path(rep_path) / MODEL, rep)
+    rep.requires_grad_(False)
+    return rep, rc
+
+
 def build_representation(method: str, rep_path: Path | None, preset_model: ModelConfig) -> tuple[Representation,
                                                                                                    dict | None]:
     """The representation of ``method``: loaded and frozen from ``rep_path``, or fresh (no-pre)."""
     if method in PRETRAINED:
         if rep_path is None:
             raise UserError(f"method '{method}' needs --rep (a checkpoint of `gentp train pretrain`)")
-        rc = read_config(rep_path, "representation", PRETRAINED[method], f"for --method {method}")
-        rep = Representation(ModelConfig.from_dict(rc["model"]))
-        load_model(Path(rep_path) / MODEL, rep)
-        rep.requires_grad_(False)
-        return rep, rc
+        return load_frozen_representation(rep_path, PRETRAINED[method], f"for --method {method}")
     mc = ModelConfig.from_dict(read_config(rep_path, "representation")["model"]) if rep_path else preset_model
     seg = method == "ours-no-pre"
     return Representation(ModelConfig.from_dict({**mc.to_dict(), "seg": seg})), None
