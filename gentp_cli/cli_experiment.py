@@ -49,11 +49,14 @@ def experiment() -> None:
               help="Episodes per plan length of the search-time protocol (default: debug 2, small 10, paper 20).")
 @click.option("--search-time-limit", type=float, default=None,
               help="Seconds per search in the search-time protocol (default: debug 60, small 120, paper 1000).")
+@click.option("--partial/--no-partial", default=None,
+              help="Eval with --partial: execute the best partial plan when no plan reaches the goal, then search "
+                   "again (beyond the paper; default: on for debug/small, off for paper).")
 @with_backend_options
 @click.option("--no-search-time", is_flag=True, help="Skip the search-time protocol (Table IV).")
 @click.option("--dry-run", is_flag=True, help="List the steps and which are done; run nothing.")
 def reproduce(preset, root, tasks, methods, seeds, objects, trials, workers, plan_time_limit, search_rollouts,
-              search_time_limit, backend, ray_address, no_search_time, dry_run) -> None:
+              search_time_limit, partial, backend, ray_address, no_search_time, dry_run) -> None:
     """Assets, datasets, pretraining, every method x seed, eval, search time and the report, in order.
 
     Rerunning skips the steps whose outputs' manifests say they are finished (and match this
@@ -63,7 +66,7 @@ def reproduce(preset, root, tasks, methods, seeds, objects, trials, workers, pla
     kw = {k: v for k, v in (("tasks", _names(tasks)), ("methods", _names(methods)), ("seeds", _ints(seeds)),
                             ("objects", _names(objects)), ("trials", trials), ("plan_time_limit", plan_time_limit),
                             ("search_rollouts", search_rollouts),
-                            ("search_time_limit", search_time_limit)) if v is not None}
+                            ("search_time_limit", search_time_limit), ("partial", partial)) if v is not None}
     cfg = ExperimentConfig(preset, Path(root or runs_dir() / f"reproduce-{preset}"), workers=workers,
                            search_time=not no_search_time, backend=backend, ray_address=ray_address,
                            **{**{k: d[k] for k in PRESET_FIELDS}, **kw})

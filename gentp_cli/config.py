@@ -232,6 +232,6 @@ PRETRAIN_PRESETS: dict[str, PretrainDataConfig] = {
 
 EXPLORE_PRESETS: dict[str, ExploreDataConfig] = {
     "debug": ExploreDataConfig(),
-    "small": ExploreDataConfig(trajectories=60, steps=20, shard_size=5),
+    "small": ExploreDataConfig(trajectories=300, steps=20, shard_size=5, skill_choice="thompson"),
     "paper": ExploreDataConfig(trajectories=500, steps=20, shard_size=10),
 }

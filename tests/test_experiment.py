@@ -38,6 +38,13 @@ def test_chain_covers_the_protocol(tmp_path):
     assert names[0].startswith("assets")
 
 
+def test_partial_eval_is_passed_on_and_recorded_so_a_change_reruns_the_eval(tmp_path):
+    for partial in (True, False):
+        ev = next(s for s in plan_chain(_cfg(tmp_path, partial=partial)) if s.kind == "eval")
+        assert ("--partial" in ev.args) is partial
+        assert ev.expect["settings"]["partial"] is partial
+
+
 def test_chain_rejects_unknown_names(tmp_path):
     from gentp_cli.errors import UserError
     with pytest.raises(UserError, match="valid: seen, unseen1"):

@@ -50,6 +50,10 @@ class ExperimentConfig:
     search_time_limit: float = 1000.0
     plan_time_limit: float = 1000.0
     """Seconds per search in eval (the paper's 1000 s); a search that hits it is a failed trial."""
+    partial: bool = False
+    """Eval with ``--partial`` (beyond the paper): with no goal plan, execute the best partial plan and
+    search again from the real observation (on in the debug and small presets: Ours on
+    Rearrangement 0.30 vs 0.09 Seen without it, RESULTS.extra.md)."""
     backend: str = "local"
     """local or ray: passed to the gen-data and eval steps (the results do not depend on it)."""
     ray_address: str | None = None
@@ -62,15 +66,16 @@ class ExperimentConfig:
 #: Per preset: training seeds, eval trials per (model, object set) and their search time limit,
 #: search-time rollouts and limit.
 EXPERIMENT_PRESETS = {
-    "debug": {"seeds": (0,), "trials": 2, "search_rollouts": 2, "search_time_limit": 60.0, "plan_time_limit": 60.0},
+    "debug": {"seeds": (0,), "trials": 2, "search_rollouts": 2, "search_time_limit": 60.0, "plan_time_limit": 60.0,
+              "partial": True},
     "small": {"seeds": (0,), "trials": 10, "search_rollouts": 10, "search_time_limit": 120.0,
-              "plan_time_limit": 60.0},
+              "plan_time_limit": 60.0, "partial": True},
     "paper": {"seeds": (0, 1, 2), "trials": 30, "search_rollouts": 20, "search_time_limit": 1000.0,
-              "plan_time_limit": 1000.0},
+              "plan_time_limit": 1000.0, "partial": False},
 }
 
 
-PRESET_FIELDS = ("seeds", "trials", "search_rollouts", "search_time_limit", "plan_time_limit")
+PRESET_FIELDS = ("seeds", "trials", "search_rollouts", "search_time_limit", "plan_time_limit", "partial")
 
 
 def _gentp(*args: object) -> tuple[str, ...]:
@@ -163,9 +168,10 @@ def _eval_steps(cfg: ExperimentConfig) -> list[Step]:
                for ep in range(cfg.trials)]
         args = ["eval", "--task", task, *[a for ck in models for a in ("--model", ck)], "--objects",
                 ",".join(cfg.objects), "--trials", cfg.trials, "--workers", cfg.workers, "--time-limit", cfg.plan_time_limit,
-                *cfg.backend_args(), "--out", out]
+                *(["--partial"] if cfg.partial else []), *cfg.backend_args(), "--out", out]
         settings = {"sampler": asdict(SamplerConfig()), "merge": True, "beam": 0,
-                    "time_limit": float(cfg.plan_time_limit), "replan": False}      # gentp eval's defaults
+                    "time_limit": float(cfg.plan_time_limit), "replan": False,
+                    "partial": cfg.partial}      # gentp eval's defaults but --partial
         steps.append(Step(f"eval: {task} ({len(models)} model(s) x {len(cfg.objects)} object set(s) x "
                           f"{cfg.trials} trials)", "eval", _gentp(*args), out, {"ids": ids, "settings": settings}))
     return steps
