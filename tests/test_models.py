@@ -73,6 +73,31 @@ def test_mask_colour_is_the_mean_colour_inside_the_mask_and_its_size():
     assert x.shape == (B, K, cfg.embed_dim) and (x[:, -1] == 0).all(), "padded slots still embed to zero"
 
 
+def test_full_res_colour_keeps_a_tiny_objects_colour_that_the_downsampled_mask_mixes():
+    """A 3x3 red object on grey (like the Cooking apple at a few dozen pixels): its full-resolution
+    statistics are its own colour, the model-side ones (64x64 soft mask) are not."""
+    rgb = np.full((1, 128, 128, 3), 128, np.uint8)
+    rgb[0, 61:64, 61:64] = (204, 20, 25)
+    masks = np.zeros((1, 1, 128, 128), bool)
+    masks[0, 0, 61:64, 61:64] = True
+    fs = frames_from_arrays(rgb, np.ones((1, 128, 128), np.float32), masks, np.zeros((1, 1, U), np.int8),
+                            np.zeros((1, 1, 1, BN), np.int8), 64, 3)
+    b = fs.batch(np.array([0]))
+    full = b["colour"][0, 0]
+    assert torch.allclose(full[:3], torch.tensor([204, 20, 25]) / 255.0, atol=1e-4)
+    assert torch.isclose(full[3], torch.tensor(9 / 128 ** 2).sqrt())
+    assert (b["colour"][0, 1:] == 0).all(), "padded slots have no colour"
+    low = mask_colour(b, 64)[0, 0]
+    assert (low[:3] - full[:3]).abs().max() > 0.1, "at 64x64 the object's colour mixes with the grey"
+    cfg = MODEL_PRESETS["debug"].with_overrides(input_size=64, mask_stats=True, full_res_colour=True, max_objects=3)
+    rep = Representation(cfg)
+    b2 = {**b, "colour": b["colour"].clone()}
+    b2["colour"][0, 0, 0] = 0.0                                 # only the full-resolution red changes
+    assert not torch.allclose(rep.encode(b)[0, 0], rep.encode(b2)[0, 0]), "the model reads batch['colour']"
+    same = Representation(cfg.with_overrides(full_res_colour=False))
+    assert torch.allclose(same.encode(b)[0, 0], same.encode(b2)[0, 0]), "off: it does not"
+
+
 @pytest.mark.parametrize("use_depth", [False, True])
 def test_representation_shapes(use_depth):
     cfg = MODEL_PRESETS["debug"].with_overrides(use_depth=use_depth, input_size=16)

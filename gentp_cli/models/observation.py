@@ -54,6 +54,17 @@ def mask_colour(batch: dict[str, torch.Tensor], size: int) -> torch.Tensor:
     return torch.cat([colour, (area / size ** 2).sqrt().unsqueeze(-1)], dim=-1)
 
 
+def full_res_colour(rgb: torch.Tensor, masks: torch.Tensor) -> torch.Tensor:
+    """rgb (F, H, W, 3) uint8 and hard masks (F, N, H, W) bool of the camera frame -> (F, N, 4):
+    :func:`mask_colour`'s statistics before any downsampling (an object of a few dozen pixels
+    keeps its own colour instead of mixing with its neighbours at the model's input side)."""
+    m = masks.float()                                      # (F, N, H, W)
+    area = m.sum(dim=(2, 3))                               # (F, N)
+    colour = torch.einsum("fnhw,fhwc->fnc", m, rgb.float() / 255.0) / area.clamp(min=1.0).unsqueeze(-1)
+    share = area / (masks.shape[-1] * masks.shape[-2])
+    return torch.cat([colour, share.sqrt().unsqueeze(-1)], dim=-1)
+
+
 def pixel_to_map(pixel: torch.Tensor, map_size: int, frame_size: int = 128) -> torch.Tensor:
     """(B, 2) (row, col) pixels of the ``frame_size`` camera frame -> (B,) flat indices of a
     ``map_size`` x ``map_size`` map (nearest cell)."""

@@ -40,7 +40,8 @@ class Representation(nn.Module):
 
     def encode(self, batch: dict[str, torch.Tensor]) -> torch.Tensor:
         """batch (see :mod:`.observation`: rgb (B,3,S,S), masks (B,K,S,S), valid (B,K)) -> x (B, K, D);
-        with ``cfg.mask_stats`` plus a linear map of :func:`~.observation.mask_colour`."""
+        with ``cfg.mask_stats`` plus a linear map of :func:`~.observation.mask_colour` (of the batch's
+        full-resolution ``colour`` (B, K, 4) with ``cfg.full_res_colour``)."""
         images = object_inputs(batch, self.cfg.input_size, self.cfg.use_depth)   # (B, K, C, s, s)
         valid = batch["valid"]
         B, K = valid.shape
@@ -48,7 +49,8 @@ class Representation(nn.Module):
         if valid.any():
             out[valid] = self.encoder(images[valid])
             if self.stats is not None:
-                out[valid] = out[valid] + self.stats(mask_colour(batch, self.cfg.input_size)[valid])
+                stats = batch["colour"] if self.cfg.full_res_colour else mask_colour(batch, self.cfg.input_size)
+                out[valid] = out[valid] + self.stats(stats[valid])
         return out
 
     def decode_symbols(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:

@@ -42,6 +42,11 @@ class ModelConfig(ConfigMixin):
     """Add a linear map of the object's mean colour inside its mask and its mask's size to f_enc's
     embedding (beyond the paper, on in the debug and small presets: the small CNN's pooled features
     lose a small object's colour; Cooked / Soaked F1 0.54 / 0.0 without, 0.88 / 0.78 with)."""
+    full_res_colour: bool = False
+    """With ``mask_stats``: take the colour and size at the camera's 128x128 with the hard mask
+    instead of at ``input_size`` with the downsampled one (beyond the paper, off in every preset
+    until measured: the Cooking exploration's red apple covers ~45 pixels, and at 64x64 its mean
+    colour mixes with the table's, the suspected cause of Cooked false positives on real frames)."""
 
     def validate(self) -> "ModelConfig":
         """UserError for an unknown encoder or sizes the decoders cannot make."""

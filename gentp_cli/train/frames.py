@@ -3,7 +3,9 @@
 Frames are downsampled once, on load, to the model's input side ``s`` (area averaging) and
 padded to ``K`` slots: ``rgb`` (F, 3, s, s) uint8, ``masks`` (F, K, s, s) uint8 (soft mask x 255),
 ``depth`` (F, 1, s, s) float16 metres, ``valid`` (F, K) bool, ``unary`` (F, K, U) int8 and
-``binary`` (F, K, K, Bn) int8 (-1: no label). :meth:`FrameSet.batch` gives the dict the models read.
+``binary`` (F, K, K, Bn) int8 (-1: no label), and ``colour`` (F, K, 4) float32, each slot's mean
+colour and mask size at the camera's full resolution (:func:`~..models.observation.full_res_colour`).
+:meth:`FrameSet.batch` gives the dict the models read.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ import torch
 from ..data.reader import Dataset, open_dataset
 from ..data.schema import DEPTH_SCALE, SKILLS
 from ..errors import UserError
-from ..models.observation import resize
+from ..models.observation import full_res_colour, resize
 from ..symbols import BINARY, UNARY
 
 
@@ -31,6 +33,7 @@ class FrameSet:
     valid: torch.Tensor
     unary: torch.Tensor
     binary: torch.Tensor
+    colour: torch.Tensor
 
     def __len__(self) -> int:
         return len(self.rgb)
@@ -40,12 +43,16 @@ class FrameSet:
         idx = torch.as_tensor(idx, dtype=torch.long)
         return {"rgb": self.rgb[idx].to(device).float() / 255.0, "masks": self.masks[idx].to(device).float() / 255.0,
                 "depth": self.depth[idx].to(device).float(), "valid": self.valid[idx].to(device),
-                "unary": self.unary[idx].to(device), "binary": self.binary[idx].to(device)}
+                "unary": self.unary[idx].to(device), "binary": self.binary[idx].to(device),
+                "colour": self.colour[idx].to(device)}
 
     @staticmethod
     def cat(parts: list["FrameSet"]) -> "FrameSet":
-        return FrameSet(*(torch.cat([getattr(p, f) for p in parts]) for f in
-                          ("rgb", "masks", "depth", "valid", "unary", "binary")))
+        return FrameSet(*(torch.cat([getattr(p, f) for p in parts]) for f in FRAME_FIELDS))
+
+
+#: FrameSet's fields in order.
+FRAME_FIELDS = ("rgb", "masks", "depth", "valid", "unary", "binary", "colour")
 
 
 def frames_from_arrays(rgb: np.ndarray, depth: np.ndarray, masks: np.ndarray, unary: np.ndarray,
@@ -67,8 +74,10 @@ def frames_from_arrays(rgb: np.ndarray, depth: np.ndarray, masks: np.ndarray, un
     un = np.pad(unary, ((0, 0), (0, pad), (0, 0)), constant_values=-1).astype(np.int8)
     bi = np.pad(binary, ((0, 0), (0, pad), (0, pad), (0, 0)), constant_values=-1).astype(np.int8)
     valid = torch.from_numpy(un[..., 0] >= 0)
+    colour = torch.zeros(F_, K, 4)
+    colour[:, :N] = full_res_colour(torch.from_numpy(np.ascontiguousarray(rgb)), torch.from_numpy(masks.astype(bool)))
     return FrameSet(rgb_t.round().clamp(0, 255).to(torch.uint8), out_masks, depth_t, valid,
-                    torch.from_numpy(un), torch.from_numpy(bi))
+                    torch.from_numpy(un), torch.from_numpy(bi), colour)
 
 
 def open_checked(root: Path, kind: str) -> Dataset:
@@ -89,8 +98,7 @@ def load_frames(ds: Dataset, splits: tuple[str, ...], size: int, K: int, max_fra
             total += len(parts[-1])
             if max_frames and total >= max_frames:
                 fs = FrameSet.cat(parts)
-                return FrameSet(*(getattr(fs, f)[:max_frames] for f in
-                                  ("rgb", "masks", "depth", "valid", "unary", "binary")))
+                return FrameSet(*(getattr(fs, f)[:max_frames] for f in FRAME_FIELDS))
     if not parts:
         raise UserError(f"dataset {ds.root} has no frames in split(s) {', '.join(splits)}; "
                         f"its splits: {', '.join(ds.splits) or 'none'}")
