@@ -29,8 +29,9 @@ def test_chain_covers_the_protocol(tmp_path):
     assert {s.expect["task"] for s in trains} == {"rearrangement", "cooking"}
     evals = [s for s in steps if s.kind == "eval"]
     assert [s.args[2] for s in evals] == ["rearrangement", "cleaning", "cooking"]
-    # every eval expects 5 models x 4 object sets x 10 trials
-    assert all(len(s.expect["ids"]) == 5 * 4 * 10 for s in evals)
+    # every eval expects 5 models x 4 object sets x 10 trials, but Cleaning (Table II: Seen only)
+    assert [len(s.expect["ids"]) for s in evals] == [5 * 4 * 10, 5 * 1 * 10, 5 * 4 * 10]
+    assert evals[1].args[evals[1].args.index("--objects") + 1] == "seen"
     # data before training before eval before search time before report
     order = [s.kind for s in steps]
     assert order.index("data") < order.index("model") < order.index("eval") < order.index("search_time") \

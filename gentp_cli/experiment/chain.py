@@ -21,6 +21,7 @@ from ..errors import UserError
 from ..paths import assets_dir
 from ..provenance import git_revision, now_iso, write_json
 from ..plan.sampler_config import SamplerConfig
+from ..report.tables import SUCCESS_TABLES
 from ..sim.spec import spec_digest
 from .steps import Step, is_done, is_stale, set_aside
 
@@ -158,21 +159,30 @@ def _train_steps(cfg: ExperimentConfig, p: str) -> list[Step]:
     return steps
 
 
+def table_objects(task: str, objects: tuple[str, ...]) -> tuple[str, ...]:
+    """The object sets of ``objects`` that the task's table has rows for (Cleaning: Seen only)."""
+    rows = next(r for _, t, _, _, r in SUCCESS_TABLES if t == task)
+    return tuple(o for o in objects if o in rows)
+
+
 def _eval_steps(cfg: ExperimentConfig) -> list[Step]:
     steps = []
     for task in cfg.tasks:
+        objects = table_objects(task, cfg.objects)
+        if not objects:
+            continue
         models = [model_dir(cfg, TRAIN_TASK.get(task, task), m, s) for m in cfg.methods for s in cfg.seeds]
         out = cfg.root / "eval" / task
         ids = [f"{m}|{ck}|{o}|{ep}" for m in cfg.methods for s in cfg.seeds
-               for ck in [model_dir(cfg, TRAIN_TASK.get(task, task), m, s)] for o in cfg.objects
+               for ck in [model_dir(cfg, TRAIN_TASK.get(task, task), m, s)] for o in objects
                for ep in range(cfg.trials)]
         args = ["eval", "--task", task, *[a for ck in models for a in ("--model", ck)], "--objects",
-                ",".join(cfg.objects), "--trials", cfg.trials, "--workers", cfg.workers, "--time-limit", cfg.plan_time_limit,
+                ",".join(objects), "--trials", cfg.trials, "--workers", cfg.workers, "--time-limit", cfg.plan_time_limit,
                 *(["--partial"] if cfg.partial else []), *cfg.backend_args(), "--out", out]
         settings = {"sampler": asdict(SamplerConfig()), "merge": True, "beam": 0,
                     "time_limit": float(cfg.plan_time_limit), "replan": False,
                     "partial": cfg.partial}      # gentp eval's defaults but --partial
-        steps.append(Step(f"eval: {task} ({len(models)} model(s) x {len(cfg.objects)} object set(s) x "
+        steps.append(Step(f"eval: {task} ({len(models)} model(s) x {len(objects)} object set(s) x "
                           f"{cfg.trials} trials)", "eval", _gentp(*args), out, {"ids": ids, "settings": settings}))
     return steps
 
