@@ -227,9 +227,10 @@ def test_project_then_backproject_hits_known_surface_points(envs, task):
                 p = np.array([x, y, hi[2]])
                 rc = camera.project(p[None], frame.K, frame.extrinsic)[0]
                 cam_z = float((frame.extrinsic[:, :3] @ p + frame.extrinsic[:, 3])[2])
-                # pure geometry: the exact depth takes the pixel back to the point
+                # pure geometry: the exact depth takes the pixel back to the point (within a micrometre:
+                # the camera's matrices come from the simulator in float32; 9e-8 m seen on one machine)
                 np.testing.assert_allclose(camera.backproject(rc[None], [cam_z], frame.K, frame.extrinsic)[0], p,
-                                           atol=1e-9)
+                                           rtol=0, atol=1e-6)
                 r0, c0 = int(np.floor(rc[0])), int(np.floor(rc[1]))
                 if not (0 <= r0 < 127 and 0 <= c0 < 127) or not frame.masks[name][r0:r0 + 2, c0:c0 + 2].all():
                     continue                     # occluded or off-image
