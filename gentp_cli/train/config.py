@@ -44,9 +44,10 @@ class ModelConfig(ConfigMixin):
     lose a small object's colour; Cooked / Soaked F1 0.54 / 0.0 without, 0.88 / 0.78 with)."""
     full_res_colour: bool = False
     """With ``mask_stats``: take the colour and size at the camera's 128x128 with the hard mask
-    instead of at ``input_size`` with the downsampled one (beyond the paper, off in every preset
-    until measured: the Cooking exploration's red apple covers ~45 pixels, and at 64x64 its mean
-    colour mixes with the table's, the suspected cause of Cooked false positives on real frames)."""
+    instead of at ``input_size`` with the downsampled one (beyond the paper, off in every preset so
+    far: the Cooking exploration's red apple covers ~45 pixels and at 64x64 its mean colour mixes
+    with the table's; one seed at the small preset: Cooked F1 on real Cooking frames 0.15 -> 0.44,
+    pretraining F1 0.883 -> 0.890, benchmarks/RESULTS.extra.md)."""
 
     def validate(self) -> "ModelConfig":
         """UserError for an unknown encoder or sizes the decoders cannot make."""
