@@ -47,22 +47,22 @@ def object_inputs(batch: dict[str, torch.Tensor], size: int, use_depth: bool) ->
 def mask_colour(batch: dict[str, torch.Tensor], size: int) -> torch.Tensor:
     """(B, K, 4): each slot's mean RGB inside its mask (0 for an empty mask) and the square root of
     the share of the ``size`` x ``size`` image its mask covers."""
-    rgb = resize(batch["rgb"], size)                       # (B, 3, s, s)
-    masks = resize(batch["masks"], size)                   # (B, K, s, s)
+    return colour_stats(resize(batch["rgb"], size), resize(batch["masks"], size))
+
+
+def colour_stats(rgb: torch.Tensor, masks: torch.Tensor) -> torch.Tensor:
+    """rgb (B, 3, S, S) in [0, 1] and masks (B, K, S, S) in [0, 1] -> (B, K, 4): the mean RGB inside
+    each mask (0 for an empty one) and the square root of the share of the image it covers."""
     area = masks.sum(dim=(2, 3))                           # (B, K)
     colour = torch.einsum("bkhw,bchw->bkc", masks, rgb) / area.clamp(min=1e-6).unsqueeze(-1)
-    return torch.cat([colour, (area / size ** 2).sqrt().unsqueeze(-1)], dim=-1)
+    return torch.cat([colour, (area / (masks.shape[-1] * masks.shape[-2])).sqrt().unsqueeze(-1)], dim=-1)
 
 
 def full_res_colour(rgb: torch.Tensor, masks: torch.Tensor) -> torch.Tensor:
     """rgb (F, H, W, 3) uint8 and hard masks (F, N, H, W) bool of the camera frame -> (F, N, 4):
     :func:`mask_colour`'s statistics before any downsampling (an object of a few dozen pixels
     keeps its own colour instead of mixing with its neighbours at the model's input side)."""
-    m = masks.float()                                      # (F, N, H, W)
-    area = m.sum(dim=(2, 3))                               # (F, N)
-    colour = torch.einsum("fnhw,fhwc->fnc", m, rgb.float() / 255.0) / area.clamp(min=1.0).unsqueeze(-1)
-    share = area / (masks.shape[-1] * masks.shape[-2])
-    return torch.cat([colour, share.sqrt().unsqueeze(-1)], dim=-1)
+    return colour_stats(rgb.permute(0, 3, 1, 2).float() / 255.0, masks.float())
 
 
 def pixel_to_map(pixel: torch.Tensor, map_size: int, frame_size: int = 128) -> torch.Tensor:

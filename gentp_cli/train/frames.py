@@ -10,7 +10,7 @@ colour and mask size at the camera's full resolution (:func:`~..models.observati
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 
 import numpy as np
@@ -48,11 +48,11 @@ class FrameSet:
 
     @staticmethod
     def cat(parts: list["FrameSet"]) -> "FrameSet":
-        return FrameSet(*(torch.cat([getattr(p, f) for p in parts]) for f in FRAME_FIELDS))
+        return FrameSet(*(torch.cat([getattr(p, f.name) for p in parts]) for f in fields(FrameSet)))
 
-
-#: FrameSet's fields in order.
-FRAME_FIELDS = ("rgb", "masks", "depth", "valid", "unary", "binary", "colour")
+    def head(self, n: int) -> "FrameSet":
+        """The first ``n`` frames."""
+        return FrameSet(*(getattr(self, f.name)[:n] for f in fields(self)))
 
 
 def frames_from_arrays(rgb: np.ndarray, depth: np.ndarray, masks: np.ndarray, unary: np.ndarray,
@@ -97,8 +97,7 @@ def load_frames(ds: Dataset, splits: tuple[str, ...], size: int, K: int, max_fra
                                             f"dataset {ds.root}"))
             total += len(parts[-1])
             if max_frames and total >= max_frames:
-                fs = FrameSet.cat(parts)
-                return FrameSet(*(getattr(fs, f)[:max_frames] for f in FRAME_FIELDS))
+                return FrameSet.cat(parts).head(max_frames)
     if not parts:
         raise UserError(f"dataset {ds.root} has no frames in split(s) {', '.join(splits)}; "
                         f"its splits: {', '.join(ds.splits) or 'none'}")
