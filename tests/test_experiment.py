@@ -167,6 +167,17 @@ def test_trials_of_a_retrained_model_are_not_current(tmp_path):
     assert [t["id"] for t in current_trials([mine, older, legacy, elsewhere])] == ["a", "c", "d"]
 
 
+def test_trials_of_an_edited_task_spec_are_not_current(tmp_path):
+    from gentp_cli.sim.spec import spec_digest
+    files = _model(tmp_path / "m", {"seed": 0})
+    base = {"task": "cleaning", "model": str(tmp_path / "m"), "model_sha256": files["model.safetensors"]}
+    mine = {**base, "id": "a", "spec_sha256": spec_digest("cleaning")}
+    edited = {**base, "id": "b", "spec_sha256": "0" * 64}          # the spec's placements changed since
+    legacy = {**base, "id": "c"}
+    foreign = {**base, "id": "d", "task": "not-a-task-here", "spec_sha256": "0" * 64}
+    assert [t["id"] for t in current_trials([mine, edited, legacy, foreign])] == ["a", "c", "d"]
+
+
 def test_trials_searched_with_other_settings_do_not_finish_the_eval_step(tmp_path):
     from dataclasses import asdict
     from gentp_cli.plan.sampler_config import SamplerConfig

@@ -103,8 +103,9 @@ def run_trial(job: dict) -> dict[str, Any]:
 
 
 def _jobs(cfg: EvalConfig, goal: str) -> list[dict]:
-    from ..sim.spec import load_spec
+    from ..sim.spec import load_spec, spec_digest
     n = len(load_spec(cfg.task).names)
+    spec_sha = spec_digest(cfg.task)
     jobs = []
     for m in cfg.models:
         lm = load_planner_model(m, cfg.task, n)          # fail early on a foreign checkpoint
@@ -113,7 +114,7 @@ def _jobs(cfg: EvalConfig, goal: str) -> list[dict]:
         for objs in cfg.objects:
             for t in range(cfg.trials):
                 ep = cfg.seed + t
-                jobs.append({"id": f"{lm.method}|{m}|{objs}|{ep}", "task": cfg.task,
+                jobs.append({"id": f"{lm.method}|{m}|{objs}|{ep}", "task": cfg.task, "spec_sha256": spec_sha,
                              "preset": lm.config.get("preset", "unknown"), "goal": goal, "model": str(m),
                              "model_sha256": digest, "method": lm.method, "train_seed": tseed, "objects": objs,
                              "episode": ep, **search_settings(cfg)})
@@ -125,21 +126,41 @@ def read_trials(path: Path) -> list[dict]:
     return read_jsonl(path)
 
 
-def current_trials(trials: Iterable[dict]) -> list[dict]:
-    """The trials whose model folder still holds the weights they ran with (``model_sha256``).
+def _spec_digest(task: str) -> str | None:
+    """The current sha256 of a task's spec file (None for a task not in tasks/ here)."""
+    from ..errors import UserError
+    from ..sim.spec import spec_digest
+    try:
+        return spec_digest(task)
+    except (UserError, OSError):
+        return None
 
-    A model retrained in the same folder makes its old trials stale: they are neither counted as
-    done nor summarized. Trials written before the checksum was recorded, and trials whose model
-    folder is not here (results copied without their checkpoints), are kept: nothing contradicts them."""
-    digests: dict[str, str | None] = {}
+
+def current_trials(trials: Iterable[dict]) -> list[dict]:
+    """The trials whose model folder still holds the weights they ran with (``model_sha256``) and
+    whose task spec is still the one they ran in (``spec_sha256``).
+
+    A model retrained in the same folder, or a task spec edited since (other placements, another
+    goal), makes the old trials stale: they are neither counted as done nor summarized. Trials
+    written before a checksum was recorded, and trials whose model folder or spec is not here
+    (results copied without their checkpoints), are kept: nothing contradicts them."""
+    models: dict[str, str | None] = {}
+    specs: dict[str, str | None] = {}
     out = []
     for t in trials:
         want = t.get("model_sha256")
         if want is not None:
             m = t.get("model", "")
-            if m not in digests:
-                digests[m] = model_digest(Path(m))
-            if digests[m] is not None and digests[m] != want:
+            if m not in models:
+                models[m] = model_digest(Path(m))
+            if models[m] is not None and models[m] != want:
+                continue
+        want = t.get("spec_sha256")
+        if want is not None:
+            task = str(t.get("task", ""))
+            if task not in specs:
+                specs[task] = _spec_digest(task)
+            if specs[task] is not None and specs[task] != want:
                 continue
         out.append(t)
     return out
@@ -216,8 +237,8 @@ def run_eval(cfg: EvalConfig) -> dict[str, Any]:
         with (out / "trials.stale.jsonl").open("a") as fh:
             fh.writelines(json.dumps(t) + "\n" for t in stale)
         atomic_write_text(path, "".join(json.dumps(t) + "\n" for t in kept))
-        click.echo(f"{len(stale)} trial(s) of models since retrained in their folders, or run with other search "
-                   f"settings, moved to trials.stale.jsonl")
+        click.echo(f"{len(stale)} trial(s) of models since retrained in their folders, of a task spec since "
+                   f"edited, or run with other search settings, moved to trials.stale.jsonl")
     done = {t["id"] for t in kept}
     jobs = [j for j in all_jobs if j["id"] not in done]
     write_json(out / "config.json", {"task": cfg.task, "goal": str(goal), "models": [str(m) for m in cfg.models],
