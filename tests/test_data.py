@@ -410,3 +410,18 @@ def test_effects_count_the_atoms_each_attempted_step_changed(explore_ref):
     picks = sum(1 for t, k in steps if t["skills"][k] == "pick" and t["targets"][k] == names[0] and t["success"][k])
     assert eff.changed[SKILLS.index("pick"), 0, held] == picks
     assert (eff.changed <= eff.attempts[..., None]).all()
+
+
+def test_specs_start_objects_only_where_pretraining_scenes_put_them(tmp_path):
+    """A task that starts an object where no pretraining scene has one is named (the Cleaning
+    distractors stood at x = -0.44 and were read as in the sink / on the stove)."""
+    from gentp_cli.data.coverage import coverage_warnings
+    from gentp_cli.sim.spec import list_specs, load_spec
+    assert {name: coverage_warnings(load_spec(name)) for name in list_specs()} == {n: [] for n in list_specs()}
+    src = list_specs()["cleaning"].read_text()
+    moved = src.replace('at = [0.10, -0.36]', 'at = [-0.44, -0.27]')
+    assert moved != src
+    path = tmp_path / "cleaning-old.toml"
+    path.write_text(moved)
+    lines = coverage_warnings(load_spec(path))
+    assert len(lines) == 1 and "A starts on the counter at x -0.46..-0.42" in lines[0]

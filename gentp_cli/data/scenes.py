@@ -21,6 +21,7 @@ from ..objects.library import Instance, Library
 from ..sim.fixtures import FixtureGeometry, fixture_geometry
 from ..sim.spec import FIXTURE_TYPES, ROLE_CATEGORIES, Layout, Placement, TaskSpec
 from ..sim.state import object_cavity
+from .coverage import COUNTER_REGION
 
 #: Fixture positions on the counter: the kitchen tasks' layout and the three cooking layouts,
 #: each completed with the fixtures it lacks (so every predicate over every fixture occurs).
@@ -33,7 +34,6 @@ ARRANGEMENTS: dict[str, dict[str, tuple[float, float]]] = {
 CATEGORY_WEIGHTS = {"food": 0.28, "household": 0.24, "bowl": 0.20, "towel": 0.14, "pan": 0.14}
 CONTAINERS = ("bowl", "pan")
 STACK_BASES = ("household", "towel", "food")
-COUNTER_REGION = ((-0.32, 0.30), (-0.50, 0.50))   # world xy the camera sees (clear of the hand)
 GAP = 0.01                                        # m kept between footprints
 TRIES = 25
 

@@ -219,11 +219,12 @@ def summarize(trials: Iterable[dict]) -> dict[str, Any]:
 def run_eval(cfg: EvalConfig) -> dict[str, Any]:
     """Run every unfinished trial (``workers`` spawned processes), append to trials.jsonl, summarize."""
     from ..sim.spec import load_spec
-    from .run import check_goal
+    from .run import check_goal, warn_coverage
     if cfg.trials < 1 or cfg.workers < 1:
         raise UserError("--trials and --workers must be at least 1")
     cfg.backend.validate()
     spec, goal = check_goal(cfg.task, load_spec(cfg.task).goal)
+    warn_coverage(spec)
     out = Path(cfg.out or Path("runs") / "eval" / f"{cfg.task}-{time.strftime('%Y%m%d-%H%M%S')}")
     out.mkdir(parents=True, exist_ok=True)
     path = out / "trials.jsonl"

@@ -58,9 +58,17 @@ def check_goal(task: str, text: str):
     return spec, parse_goal(text, spec.names)
 
 
+def warn_coverage(spec) -> None:
+    """Say (stderr) of each object the spec starts where no pretraining scene put one (data/coverage.py)."""
+    from ..data.coverage import coverage_warnings
+    for line in coverage_warnings(spec):
+        click.echo(f"warning: {line}", err=True)
+
+
 def run_plan(cfg: PlanConfig) -> dict[str, Any]:
     """Validate, load, observe, search, print and write (and optionally execute) one plan."""
     spec, goal = check_goal(cfg.task, cfg.goal)
+    warn_coverage(spec)
     depth = spec.max_plan_depth if cfg.max_depth is None else cfg.max_depth
     if depth < 1:
         raise UserError(f"--max-depth must be at least 1 (got {depth})")
