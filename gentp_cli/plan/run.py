@@ -5,7 +5,7 @@ from __future__ import annotations
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
 
@@ -15,6 +15,9 @@ from ..symbols import parse_goal
 from .closed_loop import execute_or_replan, rows_to_execute
 from .planner import SearchConfig, load_planner_model, plan_from_frame, step_rows
 from .sampler import SamplerConfig
+
+if TYPE_CHECKING:
+    from ..sim.spec import TaskSpec
 
 
 @dataclass(frozen=True)
@@ -58,7 +61,7 @@ def check_goal(task: str, text: str):
     return spec, parse_goal(text, spec.names)
 
 
-def warn_coverage(spec) -> None:
+def warn_coverage(spec: TaskSpec) -> None:
     """Say (stderr) of each object the spec starts where no pretraining scene put one (data/coverage.py)."""
     from ..data.coverage import coverage_warnings
     for line in coverage_warnings(spec):
