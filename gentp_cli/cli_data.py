@@ -128,11 +128,15 @@ def data() -> None:
               help="Folder for the PNGs (default: PATH/inspect).")
 @click.option("--rrd", type=click.Path(path_type=Path), default=None, help="Also write the samples to this rerun file.")
 @click.option("--by-category", is_flag=True, help="Also print the balance per predicate and argument categories.")
-def data_inspect(path, samples, png, rrd, by_category) -> None:
+@click.option("--goal", default=None, metavar="GOAL",
+              help="Exploration data: also count the states (and trajectories) whose ground truth satisfies "
+                   "each literal of GOAL and the whole GOAL, e.g. 'Inside(towel, microwave) & Soaked(towel)'; "
+                   "names are those of the dataset's task (Cleaning's goals read Rearrangement data).")
+def data_inspect(path, samples, png, rrd, by_category, goal) -> None:
     """Counts, the predicate balance table (positives / negatives per predicate), failure reasons
     of exploration data, and a few samples. Every shard's sha256 is checked first."""
     from .data.inspection import run_inspect
-    run_inspect(path, samples=samples, png=png, rrd=rrd, by_category=by_category)
+    run_inspect(path, samples=samples, png=png, rrd=rrd, by_category=by_category, goal=goal)
 
 
 @data.command("merge")

@@ -339,6 +339,34 @@ def test_inspect_prints_counts_balance_and_samples(pretrain_ref, explore_ref, tm
 
 
 @pytest.mark.sim
+def test_goal_coverage_counts_the_states_whose_labels_satisfy_each_literal(explore_ref, pretrain_ref):
+    from gentp_cli.data.goal_coverage import goal_coverage
+    from gentp_cli.plan.effects import trajectory_atoms
+    from gentp_cli.plan.symbolic import atom_keys
+    from gentp_cli.sim.spec import load_spec
+    names = list(load_spec("rearrangement").names)
+    goal = "OnTop(A, counter) & !InHand(A) & Soaked(towel)"
+    n_states, n_trajs, rows = goal_coverage(explore_ref, goal, names)
+    col = {k: j for j, k in enumerate(atom_keys(names))}
+    truth = [atoms for _, _, atoms in trajectory_atoms(explore_ref, names)]     # from the dense labels, not the table
+    lits = ([t[:, col["OnTop(A,counter)"]] for t in truth], [~t[:, col["InHand(A)"]] for t in truth],
+            [t[:, col["Soaked(towel)"]] for t in truth])
+    whole = [a & b & c for a, b, c in zip(*lits)]
+    assert (n_states, n_trajs) == (sum(len(t) for t in truth), len(truth)) == (8, 2)
+    for row, per_traj in zip(rows, [*lits, whole]):
+        assert (row.states, row.trajectories) == (sum(int(v.sum()) for v in per_traj),
+                                                  sum(bool(v.any()) for v in per_traj)), row
+    assert rows[0].states > 0 and rows[-1].label == "the whole goal"
+    proc = cli(["data", "inspect", str(explore_ref), "--samples", "0", "--goal", goal])
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "goal coverage (ground truth; 8 states in 2 trajectories)" in proc.stdout
+    assert f"OnTop(A, counter)  {rows[0].states:>8d}" in proc.stdout
+    assert_user_error(cli(["data", "inspect", str(explore_ref), "--goal", "Cooked(food)"]), "unknown object 'food'")
+    assert_user_error(cli(["data", "inspect", str(pretrain_ref), "--goal", "InHand(A)"]),
+                      "--goal needs an exploration dataset")
+
+
+@pytest.mark.sim
 def test_shard_parts_merge_into_the_whole_dataset(explore_ref, tmp_path):
     parts = []
     for i in range(2):

@@ -11,6 +11,8 @@ from typing import Any, Iterator
 import click
 import numpy as np
 
+from ..errors import UserError
+from ..symbols import parse_goal
 from .h5io import decode
 from .labels import truth_from_dense
 from .reader import Dataset, open_dataset
@@ -128,10 +130,22 @@ def write_samples(ds: Dataset, folder: Path, n: int) -> list[Path]:
     return out[:n]
 
 
+def _task_names(ds: Dataset) -> list[str]:
+    """The roles and fixtures of the task an exploration dataset was made for."""
+    from ..sim.spec import load_spec
+    return list(load_spec(ds.config["task"]).names)
+
+
 def run_inspect(path: Path, samples: int = 4, png: Path | None = None, rrd: Path | None = None,
-                by_category: bool = False) -> dict[str, list[int]]:
-    """Print the report of the dataset at ``path``; returns the per-predicate balance."""
+                by_category: bool = False, goal: str | None = None) -> dict[str, list[int]]:
+    """Print the report of the dataset at ``path``; returns the per-predicate balance. With ``goal``
+    (an exploration dataset only) also how many states satisfy each of its literals and all of them."""
     ds = open_dataset(path)
+    if goal is not None and ds.kind != "explore":
+        raise UserError(f"--goal needs an exploration dataset; {path} is a {ds.kind} dataset")
+    names = _task_names(ds) if goal is not None else []
+    if goal is not None:
+        parse_goal(goal, names)                       # a bad goal fails before the long part
     man, c = ds.manifest, ds.manifest.counts()
     size = sum(r["bytes"] for r in man.records())
     click.echo(f"dataset: {ds.root}")
@@ -153,6 +167,9 @@ def run_inspect(path: Path, samples: int = 4, png: Path | None = None, rrd: Path
     if by_category:
         click.echo("by argument category (rows with positives):")
         click.echo(balance_table(dict(sorted(balance(ds, by_category=True).items())), only_positive=True))
+    if goal is not None:
+        from .goal_coverage import coverage_table, goal_coverage
+        click.echo(coverage_table(*goal_coverage(ds.root, goal, names)))
     if samples > 0:
         folder = png or ds.root / "inspect"
         files = write_samples(ds, Path(folder), samples)
