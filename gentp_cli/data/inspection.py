@@ -141,11 +141,12 @@ def run_inspect(path: Path, samples: int = 4, png: Path | None = None, rrd: Path
     """Print the report of the dataset at ``path``; returns the per-predicate balance. With ``goal``
     (an exploration dataset only) also how many states satisfy each of its literals and all of them."""
     ds = open_dataset(path)
-    if goal is not None and ds.kind != "explore":
-        raise UserError(f"--goal needs an exploration dataset; {path} is a {ds.kind} dataset")
-    names = _task_names(ds) if goal is not None else []
-    if goal is not None:
-        parse_goal(goal, names)                       # a bad goal fails before the long part
+    names: list[str] = []
+    if goal is not None:                              # a bad goal fails before the long part
+        if ds.kind != "explore":
+            raise UserError(f"--goal needs an exploration dataset; {path} is a {ds.kind} dataset")
+        names = _task_names(ds)
+        parse_goal(goal, names)
     man, c = ds.manifest, ds.manifest.counts()
     size = sum(r["bytes"] for r in man.records())
     click.echo(f"dataset: {ds.root}")
