@@ -344,11 +344,12 @@ def test_goal_coverage_counts_the_states_whose_labels_satisfy_each_literal(explo
     from gentp_cli.plan.effects import trajectory_atoms
     from gentp_cli.plan.symbolic import atom_keys
     from gentp_cli.sim.spec import load_spec
+    from gentp_cli.symbols import parse_goal
     names = list(load_spec("rearrangement").names)
     goal = "OnTop(A, counter) & !InHand(A) & Soaked(towel)"
-    n_states, n_trajs, rows = goal_coverage(explore_ref, goal, names)
+    n_states, n_trajs, rows = goal_coverage(explore_ref, parse_goal(goal, names), names)
     col = {k: j for j, k in enumerate(atom_keys(names))}
-    truth = [atoms for _, _, atoms in trajectory_atoms(explore_ref, names)]     # from the dense labels, not the table
+    truth = [atoms for _, _, atoms in trajectory_atoms(explore_ref, names)]     # literal by literal, by hand
     lits = ([t[:, col["OnTop(A,counter)"]] for t in truth], [~t[:, col["InHand(A)"]] for t in truth],
             [t[:, col["Soaked(towel)"]] for t in truth])
     whole = [a & b & c for a, b, c in zip(*lits)]

@@ -12,12 +12,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterator
+from typing import Sequence
 
 import numpy as np
 
 from ..errors import UserError
-from ..symbols import Goal, parse_goal
+from ..symbols import Goal
 
 
 @dataclass(frozen=True)
@@ -29,44 +29,24 @@ class Coverage:
     trajectories: int
 
 
-def _predicate_tables(root: Path) -> Iterator[tuple[list[str], np.ndarray]]:
-    """Per trajectory: its atom keys and its ground truth (T + 1, A) bool, without the images."""
-    from .reader import decode, open_dataset
-    ds = open_dataset(Path(root), "explore", verify=False)
-    for rec in ds.records():
-        with ds.open(rec) as h5:
-            for i in range(rec["start"], rec["stop"]):
-                g = h5[f"traj_{i}/predicates"]
-                yield decode(g.attrs["atoms"]), np.asarray(g[()], dtype=bool)
-
-
-def _holds(goal: Goal, keys: list[str], truth: np.ndarray) -> list[np.ndarray]:
-    """Per literal of ``goal``: (T + 1,) bool, the literal holds in the state (a missing atom: false)."""
-    col = {k: j for j, k in enumerate(keys)}
-    out = []
-    for lit in goal.literals:
-        j = col.get(lit.key())
-        value = truth[:, j] if j is not None else np.zeros(len(truth), dtype=bool)
-        out.append(value if lit.positive else ~value)
-    return out
-
-
-def goal_coverage(root: Path, goal_text: str, names: list[str]) -> tuple[int, int, list[Coverage]]:
+def goal_coverage(root: Path, goal: Goal, names: Sequence[str]) -> tuple[int, int, list[Coverage]]:
     """(states, trajectories, one :class:`Coverage` per literal and a last one for the whole goal)
-    of the exploration dataset at ``root``; the goal is parsed over ``names`` (UserError if bad)."""
-    goal = parse_goal(goal_text, names)
+    of the exploration dataset at ``root``, whose trajectories name ``names`` (the goal's names)."""
+    from ..plan.effects import trajectory_atoms
+    from ..plan.symbolic import GoalMask
+    mask = GoalMask.build(goal, names)
     labels = [str(lit) for lit in goal.literals] + ["the whole goal"]
     states = np.zeros(len(labels), dtype=np.int64)
     trajs = np.zeros(len(labels), dtype=np.int64)
     n_states = n_trajs = 0
-    for keys, truth in _predicate_tables(root):
-        per = _holds(goal, keys, truth)
-        rows = np.stack(per + [np.logical_and.reduce(per)])                      # (L + 1, T + 1)
-        states += rows.sum(axis=1)
-        trajs += rows.any(axis=1)
-        n_states, n_trajs = n_states + truth.shape[0], n_trajs + 1
+    for _, _, atoms in trajectory_atoms(root, names):
+        per = atoms[:, mask.index] == mask.value                                 # (T + 1, L)
+        rows = np.concatenate([per, per.all(axis=1, keepdims=True)], axis=1)     # (T + 1, L + 1)
+        states += rows.sum(axis=0)
+        trajs += rows.any(axis=0)
+        n_states, n_trajs = n_states + len(atoms), n_trajs + 1
     if n_trajs == 0:
-        raise UserError(f"exploration dataset {root} has no trajectory")
+        raise UserError(f"exploration dataset {root} has no trajectory with the names {', '.join(names)}")
     return n_states, n_trajs, [Coverage(lb, int(s), int(t)) for lb, s, t in zip(labels, states, trajs)]
 
 

@@ -146,7 +146,7 @@ def run_inspect(path: Path, samples: int = 4, png: Path | None = None, rrd: Path
         if ds.kind != "explore":
             raise UserError(f"--goal needs an exploration dataset; {path} is a {ds.kind} dataset")
         names = _task_names(ds)
-        parse_goal(goal, names)
+        parsed = parse_goal(goal, names)
     man, c = ds.manifest, ds.manifest.counts()
     size = sum(r["bytes"] for r in man.records())
     click.echo(f"dataset: {ds.root}")
@@ -170,7 +170,7 @@ def run_inspect(path: Path, samples: int = 4, png: Path | None = None, rrd: Path
         click.echo(balance_table(dict(sorted(balance(ds, by_category=True).items())), only_positive=True))
     if goal is not None:
         from .goal_coverage import coverage_table, goal_coverage
-        click.echo(coverage_table(*goal_coverage(ds.root, goal, names)))
+        click.echo(coverage_table(*goal_coverage(ds.root, parsed, names)))
     if samples > 0:
         folder = png or ds.root / "inspect"
         files = write_samples(ds, Path(folder), samples)
