@@ -5,10 +5,14 @@ with it at the root (and after every step with ``--replan``), and the skill prec
 the hand from it. For every ``--every``-th trajectory each stored state is encoded and decoded,
 and accuracy and F1 per predicate are computed against the ground-truth labels, with the recall
 of true atoms split by whether their objects are visible (a held object hides under the hand).
+For the unary predicates it also separates ranking from calibration on the visible objects: the
+AUC of the logit (true vs false atoms) and the false-positive rate at the heads' 0.5 threshold
+(raw food read Cooked: a representation can rank well and still read most raw food as cooked).
 
 Give a transition checkpoint (its frozen representation and its exploration data), or a
 representation checkpoint with ``--data``. Records
-``diag.rep_on_explore.<task>.<label>.f1.<predicate>`` and ``.positives.<predicate>``, where the
+``diag.rep_on_explore.<task>.<label>.f1.<predicate>``, ``.positives.<predicate>`` and, for the
+unary ones, ``.auc_visible.<predicate>`` and ``.fpr_visible.<predicate>``, where the
 label is the transition method or the representation folder's name.
 
     python benchmarks/rep_on_explore_diag.py runs/exp200/train/rearrangement-ts-ours-s0
@@ -50,10 +54,27 @@ def visible_recall(unary, binary, f) -> dict[str, np.ndarray]:
     return out
 
 
+def visible_unary(unary, f) -> tuple[np.ndarray, np.ndarray]:
+    """Unary logits (B, K, U) and labels of the objects visible in frame batch ``f`` -> (n, U) each."""
+    seen = (f["masks"].sum(dim=(2, 3)) > 0.5) & f["valid"]
+    return unary[seen].numpy(), f["unary"][seen].numpy()
+
+
+def auc(scores: np.ndarray, labels: np.ndarray) -> float:
+    """Area under the ROC curve of ``scores`` (n,) for the boolean ``labels`` (n,) (NaN if one class)."""
+    pos, neg = scores[labels], scores[~labels]
+    if not len(pos) or not len(neg):
+        return float("nan")
+    neg = np.sort(neg)
+    below, upto = np.searchsorted(neg, pos, "left"), np.searchsorted(neg, pos, "right")
+    return float((below + 0.5 * (upto - below)).sum() / (len(pos) * len(neg)))
+
+
 @torch.no_grad()
-def read_states(rep, trajs, every: int) -> tuple[PredicateCounter, dict[str, np.ndarray]]:
-    """Decode every state of every ``every``-th trajectory: confusion counts and visible recall."""
-    c, vis = PredicateCounter(), {}
+def read_states(rep, trajs, every: int) -> tuple[PredicateCounter, dict[str, np.ndarray], tuple[np.ndarray, np.ndarray]]:
+    """Decode every state of every ``every``-th trajectory: confusion counts, visible recall and
+    the visible objects' unary logits and labels."""
+    c, vis, logits, labels = PredicateCounter(), {}, [], []
     for i in range(0, len(trajs.length), every):
         frames, _ = trajs.window_batch(np.asarray([[i, 0]]), int(trajs.length[i]), "cpu")
         for f in frames:
@@ -61,7 +82,10 @@ def read_states(rep, trajs, every: int) -> tuple[PredicateCounter, dict[str, np.
             c.update(u, b, f)
             for name, counts in visible_recall(u, b, f).items():
                 vis[name] = vis.get(name, 0) + counts
-    return c, vis
+            lg, lb = visible_unary(u, f)
+            logits.append(lg)
+            labels.append(lb)
+    return c, vis, (np.concatenate(logits), np.concatenate(labels))
 
 
 def load(model: Path, data: Path | None):
@@ -84,7 +108,7 @@ def main() -> None:
     a = ap.parse_args()
     torch.set_num_threads(1)
     task, label, rep, trajs = load(a.model, a.data)
-    c, vis = read_states(rep, trajs, a.every)
+    c, vis, (logits, labels) = read_states(rep, trajs, a.every)
     s = c.summary()
     key = f"diag.rep_on_explore.{task}.{label}"
     cmd = f"python benchmarks/rep_on_explore_diag.py {a.model}" + (f" --data {a.data}" if a.data else "") \
@@ -99,6 +123,13 @@ def main() -> None:
         record(f"{key}.f1.{name}", round(s[f"f1/{name}"], 4), "fraction", cmd,
                f"frozen representation {a.model} on the real frames of {a.data or 'its exploration data'}")
         record(f"{key}.positives.{name}", pos, "atoms", cmd)
+        if name in UNARY:
+            j = UNARY.index(name)
+            true, false = labels[:, j] == 1, labels[:, j] == 0
+            a_uc, fpr = auc(logits[:, j][true | false], true[true | false]), float((logits[:, j][false] > 0).mean())
+            print(f"  visible: AUC {a_uc:.3f}, false positives {fpr:.3f} of {int(false.sum())} false atoms")
+            record(f"{key}.auc_visible.{name}", round(a_uc, 4), "fraction", cmd)
+            record(f"{key}.fpr_visible.{name}", round(fpr, 4), "fraction", cmd)
     print(json.dumps({"task": task, "label": label}))
 
 
