@@ -8,7 +8,8 @@ per group ``<task>.<objects>.<method>-<label>``:
 ``success_std`` the standard deviation of the per-seed success over training seeds (with 2 or more),
 ``plan_found`` is the share of trials with a plan, ``steps_ok`` the share of executed skills that
 succeeded, and ``planning_s`` the median search time. The label names the model's exploration
-trajectories per layout (``mask-stats`` for a representation built with it, ``floor0.5`` for
+trajectories per layout (``mask-stats`` for a representation built with it, ``fullres`` for one
+whose mask statistics are taken at full resolution (``--full-res-colour``), ``floor0.5`` for
 exploration data with that ``floor_share``, ``thompson`` for data explored with that ``skill_choice``, ``e40`` for a model trained for 40 epochs where its preset
 says otherwise, ``f4`` for DAF with 4 Fourier frequencies of its parameter, ``cw0`` for a changed-atom weight other than its preset's, ``hand0.35`` / ``held-containers``
 for a representation pretrained on data with that pick chance / with bowls and pans picked too)
@@ -69,6 +70,11 @@ def mask_stats(model: str) -> bool:
     return bool((_configs(model)[0].get("model") or {}).get("mask_stats", False))
 
 
+def full_res_colour(model: str) -> bool:
+    """Was the checkpoint's representation built with ``--full-res-colour``? (False when unknown.)"""
+    return bool((_configs(model)[0].get("model") or {}).get("full_res_colour", False))
+
+
 def pretraining_config(model: str) -> dict:
     """The config of the pretraining dataset behind a checkpoint's representation ({} when unknown)."""
     rep = (_configs(model)[0].get("representation") or {}).get("path")
@@ -117,6 +123,7 @@ def label(trial: dict) -> str:
     that are not gentp's defaults."""
     s = trial.get("sampler") or {}
     parts = [trajectories_per_layout(trial["model"])] + (["mask-stats"] if mask_stats(trial["model"]) else [])
+    parts += ["fullres"] if full_res_colour(trial["model"]) else []
     parts += epochs_label(trial["model"]) + param_label(trial["model"]) + change_weight_label(trial["model"])
     parts += pretraining_label(trial["model"])
     if floor_share(trial["model"]) > 0:

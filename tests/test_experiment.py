@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import pytest
@@ -11,7 +12,7 @@ import pytest
 from conftest import assert_user_error, run_gentp
 from gentp_cli.experiment.chain import ExperimentConfig, model_dir, plan_chain, preset_hyperparameters, run_chain
 from gentp_cli.experiment.steps import Step, is_done, is_stale
-from gentp_cli.plan.evaluate import current_trials
+from gentp_cli.plan.evaluate import EvalConfig, current_trials, trial_jobs
 from gentp_cli.provenance import sha256_file
 
 
@@ -44,6 +45,15 @@ def test_partial_eval_is_passed_on_and_recorded_so_a_change_reruns_the_eval(tmp_
         ev = next(s for s in plan_chain(_cfg(tmp_path, partial=partial)) if s.kind == "eval")
         assert ("--partial" in ev.args) is partial
         assert ev.expect["settings"]["partial"] is partial
+
+
+def test_eval_step_expects_the_ids_gentp_eval_writes_under_a_relative_root(tmp_path, monkeypatch):
+    """gentp eval names a model by its absolute folder; a chain rooted at a relative path must
+    expect those ids, or its eval step would never count as done."""
+    monkeypatch.chdir(tmp_path)
+    ev = next(s for s in plan_chain(_cfg(Path("rel"))) if s.kind == "eval")
+    method, folder, objects, episode = ev.expect["ids"][0].split("|")
+    assert Path(folder) == (tmp_path / "rel" / "train" / f"rearrangement-{method}-s0").resolve()
 
 
 def test_chain_rejects_unknown_names(tmp_path):
@@ -245,3 +255,7 @@ def test_quickstart_end_to_end_then_resumes(built_assets, tmp_path):
     steps = json.loads((root / "chain.json").read_text())["steps"]
     assert all(s["status"] == "done" for s in steps if not s["step"].startswith("report")), steps
     assert "done (skipped" in again.stdout
+    # one model folder named relatively or absolutely is one model: `gentp eval` resumes its trials
+    ids = [[j["id"] for j in trial_jobs(EvalConfig("cooking", (m,), trials=2), "Cooked(food)")]
+           for m in (Path(os.path.relpath(ck)), ck.resolve())]
+    assert ids[0] == ids[1] and str(ck.resolve()) in ids[0][0]

@@ -173,7 +173,7 @@ def _eval_steps(cfg: ExperimentConfig) -> list[Step]:
             continue
         models = [model_dir(cfg, TRAIN_TASK.get(task, task), m, s) for m in cfg.methods for s in cfg.seeds]
         out = cfg.root / "eval" / task
-        ids = [f"{m}|{ck}|{o}|{ep}" for m in cfg.methods for s in cfg.seeds
+        ids = [f"{m}|{ck.resolve()}|{o}|{ep}" for m in cfg.methods for s in cfg.seeds   # as gentp eval names them
                for ck in [model_dir(cfg, TRAIN_TASK.get(task, task), m, s)] for o in objects
                for ep in range(cfg.trials)]
         args = ["eval", "--task", task, *[a for ck in models for a in ("--model", ck)], "--objects",

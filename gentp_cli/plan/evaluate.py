@@ -102,12 +102,14 @@ def run_trial(job: dict) -> dict[str, Any]:
     return rec
 
 
-def _jobs(cfg: EvalConfig, goal: str) -> list[dict]:
+def trial_jobs(cfg: EvalConfig, goal: str) -> list[dict]:
+    """One job per (model, object set, episode); a job's ``id`` names the model folder by its
+    absolute path, so a folder given relatively or absolutely resumes the same trials."""
     from ..sim.spec import load_spec, spec_digest
     n = len(load_spec(cfg.task).names)
     spec_sha = spec_digest(cfg.task)
     jobs = []
-    for m in cfg.models:
+    for m in (Path(given).resolve() for given in cfg.models):   # one folder, one id: relative or absolute
         lm = load_planner_model(m, cfg.task, n)          # fail early on a foreign checkpoint
         tseed = int(lm.config.get("train", {}).get("seed", 0))
         digest = model_digest(m)
@@ -229,7 +231,7 @@ def run_eval(cfg: EvalConfig) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     path = out / "trials.jsonl"
     trials = read_trials(path)
-    all_jobs, settings = _jobs(cfg, str(goal)), search_settings(cfg)
+    all_jobs, settings = trial_jobs(cfg, str(goal)), search_settings(cfg)
     ours = {j["id"] for j in all_jobs}
     kept = [t for t in current_trials(trials) if t.get("id") not in ours or same_settings(t, settings)]
     if len(kept) < len(trials):
