@@ -75,14 +75,14 @@ def main() -> None:
     torch.set_num_threads(2)
     cfg = json.loads((a.model / "config.json").read_text())
     names = list(load_spec(cfg["task"]).names)
-    model = load_planner_model(a.model, cfg["task"], len(names)).model
-    rc = model.rep.cfg
-    trajs = load_trajectories(open_checked(Path(cfg["data"]["root"]), "explore"), rc.input_size, rc.max_objects,
-                              a.per_layout)
     lits = parse_goal(a.atom, names).literals
     if len(lits) != 1 or not lits[0].positive:
         ap.error(f"--atom takes one positive atom over {', '.join(names)}, got {a.atom!r}")
     lit = lits[0]
+    model = load_planner_model(a.model, cfg["task"], len(names)).model
+    rc = model.rep.cfg
+    trajs = load_trajectories(open_checked(Path(cfg["data"]["root"]), "explore"), rc.input_size, rc.max_objects,
+                              a.per_layout)
     idx = tuple(names.index(n) for n in lit.args)
     groups: dict[tuple, np.ndarray] = defaultdict(lambda: np.zeros(5, np.int64))
     for key, vals in step_rows(model, trajs, a.every, lit.predicate, idx):
