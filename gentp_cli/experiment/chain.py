@@ -200,8 +200,8 @@ def _search_time_step(cfg: ExperimentConfig) -> list[Step]:
 
 def _report_steps(cfg: ExperimentConfig) -> list[Step]:
     rep = cfg.root / "report"
-    results = [a for r in ("eval", "search_time") for a in ("--results", cfg.root / r)
-               if r == "eval" or (cfg.search_time and "ours" in cfg.methods)]
+    timed = cfg.search_time and ("ours" in cfg.methods or (cfg.root / "search_time" / "search_time.json").is_file())
+    results = [a for r in ("eval", "search_time") for a in ("--results", cfg.root / r) if r == "eval" or timed]
     return [Step("report: tables I-IV", "report", _gentp("report", "tables", *results, "--vs-paper", "--out",
                                                           rep / "tables.md"), rep),
             Step("report: figures", "report", _gentp("report", "figures", *results, "--out", rep / "figures"), rep)]
