@@ -21,6 +21,7 @@ from ..errors import UserError
 from ..paths import assets_dir
 from ..provenance import git_revision, now_iso, write_json
 from ..plan.sampler_config import SamplerConfig
+from ..report.results import SEARCH_TIME
 from ..report.tables import SUCCESS_TABLES
 from ..sim.spec import spec_digest
 from .steps import Step, is_done, is_stale, set_aside
@@ -166,6 +167,7 @@ def table_objects(task: str, objects: tuple[str, ...]) -> tuple[str, ...]:
 
 
 def _eval_steps(cfg: ExperimentConfig) -> list[Step]:
+    from ..plan.evaluate import trial_id          # torch: imported only when the chain is planned
     steps = []
     for task in cfg.tasks:
         objects = table_objects(task, cfg.objects)
@@ -173,7 +175,7 @@ def _eval_steps(cfg: ExperimentConfig) -> list[Step]:
             continue
         models = [model_dir(cfg, TRAIN_TASK.get(task, task), m, s) for m in cfg.methods for s in cfg.seeds]
         out = cfg.root / "eval" / task
-        ids = [f"{m}|{ck.resolve()}|{o}|{ep}" for m in cfg.methods for s in cfg.seeds   # as gentp eval names them
+        ids = [trial_id(m, ck, o, ep) for m in cfg.methods for s in cfg.seeds
                for ck in [model_dir(cfg, TRAIN_TASK.get(task, task), m, s)] for o in objects
                for ep in range(cfg.trials)]
         args = ["eval", "--task", task, *[a for ck in models for a in ("--model", ck)], "--objects",
@@ -200,7 +202,7 @@ def _search_time_step(cfg: ExperimentConfig) -> list[Step]:
 
 def _report_steps(cfg: ExperimentConfig) -> list[Step]:
     rep = cfg.root / "report"
-    timed = cfg.search_time and ("ours" in cfg.methods or (cfg.root / "search_time" / "search_time.json").is_file())
+    timed = cfg.search_time and ("ours" in cfg.methods or (cfg.root / "search_time" / SEARCH_TIME).is_file())
     results = [a for r in ("eval", "search_time") for a in ("--results", cfg.root / r) if r == "eval" or timed]
     return [Step("report: tables I-IV", "report", _gentp("report", "tables", *results, "--vs-paper", "--out",
                                                           rep / "tables.md"), rep),

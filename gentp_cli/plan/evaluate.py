@@ -102,21 +102,26 @@ def run_trial(job: dict) -> dict[str, Any]:
     return rec
 
 
+def trial_id(method: str, model: Path, objects: str, episode: int) -> str:
+    """A trial's id; it names the model folder by its absolute path, so a folder given relatively
+    or absolutely resumes the same trials (the chain expects these ids too)."""
+    return f"{method}|{Path(model).resolve()}|{objects}|{episode}"
+
+
 def trial_jobs(cfg: EvalConfig, goal: str) -> list[dict]:
-    """One job per (model, object set, episode); a job's ``id`` names the model folder by its
-    absolute path, so a folder given relatively or absolutely resumes the same trials."""
+    """One job per (model, object set, episode), named by :func:`trial_id`."""
     from ..sim.spec import load_spec, spec_digest
     n = len(load_spec(cfg.task).names)
     spec_sha = spec_digest(cfg.task)
     jobs = []
-    for m in (Path(given).resolve() for given in cfg.models):   # one folder, one id: relative or absolute
+    for m in (Path(given).resolve() for given in cfg.models):
         lm = load_planner_model(m, cfg.task, n)          # fail early on a foreign checkpoint
         tseed = int(lm.config.get("train", {}).get("seed", 0))
         digest = model_digest(m)
         for objs in cfg.objects:
             for t in range(cfg.trials):
                 ep = cfg.seed + t
-                jobs.append({"id": f"{lm.method}|{m}|{objs}|{ep}", "task": cfg.task, "spec_sha256": spec_sha,
+                jobs.append({"id": trial_id(lm.method, m, objs, ep), "task": cfg.task, "spec_sha256": spec_sha,
                              "preset": lm.config.get("preset", "unknown"), "goal": goal, "model": str(m),
                              "model_sha256": digest, "method": lm.method, "train_seed": tseed, "objects": objs,
                              "episode": ep, **search_settings(cfg)})
