@@ -27,22 +27,21 @@ import torch
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from gentp_cli.data.schema import SKILLS  # noqa: E402
 from gentp_cli.plan.planner import load_planner_model  # noqa: E402
+from gentp_cli.plan.symbolic import atom_keys, flatten  # noqa: E402
 from gentp_cli.sim.spec import load_spec  # noqa: E402
-from gentp_cli.symbols import BINARY, UNARY, parse_goal  # noqa: E402
+from gentp_cli.symbols import UNARY, parse_goal  # noqa: E402
 from gentp_cli.train.frames import load_trajectories, open_checked  # noqa: E402
 from gentp_cli.train.transition import _param  # noqa: E402
 
 
-def atom_value(unary: torch.Tensor, binary: torch.Tensor, pred: str, idx: tuple[int, ...]) -> torch.Tensor:
-    """The atom's value in unary (B, K, U) and binary (B, K, K, Bn) tensors (logits or labels) -> (B,)."""
-    if pred in UNARY:
-        return unary[:, idx[0], UNARY.index(pred)]
-    return binary[:, idx[0], idx[1], BINARY.index(pred)]
-
-
 @torch.no_grad()
-def step_rows(model, trajs, every: int, pred: str, idx: tuple[int, ...]) -> list[tuple[tuple, np.ndarray]]:
-    """(group key, [true after, 1-step, rollout, real] as 0/1) for every step with the atom false before."""
+def step_rows(model, trajs, every: int, n: int, atom: int, first: int) -> list[tuple[tuple, np.ndarray]]:
+    """(group key, [true after, 1-step, rollout, real] as 0/1) for every step with atom ``atom``
+    (index in :func:`~gentp_cli.plan.symbolic.flatten` order over ``n`` names; ``first``: its first
+    object's slot) false before."""
+    def atom_value(unary: torch.Tensor, binary: torch.Tensor) -> float:
+        return float(flatten(unary, binary, n)[0, atom])
+
     rows = []
     held = UNARY.index("InHand")
     for i in range(0, len(trajs.length), every):
@@ -54,12 +53,12 @@ def step_rows(model, trajs, every: int, pred: str, idx: tuple[int, ...]) -> list
             args = (acts["skill"][:, t], acts["target"][:, t], _param(model, acts, t), frames[t]["valid"])
             one = model.decode_symbols(model.transition(xs[t], *args))
             x_roll = model.transition(x_roll, *args)
-            if int(atom_value(frames[t]["unary"], frames[t]["binary"], pred, idx)[0]) != 0:
+            if atom_value(frames[t]["unary"], frames[t]["binary"]) != 0:
                 continue
             key = (SKILLS[int(acts["skill"][0, t])], int(acts["target"][0, t]),
-                   bool(frames[t]["unary"][0, idx[0], held] == 1), bool(acts["success"][0, t]))
-            vals = [int(atom_value(frames[t + 1]["unary"], frames[t + 1]["binary"], pred, idx)[0]) == 1,
-                    *(bool(atom_value(*u, pred, idx)[0] > 0) for u in
+                   bool(frames[t]["unary"][0, first, held] == 1), bool(acts["success"][0, t]))
+            vals = [atom_value(frames[t + 1]["unary"], frames[t + 1]["binary"]) == 1,
+                    *(atom_value(*u) > 0 for u in
                       (one, model.decode_symbols(x_roll), model.decode_symbols(xs[t + 1])))]
             rows.append((key, np.asarray(vals, np.int64)))
     return rows
@@ -83,9 +82,9 @@ def main() -> None:
     rc = model.rep.cfg
     trajs = load_trajectories(open_checked(Path(cfg["data"]["root"]), "explore"), rc.input_size, rc.max_objects,
                               a.per_layout)
-    idx = tuple(names.index(n) for n in lit.args)
     groups: dict[tuple, np.ndarray] = defaultdict(lambda: np.zeros(5, np.int64))
-    for key, vals in step_rows(model, trajs, a.every, lit.predicate, idx):
+    atom = atom_keys(names).index(lit.key())
+    for key, vals in step_rows(model, trajs, a.every, len(names), atom, names.index(lit.args[0])):
         groups[key] += np.concatenate([[1], vals])
     print(f"{a.atom} false before; steps grouped by skill, target, {lit.args[0]} held, success")
     print(f"{'skill':6s} {'target':8s} {'held':5s} {'ok':5s} {'steps':>6s} {'true':>5s} {'1-step':>7s} "
