@@ -104,8 +104,9 @@ def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, p
          no_static_fixtures, no_invariants, no_preconditions, effects) -> None:
     """Search a plan for GOAL with a learned transition model (Alg. 1 + 2), print it as a table,
     write plan.json; --execute runs it in the simulator."""
-    from .plan.run import PlanConfig, check_goal, run_plan
-    check_goal(task, goal)                                  # before anything heavy is loaded
+    from .sim.spec import check_goal
+    check_goal(task, goal)                                  # before torch and the simulator are loaded
+    from .plan.run import PlanConfig, run_plan
     run_plan(PlanConfig(task, goal, model, objects, layout, seed, max_depth, execute or replan or partial, replan,
                         record, out, _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks,
                                               no_static_fixtures, no_invariants, no_preconditions, effects),
@@ -136,10 +137,12 @@ def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, partia
     if ctx.invoked_subcommand is not None:
         return
     from .errors import UserError
-    from .backend import Backend
-    from .plan.evaluate import EvalConfig, run_eval
+    from .sim.spec import load_spec
     if task is None or not models:
         raise UserError("gentp eval needs --task and at least one --model (or the subcommand search-time)")
+    load_spec(task)                                         # an unknown task fails before torch is loaded
+    from .backend import Backend
+    from .plan.evaluate import EvalConfig, run_eval
     run_eval(EvalConfig(task, tuple(models), tuple(s.strip() for s in objects.split(",") if s.strip()), trials,
                         seed, out, workers, replan, _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no_static_fixtures,
                                  no_invariants, no_preconditions, effects),

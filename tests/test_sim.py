@@ -71,7 +71,8 @@ def _counter_pixels(env, frame, lo: float, hi: float, clearance: float = 0.0) ->
 
 # ------------------------------------------------------------------------- specs and registration
 def test_every_spec_loads_registers_and_makes_an_env(built_assets):
-    import gentp_cli.sim  # noqa: F401  (registers the env ids)
+    from gentp_cli.sim.registration import register_all
+    assert {load_spec(n).env_id for n in list_specs()} <= set(register_all())
     specs = list_specs()
     assert {"rearrangement", "cleaning", "cooking"} <= set(specs)
     for name, path in specs.items():
@@ -544,7 +545,7 @@ def test_roles_get_distinct_instances_until_a_set_runs_out(built_assets):
     rather than the episode failing (Rearrangement x Unseen 3 is part of Table I)."""
     import numpy as np
     from gentp_cli.objects import load_library
-    from gentp_cli.sim.scene_objects import choose_instances
+    from gentp_cli.sim.instances import choose_instances
     lib = load_library(built_assets)
     roles = {"A": "household", "B": "household", "towel": "towel"}
     seen = choose_instances(roles, lib, "seen", np.random.default_rng(0))

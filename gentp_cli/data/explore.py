@@ -50,7 +50,7 @@ DEEP = 0.05                # m: a target whose visible surface spans more height
 def resolve(cfg: ExploreDataConfig) -> ExploreDataConfig:
     """The config with the task checked and ``layouts`` / ``objects`` made explicit names."""
     from ..objects.library import load_library
-    from ..sim.scene_objects import choose_instances
+    from ..sim.instances import choose_instances
     from ..sim.spec import load_spec
     spec = load_spec(cfg.task)
     layouts = tuple(spec.layout(x).name for x in cfg.layouts) if cfg.layouts else tuple(l.name for l in spec.layouts)

@@ -14,7 +14,6 @@ from pathlib import Path
 from typing import Any
 
 from ..provenance import read_jsonl, sha256_file
-from ..train.checkpoint import data_content_sha256, model_digest
 
 #: What a step writes, which decides how "done" is checked.
 KINDS = ("assets", "data", "model", "eval", "search_time", "report")
@@ -97,6 +96,7 @@ def _data_changed(flat: dict) -> bool:
     Checkpoints written before the checksum was recorded are not checked."""
     ref = flat.get("data") if isinstance(flat.get("data"), dict) else {}
     want = ref.get("content_sha256")
+    from ..train.checkpoint import data_content_sha256     # torch: only once a step is checked
     return bool(want) and data_content_sha256(Path(ref.get("root", ""))) != want
 
 
@@ -139,6 +139,7 @@ def _eval_done(step: Step) -> bool:
 def _search_time_done(step: Step) -> bool:
     """search_time.json has the expected rollouts, limit and model, measured on the weights now in
     the model's folder (a measurement without the checksum is redone)."""
+    from ..train.checkpoint import model_digest
     d = _json(step.out / "search_time.json")
     return (isinstance(d, dict) and all(d.get(k) == v for k, v in step.expect.items())
             and d.get("model_sha256") is not None and d.get("model_sha256") == model_digest(Path(d.get("model", ""))))

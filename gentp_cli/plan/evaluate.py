@@ -226,7 +226,8 @@ def summarize(trials: Iterable[dict]) -> dict[str, Any]:
 def run_eval(cfg: EvalConfig) -> dict[str, Any]:
     """Run every unfinished trial (``workers`` spawned processes), append to trials.jsonl, summarize."""
     from ..sim.spec import load_spec
-    from .run import check_goal, warn_coverage
+    from ..sim.spec import check_goal
+    from .run import warn_coverage
     if cfg.trials < 1 or cfg.workers < 1:
         raise UserError("--trials and --workers must be at least 1")
     cfg.backend.validate()

@@ -11,7 +11,7 @@ import click
 
 from ..errors import UserError
 from ..provenance import git_revision, now_iso, write_json
-from ..symbols import parse_goal
+from ..sim.spec import check_goal
 from .closed_loop import execute_or_replan, rows_to_execute
 from .planner import SearchConfig, load_planner_model, plan_from_frame, step_rows
 from .sampler import SamplerConfig
@@ -52,13 +52,6 @@ class PlanConfig:
     beam: int = 0
     partial: bool = False
     """With ``execute``: when no plan reaches the goal, execute the best partial plan and search again."""
-
-
-def check_goal(task: str, text: str):
-    """The task spec and its parsed goal; UserError for an unknown task or a bad goal."""
-    from ..sim.spec import load_spec
-    spec = load_spec(task)
-    return spec, parse_goal(text, spec.names)
 
 
 def warn_coverage(spec: TaskSpec) -> None:

@@ -28,7 +28,8 @@ from .grasp import detach
 from .motion import down, hold_action, ik
 from .observation import render_frame
 from .placement import sample_layout
-from .scene_objects import build_actor, choose_instances, hull_vertices
+from .instances import choose_instances
+from .scene_objects import build_actor, hull_vertices
 from .state import gather_state
 from .spec import Layout, TaskSpec, load_spec
 

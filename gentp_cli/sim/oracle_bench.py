@@ -5,19 +5,27 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+from typing import TYPE_CHECKING
+
 import click
-import gymnasium as gym
+import numpy as np
 
 from .. import symbols
 from ..errors import UserError
+from ..objects.manifest import load_library
 from ..paths import runs_dir
 from ..provenance import ensure_dir, git_revision, now_iso, write_json
-from .episode import Episode, run_oracle_episode
+from .instances import choose_instances
 from .spec import load_spec
+
+if TYPE_CHECKING:
+    from .episode import Episode
 
 
 def make_env(task: str, objects, layout=None, **kw):
     """The task's registered env (CPU sim, lavapipe rendering, obs rendered on demand)."""
+    import gymnasium as gym
+
     from . import registration
     spec = load_spec(task)
     registration.register_all()
@@ -52,8 +60,10 @@ def run_bench_oracle(task: str, layout: str | None, objects: str, episodes: int,
         raise UserError(f"--seed must be a non-negative integer (got {seed})")
     spec = load_spec(task)
     lay = spec.layout(layout) if layout is not None else (spec.layouts[0] if len(spec.layouts) == 1 else None)
+    choose_instances(spec.roles, load_library(), objects, np.random.default_rng(0))   # bad --objects: before the sim
     tag = f"{spec.name}-{lay.name if lay else 'all'}-{objects}"
     out = ensure_dir(out or runs_dir() / "oracle" / tag)
+    from .episode import run_oracle_episode                 # torch and ManiSkill: once the input is valid
     env = make_env(task, objects, layout=lay.name if lay else None)
     rec = None
     if record:

@@ -9,44 +9,11 @@ import numpy as np
 import sapien
 import trimesh
 
-from ..errors import UserError
-from ..objects.library import Instance, Library
+from ..objects.library import Instance
 
 FRICTION = (1.2, 1.0, 0.0)   # static, dynamic, restitution: grippy, no bounce
 ANGULAR_DAMPING = 2.0
 LINEAR_DAMPING = 0.3
-
-
-def choose_instances(roles: dict[str, str], library: Library, objects: str | list[str],
-                     rng: np.random.Generator) -> dict[str, Instance]:
-    """Assign an instance to every role.
-
-    ``objects`` is a set name (``seen``, ``unseen1`` ...), drawn from at random without reuse
-    while the set has unused instances of the category (a set with fewer instances than roles,
-    e.g. unseen3's one household object for Rearrangement's A and B, repeats one), or a list of
-    instance names, handed out to the roles of their category in order.
-    """
-    if isinstance(objects, str):
-        chosen, used = {}, set()
-        for role, cat in roles.items():
-            whole = library.of_set(objects, cat)
-            pool = [i for i in whole if i.name not in used] or list(whole)
-            if not pool:
-                raise UserError(f"object set '{objects}' has no {cat} instances for role '{role}'")
-            pick = pool[int(rng.integers(len(pool)))]
-            used.add(pick.name)
-            chosen[role] = pick
-        return chosen
-    insts = [library.instance(n) for n in objects]
-    chosen = {}
-    for role, cat in roles.items():
-        match = [i for i in insts if i.category == cat]
-        if not match:
-            raise UserError(f"no {cat} instance given for role '{role}'; "
-                            f"given: {', '.join(n for n in objects)}")
-        chosen[role] = match.pop(0)
-        insts.remove(chosen[role])
-    return chosen
 
 
 @lru_cache(maxsize=512)

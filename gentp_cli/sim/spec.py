@@ -160,6 +160,13 @@ def _parse(raw: dict, path: Path) -> TaskSpec:
     return spec
 
 
+def check_goal(task: str, text: str) -> tuple[TaskSpec, symbols.Goal]:
+    """The task spec and ``text`` parsed as a goal over its roles; UserError for an unknown task or
+    a bad goal. Cheap (no torch, no simulator): the CLI calls it before loading anything."""
+    spec = load_spec(task)
+    return spec, symbols.parse_goal(text, spec.names)
+
+
 def _parse_layout(i: int, lay: dict, roles: dict[str, str], path: Path) -> Layout:
     fixtures = {}
     for fx, xy in lay.get("fixtures", {}).items():
