@@ -78,6 +78,16 @@ def oracle_episodes(envs):
     return get
 
 
+@pytest.fixture(scope="session")
+def quickstart(built_assets, tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess]:
+    """``gentp quickstart --root ROOT`` run once (about 2 min): (ROOT, the finished process).
+
+    The whole debug chain on Cooking with real data, models and trials; the quickstart test reads
+    its output and the Ray test evaluates its model again on the other backend."""
+    root = tmp_path_factory.mktemp("quickstart") / "qs"
+    return root, run_gentp(["quickstart", "--root", str(root)], timeout=900)
+
+
 @pytest.fixture()
 def assets_copy(built_assets, tmp_path) -> Path:
     """A private copy of the built library (14 MB), for tests that import meshes into it."""

@@ -11,6 +11,7 @@ import pytest
 
 from conftest import assert_user_error, run_gentp
 from gentp_cli.experiment.chain import ExperimentConfig, model_dir, plan_chain, preset_hyperparameters, run_chain
+from gentp_cli.experiment.quickstart import quickstart_config
 from gentp_cli.experiment.steps import Step, is_done, is_stale
 from gentp_cli.plan.evaluate import EvalConfig, current_trials, trial_jobs
 from gentp_cli.provenance import sha256_file
@@ -245,11 +246,11 @@ def test_reproduce_bad_input_is_one_line(tmp_path):
 
 
 # ------------------------------------------------------------------------------ quickstart
-def test_quickstart_end_to_end_then_resumes(built_assets, tmp_path):
-    """The whole debug pipeline on Cooking: the plan section, Table III, the recording; a
-    second run skips every finished step (only the demonstration plan runs again)."""
-    root = tmp_path / "qs"
-    proc = run_gentp(["quickstart", "--root", str(root)], timeout=900)
+def test_quickstart_end_to_end_and_its_outputs_count_as_done(quickstart):
+    """The whole debug pipeline on Cooking: the plan section, Table III, the recording; every step
+    it ran is recognized as done from its manifests, so a second run skips it (run_chain's skipping
+    itself: test_run_chain_skips_finished_and_stops_at_failure)."""
+    root, proc = quickstart
     assert proc.returncode == 0, proc.stderr[-3000:]
     out = proc.stdout
     assert "== plan for Cooked(food) & OnTop(food, bowl)" in out
@@ -260,11 +261,10 @@ def test_quickstart_end_to_end_then_resumes(built_assets, tmp_path):
     assert plan["goal"] == "Cooked(food) & OnTop(food, bowl)"
     ck = model_dir(ExperimentConfig("debug", root), "cooking", "ours", 0)
     assert (ck / "manifest.json").is_file()
-    again = run_gentp(["quickstart", "--root", str(root)], timeout=600)
-    assert again.returncode == 0, again.stderr[-3000:]
     steps = json.loads((root / "chain.json").read_text())["steps"]
-    assert all(s["status"] == "done" for s in steps if not s["step"].startswith("report")), steps
-    assert "done (skipped" in again.stdout
+    assert {s["status"] for s in steps} <= {"ran", "done"} and any(s["status"] == "ran" for s in steps), steps
+    pending = [s.name for s in plan_chain(quickstart_config(root)) if s.kind != "report" and not is_done(s)]
+    assert not pending, f"a second quickstart would redo {pending}"
     # one model folder named relatively or absolutely is one model: `gentp eval` resumes its trials
     ids = [[j["id"] for j in trial_jobs(EvalConfig("cooking", (m,), trials=2), "Cooked(food)")]
            for m in (Path(os.path.relpath(ck)), ck.resolve())]

@@ -30,8 +30,6 @@ def _ok(proc) -> str:
 def local_data(built_assets, tmp_path_factory):
     root = tmp_path_factory.mktemp("scale")
     _ok(run_gentp([*PRETRAIN, "--out", str(root / "pre")]))
-    _ok(run_gentp(["gen-data", "explore", "--preset", "debug", "--task", "cooking", "--layouts", "1",
-                   "--trajectories", "2", "--steps", "3", "--no-preview", "--out", str(root / "exp")]))
     return root
 
 
@@ -44,17 +42,25 @@ def test_ray_gen_data_same_shards_as_local(local_data, tmp_path):
     assert {(s["backend"], s["workers"]) for s in man["shards"]} == {("ray", 2)}
 
 
-def test_ray_eval_same_trials_as_local(local_data, tmp_path):
-    rep, ck = tmp_path / "rep", tmp_path / "ours"
-    _ok(run_gentp(["train", "pretrain", "--preset", "debug", "--data", str(local_data / "pre"), "--epochs", "1",
-                   "--record", "false", "--out", str(rep)]))
-    _ok(run_gentp(["train", "transition", "--preset", "debug", "--data", str(local_data / "exp"), "--rep", str(rep),
-                   "--epochs", "1", "--record", "false", "--out", str(ck)]))
+def _with(args: list[str], **flags: str) -> list[str]:
+    """``args`` with each ``--flag value`` pair replaced (flag names with _ for -)."""
+    args = list(args)
+    for name, value in flags.items():
+        args[args.index(f"--{name.replace('_', '-')}") + 1] = value
+    return args
+
+
+def test_ray_eval_same_trials_as_local(quickstart, tmp_path):
+    """The quickstart's own eval step (local backend, one worker) run again on Ray with 2 workers."""
+    from gentp_cli.experiment.quickstart import quickstart_config
+    from gentp_cli.experiment.chain import plan_chain
+    root, proc = quickstart
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    (step,) = [s for s in plan_chain(quickstart_config(root)) if s.kind == "eval"]
     runs = {}
-    for backend in ("local", "ray"):
-        out = tmp_path / f"eval-{backend}"
-        _ok(run_gentp(["eval", "--task", "cooking", "--model", str(ck), "--trials", "2", "--workers", "2",
-                       "--backend", backend, "--out", str(out)], timeout=900))
+    for backend, out in (("local", step.out), ("ray", tmp_path / "eval-ray")):
+        if backend == "ray":
+            _ok(run_gentp(_with([str(a) for a in step.args], backend="ray", workers="2", out=str(out)), timeout=900))
         trials = [json.loads(ln) for ln in (out / "trials.jsonl").read_text().splitlines()]
         runs[backend] = {t["id"]: (t["found"], t["plan"], t["success"], t["nodes_expanded"]) for t in trials}
         assert json.loads((out / "config.json").read_text())["backend"] == backend
