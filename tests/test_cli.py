@@ -78,6 +78,39 @@ def test_bench_oracle_records_a_successful_episode(built_assets, tmp_path, runs)
     assert not (tmp_path / "runs").exists() or not any((tmp_path / "runs").iterdir()), "--out was not honoured"
 
 
+# ------------------------------------------------------------------- bad input: fails fast
+_FAST_PROBE = """
+import sys
+from gentp_cli.cli import run
+for args in {cases!r}:
+    sys.argv = ["gentp", *args]
+    try:
+        run()
+    except SystemExit as e:
+        assert e.code == 2, (args, e.code)
+heavy = sorted(m for m in ("torch", "mani_skill", "sapien") if m in sys.modules)
+print("loaded:", ",".join(heavy))
+"""
+
+
+def test_bad_task_or_goal_fails_before_torch_and_the_simulator_load(tmp_path):
+    """A typo in a task, goal or object set is reported in well under a second: no command
+    imports torch, ManiSkill or SAPIEN (5-9 s on 2 cores) before its input is checked."""
+    import subprocess
+    import sys
+    cases = [["plan", "--task", "baking", "--goal", "Cooked(food)", "--model", str(tmp_path)],
+             ["plan", "--task", "cooking", "--goal", "Cooked(bowl2)", "--model", str(tmp_path)],
+             ["eval", "--task", "baking", "--model", str(tmp_path)],
+             ["gen-data", "explore", "--task", "baking", "--out", str(tmp_path / "x")],
+             ["bench", "oracle", "--task", "cooking", "--objects", "unseen9", "--out", str(tmp_path / "o")],
+             ["experiment", "reproduce", "--root", str(tmp_path / "r"), "--tasks", "baking", "--dry-run"]]
+    proc = subprocess.run([sys.executable, "-c", _FAST_PROBE.format(cases=cases)], capture_output=True, text=True,
+                          cwd=str(REPO_ROOT), timeout=120)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert proc.stderr.count("gentp: error:") == len(cases), proc.stderr
+    assert proc.stdout.strip() == "loaded:", proc.stdout
+
+
 # ------------------------------------------------------------------------- bad input: oracle
 @pytest.mark.parametrize("extra, fragments", [
     (["--task", "nope"], ["nope", "cleaning", "cooking", "rearrangement"]),

@@ -225,8 +225,7 @@ def summarize(trials: Iterable[dict]) -> dict[str, Any]:
 
 def run_eval(cfg: EvalConfig) -> dict[str, Any]:
     """Run every unfinished trial (``workers`` spawned processes), append to trials.jsonl, summarize."""
-    from ..sim.spec import load_spec
-    from ..sim.spec import check_goal
+    from ..sim.spec import check_goal, load_spec
     from .run import warn_coverage
     if cfg.trials < 1 or cfg.workers < 1:
         raise UserError("--trials and --workers must be at least 1")
