@@ -4,7 +4,8 @@
 
 ``--full`` adds the hours-long ones on the small preset: train_bench.py (data, pretraining and
 the five Cooking transition models), then the small reproduction's search time and success
-tables (``gentp experiment reproduce --preset small`` must have run; see RESULTS.md).
+tables (``gentp experiment reproduce --preset small`` must have run; see RESULTS.md), and the
+fresh-clone timings of ``make demo`` and ``make test`` (demo_bench.py).
 """
 
 from __future__ import annotations
@@ -18,7 +19,9 @@ SCRIPTS = ["sim_bench.py", "data_bench.py", "scale_bench.py"]
 FULL = [["train_bench.py", "--preset", "small", "--task", "cooking", "--threads", "1"],
         ["plan_bench.py", "--model", "runs/reproduce-small/train/rearrangement-ours-s0", "--rollouts", "10",
          "--time-limit", "60"],
-        ["success_bench.py"]]
+        ["success_bench.py"],
+        ["demo_bench.py"],
+        ["demo_bench.py", "--make", "test"]]
 
 
 def main() -> int:
