@@ -1,5 +1,6 @@
-"""``make demo`` or ``make test`` from a fresh clone, timed: set-up, the cold object library, then
-the quickstart or the test suite.
+"""``make demo`` or ``make test`` from a fresh clone, timed.
+
+Set-up, the cold object library, then the quickstart or the test suite.
 
 Clones this repository (its committed HEAD) into a temporary folder and runs there, in turn,
 ``make setup`` (venv and packages; system packages are whatever this machine already has),
