@@ -10,6 +10,8 @@ from pathlib import Path
 import pytest
 
 from conftest import assert_user_error, run_gentp
+from gentp_cli.experiment.chain import plan_chain
+from gentp_cli.experiment.quickstart import quickstart_config
 
 ray = pytest.importorskip("ray", reason="the Ray extra is not installed (pip install 'gentp[ray]')")
 
@@ -43,17 +45,15 @@ def test_ray_gen_data_same_shards_as_local(local_data, tmp_path):
 
 
 def _with(args: list[str], **flags: str) -> list[str]:
-    """``args`` with each ``--flag value`` pair replaced (flag names with _ for -)."""
+    """``args`` with the value of each ``--flag`` replaced."""
     args = list(args)
     for name, value in flags.items():
-        args[args.index(f"--{name.replace('_', '-')}") + 1] = value
+        args[args.index(f"--{name}") + 1] = value
     return args
 
 
 def test_ray_eval_same_trials_as_local(quickstart, tmp_path):
     """The quickstart's own eval step (local backend, one worker) run again on Ray with 2 workers."""
-    from gentp_cli.experiment.quickstart import quickstart_config
-    from gentp_cli.experiment.chain import plan_chain
     root, proc = quickstart
     assert proc.returncode == 0, proc.stderr[-3000:]
     (step,) = [s for s in plan_chain(quickstart_config(root)) if s.kind == "eval"]
