@@ -140,6 +140,41 @@ def test_merge_dedups_states_and_keeps_the_best_plan():
     assert "s" not in sm.expanded[1:]                             # the root is never re-expanded
 
 
+def _random_graph(seed: int, states: int = 12, fanout: int = 4) -> dict:
+    """A random graph over s, n0..n{states-1} and the goal G, confidences in (0, 1]."""
+    rng = np.random.default_rng(seed)
+    names = ["s", "G"] + [f"n{i}" for i in range(states)]
+    return {a: [(f"{a}>{b}", b, float(rng.uniform(0.05, 1.0)))
+                for b in rng.choice(names, size=fanout, replace=False)] for a in names}
+
+
+@pytest.mark.parametrize("merge,stop", [(True, True), (False, True), (False, False)])
+def test_bound_returns_the_unbounded_plan_and_expands_fewer_nodes(merge, stop):
+    saved = 0
+    for seed in range(40):
+        graph = _random_graph(seed)
+        runs = [bfs("s", "s", "s", lambda sym: sym == "G", GraphSampler(graph), 4, merge=merge,
+                    stop_at_goal_depth=stop, bound=b) for b in (False, True)]
+        plain, bounded = runs
+        assert bounded.found == plain.found and bounded.confidence == pytest.approx(plain.confidence)
+        assert [c.skill for c in bounded.plan] == [c.skill for c in plain.plan]
+        if stop:                                                    # same levels; the goal level is cut short
+            assert bounded.nodes_expanded + bounded.bounded == plain.nodes_expanded
+        assert bounded.nodes_expanded <= plain.nodes_expanded
+        saved += plain.nodes_expanded - bounded.nodes_expanded
+    assert saved > 0                                                # it does skip nodes
+
+
+def test_bound_skips_the_nodes_that_cannot_beat_the_plan_found():
+    # Level 1 is x (0.9), y (0.5): x gives G at 0.81, so y (0.5 <= 0.81) is not expanded.
+    graph = {"s": [("a", "x", 0.9), ("b", "y", 0.5)], "x": [("d", "G", 0.9)], "y": [("g", "G", 0.99)]}
+    sb = GraphSampler(graph)
+    res = bfs("s", "s", "s", lambda sym: sym == "G", sb, 3)
+    assert sb.expanded == ["s", "x"] and res.bounded == 1 and [c.skill for c in res.plan] == ["a", "d"]
+    full = bfs("s", "s", "s", lambda sym: sym == "G", GraphSampler(graph), 3, bound=False)
+    assert full.nodes_expanded == 3 and [c.skill for c in full.plan] == ["a", "d"]
+
+
 def test_beam_expands_at_most_beam_nodes_per_level_and_can_miss_the_best_plan():
     graph = {"s": [("a", "x", 0.9), ("b", "y", 0.8)], "x": [("c", "z", 0.5)], "y": [("d", "G", 0.9)],
              "z": [("e", "G", 0.9)]}

@@ -124,6 +124,9 @@ class SearchConfig:
     beam: int = 0
     """Keep only this many nodes per search level, those satisfying most of the goal, then the most
     confident (0: all, the paper's BFS)."""
+    bound: bool = True
+    """Branch and bound: skip the nodes that cannot beat the goal plan already found (the same plan,
+    fewer nodes; plan/search.py)."""
 
 
 @torch.no_grad()
@@ -163,7 +166,8 @@ def plan_from_frame(lm: LoadedModel, frame, names: Sequence[str], goal: Goal, sc
     sampler.record_maps = keep_tree
     gm = GoalMask.build(goal, names)
     res = bfs(x, state_key(truth[0]), truth[0], gm, sampler, search.max_depth, merge=search.merge,
-              time_limit=search.time_limit, keep_tree=keep_tree, beam=search.beam, progress=gm.progress)
+              time_limit=search.time_limit, keep_tree=keep_tree, beam=search.beam, progress=gm.progress,
+              bound=search.bound)
     res.seconds = time.perf_counter() - t0
     return res, {"root_atoms": true_atoms(truth[0], names), "root_confidence": float(conf[0]), "sampler": sampler}
 

@@ -6,8 +6,8 @@ candidate whose predicted symbols satisfy the goal and returns the one with the 
 accumulated confidence (the product of the candidates' confidences along the plan; ties: the
 shorter plan, then the earlier found).
 
-Options beyond the paper (``merge`` and ``stop_at_goal_depth`` default on in ``gentp plan``, ``beam``
-off; all off gives the paper's Alg. 2):
+Options beyond the paper (``merge``, ``stop_at_goal_depth`` and ``bound`` default on in ``gentp plan``,
+``beam`` off; all off gives the paper's Alg. 2):
 
 * ``merge``: a candidate whose symbolic state key was already reached at the same or a smaller
   depth is not expanded again (within one level only the highest-confidence one is kept). Goal
@@ -19,6 +19,14 @@ off; all off gives the paper's Alg. 2):
   ties by confidence; without one, the most confident. Goal candidates are recorded before
   pruning, so a goal plan of the level is never lost; the cost grows linearly with the depth
   instead of exponentially, at the price of completeness.
+* ``bound`` (branch and bound): each level is expanded most confident node first, and once a goal
+  plan is found, a node whose accumulated confidence is no higher than that plan's is not expanded
+  (nor, the level being sorted, any after it): a step's confidence is at most 1, so none of its
+  descendants could beat the plan, and on a tie the plan found first (shorter or earlier) wins anyway.
+  The plan returned is the one the unbounded search returns (up to exact ties in confidence; with
+  ``merge`` and ``stop_at_goal_depth`` off, a state reached only through skipped nodes may still be
+  expanded at a later depth); the nodes expanded, the tree and the partial plan are those of the
+  search that ran. ``SearchResult.bounded`` counts the nodes skipped.
 
 A ``time_limit`` (seconds, checked between node expansions) ends the search with
 ``timed_out=True`` and the best plan found so far.
@@ -89,6 +97,8 @@ class SearchResult:
     tree: list[dict] = field(default_factory=list)
     partial: tuple[Candidate, ...] = ()
     """The best plan towards the goal (most literals, shortest, most confident; see the module docstring)."""
+    bounded: int = 0
+    """Nodes not expanded because they could not beat the goal plan already found (``bound``)."""
 
 
 def better(a: tuple[float, int, int], b: tuple[float, int, int] | None) -> bool:
@@ -108,7 +118,7 @@ def prune(level: list[Node], beam: int, progress: Callable[[Any], float] | None)
 def bfs(root_state: Any, root_key: Hashable, root_symbols: Any, goal: Callable[[Any], bool], sampler: Sampler,
         max_depth: int, merge: bool = True, stop_at_goal_depth: bool = True, time_limit: float | None = None,
         keep_tree: bool = False, clock: Callable[[], float] = time.perf_counter, beam: int = 0,
-        progress: Callable[[Any], float] | None = None) -> SearchResult:
+        progress: Callable[[Any], float] | None = None, bound: bool = True) -> SearchResult:
     """Search plans of at most ``max_depth`` skills from ``root_state``; see the module docstring.
 
     An already satisfied goal returns the empty plan with ``found=True`` and confidence 1."""
@@ -119,15 +129,21 @@ def bfs(root_state: Any, root_key: Hashable, root_symbols: Any, goal: Callable[[
         return SearchResult((), 1.0, True, 0, 0, 0.0, False, 0)
     seen: dict[Hashable, int] = {root_key: 0}
     level, best, best_rank, expanded, timed_out, depth, order = [root], None, None, 0, False, 0, 0
+    bounded = 0
     tree: list[dict] = []
     next_id = 1
     partial: tuple[Candidate, ...] = ()
     partial_rank = None if progress is None else (progress(root_symbols), 0, 0.0)    # what a partial plan must beat
     while level and depth < max_depth and not timed_out:
         nxt: dict[Hashable, Node] | list[Node] = {} if merge else []
-        for node in level:
+        if bound:
+            level = sorted(level, key=lambda n: -n.confidence)                  # stable: ties keep their order
+        for i, node in enumerate(level):
             if time_limit is not None and clock() - t0 > time_limit:
                 timed_out = True
+                break
+            if bound and best is not None and node.confidence <= best.confidence:
+                bounded += len(level) - i                # sorted: no node left can beat the plan found
                 break
             expanded += 1
             for c in sampler.expand(node.state):
@@ -166,4 +182,4 @@ def bfs(root_state: Any, root_key: Hashable, root_symbols: Any, goal: Callable[[
             break
     plan = best.plan if best is not None else ()
     return SearchResult(plan, best.confidence if best is not None else 0.0, best is not None, expanded,
-                        sampler.evaluations - e0, clock() - t0, timed_out, depth, tree, partial)
+                        sampler.evaluations - e0, clock() - t0, timed_out, depth, tree, partial, bounded)

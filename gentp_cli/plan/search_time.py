@@ -4,9 +4,10 @@ For every plan length k in ``steps``, the goal :data:`~.evaluate.SEARCH_TIME_GOA
 searched with max depth k in ``rollouts`` seeded episodes, by each variant:
 
 * ``pruned``    -- Alg. 1 (best pixel per predicted state) in the paper's plain BFS (no merge);
-* ``merged``    -- pruned + merging of states already reached (gentp's default);
+* ``merged``    -- pruned + merging of states already reached;
+* ``bounded``   -- merged + branch and bound (gentp's default: the same plan as merged, fewer nodes);
 * ``pixelwise`` -- every masked pixel a node, no merge (the appendix's baseline);
-* ``beam``      -- merged, keeping the ``beam`` most confident nodes per level (beyond the paper).
+* ``beam``      -- bounded, keeping the ``beam`` most confident nodes per level (beyond the paper).
 
 Search time includes encoding the observation. A search that hits ``time_limit`` counts as the
 limit and marks the variant ``>limit`` for longer plans (they are not run). The 95% interval is
@@ -28,9 +29,11 @@ from .evaluate import SEARCH_TIME_GOALS
 from .planner import SearchConfig, load_planner_model, plan_from_frame
 from .sampler import SamplerConfig
 
-#: variant -> (sampler, merge, beam?): beam uses SearchTimeConfig.beam nodes per level.
-VARIANTS = {"pruned": (SamplerConfig(), False, False), "merged": (SamplerConfig(), True, False),
-            "pixelwise": (SamplerConfig(pixelwise=True), False, False), "beam": (SamplerConfig(), True, True)}
+#: variant -> (sampler, merge, bound, beam?): beam uses SearchTimeConfig.beam nodes per level.
+VARIANTS = {"pruned": (SamplerConfig(), False, False, False), "merged": (SamplerConfig(), True, False, False),
+            "bounded": (SamplerConfig(), True, True, False),
+            "pixelwise": (SamplerConfig(pixelwise=True), False, False, False),
+            "beam": (SamplerConfig(), True, True, True)}
 
 
 @dataclass(frozen=True)
@@ -75,8 +78,8 @@ def run_search_time(cfg: SearchTimeConfig) -> dict[str, Any]:
     env.close()
     out: dict[str, Any] = {}
     for v in cfg.variants:
-        scfg, merge, beamed = VARIANTS[v]
-        search = SearchConfig(0, merge, cfg.time_limit, cfg.beam if beamed else 0)
+        scfg, merge, bound, beamed = VARIANTS[v]
+        search = SearchConfig(0, merge, cfg.time_limit, cfg.beam if beamed else 0, bound)
         out[v], over = {}, False
         for k in cfg.steps:
             if over:

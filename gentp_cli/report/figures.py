@@ -110,9 +110,10 @@ def plot_search_time(st: dict[str, Any], out: Path) -> list[Path]:
         if over:
             ax.scatter(over, [limit] * len(over), marker="^", facecolors="none", edgecolors=color,
                        label=f"{label} >{limit:g} s")
-        paper = [(k, v[0] if v else SEARCH_TIME_LIMIT) for k, v in SEARCH_TIME[variant].items()]
-        ax.plot([k for k, _ in paper], [y for _, y in paper], ls="--", lw=1, color=color, alpha=0.5,
-                label=f"{label} (paper)")
+        paper = [(k, v[0] if v else SEARCH_TIME_LIMIT) for k, v in SEARCH_TIME.get(variant, {}).items()]
+        if paper:                                               # beyond-the-paper variants have no paper line
+            ax.plot([k for k, _ in paper], [y for _, y in paper], ls="--", lw=1, color=color, alpha=0.5,
+                    label=f"{label} (paper)")
     ax.set_yscale("log")
     ax.set_xticks(STEPS)
     ax.set_xlabel("plan steps")

@@ -90,7 +90,7 @@ def run_report_figures(cfg: ReportFiguresConfig) -> list[Path]:
         written += plot_search_time(res.search_time, out)
     else:
         click.echo("skipped the search-time plot: no search_time.json; run "
-                   + search_time_command(("pruned", "pixelwise"), STEPS))
+                   + search_time_command(("pruned", "bounded", "pixelwise"), STEPS))
     for p in written:
         click.echo(f"wrote {p}")
     return written
