@@ -87,7 +87,9 @@ def time_text(entry: dict | None, limit: float) -> str:
 
 
 def _paper_time(variant: str, k: int) -> str:
-    v = SEARCH_TIME.get(variant, {}).get(k)
+    if variant not in SEARCH_TIME:
+        return "—"                                # beyond the paper
+    v = SEARCH_TIME[variant].get(k)
     return f">{SEARCH_TIME_LIMIT:g}" if v is None else f"{v[0]:.1f} ± {v[1]:.1f}"
 
 
