@@ -1,9 +1,11 @@
 """Search time of `gentp eval search-time` (the appendix protocol) on this machine.
 
 Uses ``--model CKPT`` (a Rearrangement transition checkpoint) or trains a debug one into
-/tmp/gentp-plan-bench. Records ``search_time.pruned.<k>.{mean_s,ci95_s}`` (Alg. 1 + merge, gentp's
-default search), ``search_time.pruned_nomerge.<k>.*`` (the paper's plain BFS over Alg. 1),
-``search_time.beam.<k>.*`` (merged + ``--beam`` nodes per level, those nearest the goal first) and
+/tmp/gentp-plan-bench. Records ``search_time.pruned.<k>.{mean_s,ci95_s}`` (Alg. 1 + merge + branch
+and bound, gentp's default search: variant ``bounded``), ``search_time.merged_nobound.<k>.*`` (Alg. 1
++ merge, without the bound; before 2026-12-18 this was the ``pruned`` key),
+``search_time.pruned_nomerge.<k>.*`` (the paper's plain BFS over Alg. 1),
+``search_time.beam.<k>.*`` (bounded + ``--beam`` nodes per level, those nearest the goal first) and
 ``search_time.pixelwise.<k>.mean_s``, each with ``.found`` (the share of rollouts whose search
 reached the goal); a variant that hits the time limit is recorded as the limit with
 ``over_limit`` in the note.
@@ -43,7 +45,7 @@ def main() -> None:
     ap.add_argument("--model", type=Path, default=None)
     ap.add_argument("--rollouts", type=int, default=20)
     ap.add_argument("--time-limit", type=float, default=60.0)
-    ap.add_argument("--variants", default="merged,beam,pruned,pixelwise")
+    ap.add_argument("--variants", default="bounded,merged,beam,pruned,pixelwise")
     ap.add_argument("--beam", type=int, default=8, help="Nodes per level of the beam variant")
     ap.add_argument("--results", type=Path, default=None,
                     help="Record from this search_time.json (gentp eval search-time --out) instead of searching")
@@ -62,8 +64,8 @@ def main() -> None:
                                                tuple(a.variants.split(",")), Path("/tmp/gentp-plan-bench/st"), a.beam))
         cmd = (f"python benchmarks/plan_bench.py --model {model} --rollouts {a.rollouts} --time-limit {a.time_limit}"
                f" --variants {a.variants} --beam {a.beam}")
-    for variant, key in (("merged", "pruned"), ("beam", "beam"), ("pruned", "pruned_nomerge"),
-                         ("pixelwise", "pixelwise")):
+    for variant, key in (("bounded", "pruned"), ("merged", "merged_nobound"), ("beam", "beam"),
+                         ("pruned", "pruned_nomerge"), ("pixelwise", "pixelwise")):
         for k, r in res.get(variant, {}).items():
             over = r.get("over_limit")
             mean = a.time_limit if r["mean_s"] is None else r["mean_s"]

@@ -333,6 +333,22 @@ def test_fixture_atoms_are_held_at_their_observed_values(untrained):
     assert same and all(np.array_equal(c.symbols[~static], t[~static]) for c, t in same)   # the rest untouched
 
 
+def test_held_static_decoding_runs_the_pair_heads_on_free_pairs_only_and_matches_the_full_decoding(untrained):
+    names = ["A", "B", "C", "sink", "counter", "stove"]            # 3 roles, 3 fixtures
+    static = torch.from_numpy(fixture_atoms(names, 3))
+    torch.manual_seed(3)
+    x = torch.randn(5, len(names), untrained.rep.dim)
+    root = torch.randn(len(atom_keys(names)))
+    s = GroundedSampler(untrained, len(names), ("pick",), SamplerConfig())
+    full = flatten(*untrained.decode_symbols(x), len(names))
+    s.hold_static(static, root)
+    left, right, _ = s._free_pairs
+    assert len(left) == 6 * 5 - 3 * 2                               # off-diagonal pairs minus fixture-fixture
+    held = s.logits(x)
+    assert torch.allclose(held[:, ~static], full[:, ~static], atol=1e-5)
+    assert torch.equal(held[:, static], root[static].expand(5, -1))
+
+
 @pytest.mark.parametrize("given, kept", [
     ({"InHand(A)": 3, "OnTop(A,sink)": 1}, ["InHand(A)"]),                     # holding is likelier
     ({"InHand(A)": 1, "OnTop(A,sink)": 3}, ["OnTop(A,sink)"]),                 # resting is likelier

@@ -35,9 +35,19 @@ class SymbolHeads(nn.Module):
         binary = torch.cat([pair_head(h, x) for h in self.binary], dim=-1)
         return unary, binary
 
+    def at_pairs(self, x: torch.Tensor, left: torch.Tensor, right: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """x (B, K, D) and Q ordered pairs (left (Q,), right (Q,) slot indices) -> unary logits (B, K, U)
+        and binary logits (B, Q, Bn) of those pairs only ([b, q] = P(x_left[q], x_right[q]), as
+        :meth:`forward` gives at [b, left[q], right[q]])."""
+        unary = torch.cat([h(x) for h in self.unary], dim=-1)
+        binary = torch.cat([pair_head(h, x, left, right) for h in self.binary], dim=-1)
+        return unary, binary
 
-def pair_head(head: nn.Sequential, x: torch.Tensor) -> torch.Tensor:
-    """``head([x_i, x_j])`` for every ordered pair, x (B, K, D) -> (B, K, K, out).
+
+def pair_head(head: nn.Sequential, x: torch.Tensor, left: torch.Tensor | None = None,
+              right: torch.Tensor | None = None) -> torch.Tensor:
+    """``head([x_i, x_j])`` for every ordered pair, x (B, K, D) -> (B, K, K, out); with ``left`` and
+    ``right`` (Q,) slot indices, for those Q pairs only -> (B, Q, out).
 
     The first layer is linear, so W [x_i; x_j] + b = (W_a x_i + b) + W_b x_j: it is applied to the
     K slots once per half and broadcast over the K x K pairs (K times fewer multiply-adds in that
@@ -46,7 +56,9 @@ def pair_head(head: nn.Sequential, x: torch.Tensor) -> torch.Tensor:
     D = x.shape[-1]
     a = nn.functional.linear(x, first.weight[:, :D], first.bias)              # (B, K, H)
     b = nn.functional.linear(x, first.weight[:, D:])                          # (B, K, H)
-    return rest(a.unsqueeze(2) + b.unsqueeze(1))
+    if left is None:
+        return rest(a.unsqueeze(2) + b.unsqueeze(1))
+    return rest(a[:, left] + b[:, right])                                     # (B, Q, out)
 
 
 class MaskDecoder(nn.Module):

@@ -47,7 +47,7 @@ from ..data.schema import SKILLS
 from ..models.observation import map_to_pixel
 from ..models.transition import infer_valid
 from ..sim.camera import backproject
-from ..symbols import UNARY
+from ..symbols import BINARY, UNARY
 from .invariants import Invariants
 from .preconditions import Preconditions
 from .sampler_config import SamplerConfig
@@ -151,15 +151,29 @@ class _Base:
         return [(s, t) for s in range(S) for t in range(n) if ok[rows[s], t]]
 
     def hold_static(self, columns: torch.Tensor, root_logits: torch.Tensor) -> None:
-        """Decode the atoms ``columns`` (A,) bool as ``root_logits`` (A,) in every predicted state."""
+        """Decode the atoms ``columns`` (A,) bool as ``root_logits`` (A,) in every predicted state.
+
+        The binary heads then run only on the ordered pairs with a free atom (not the diagonal, not
+        two fixtures): most of a node's decoding cost, e.g. 30 of Rearrangement's 7 x 7 pairs."""
         self.static = (columns, root_logits)
+        n, nu, nb = self.n, self.n * len(UNARY), len(BINARY)
+        pairs = [(i, j) for i in range(n) for j in range(n) if i != j]           # flatten()'s binary order
+        free = [q for q in range(len(pairs)) if not bool(columns[nu + q * nb:nu + (q + 1) * nb].all())]
+        self._free_pairs = (torch.tensor([pairs[q][0] for q in free], dtype=torch.long),
+                            torch.tensor([pairs[q][1] for q in free], dtype=torch.long),
+                            torch.tensor([nu + q * nb + p for q in free for p in range(nb)], dtype=torch.long))
 
     def logits(self, x_next: torch.Tensor) -> torch.Tensor:
         """x_next (P, n, D) -> (P, A) atom logits, the static atoms held (see :meth:`hold_static`)."""
-        logits = flatten(*self.model.decode_symbols(x_next), self.n)
-        if self.static is not None:
-            cols, root = self.static
-            logits[:, cols] = root[cols]
+        if self.static is None:
+            return flatten(*self.model.decode_symbols(x_next), self.n)
+        cols, root = self.static
+        left, right, free_cols = self._free_pairs
+        unary, binary = self.model.rep.symbols.at_pairs(x_next, left, right)    # (P, n, U), (P, Q, Bn)
+        logits = root.to(unary.dtype).expand(len(x_next), -1).clone()
+        logits[:, :unary.shape[1] * unary.shape[2]] = unary.reshape(len(x_next), -1)
+        logits[:, free_cols] = binary.reshape(len(x_next), -1)
+        logits[:, cols] = root[cols]
         return logits
 
     def _finish(self, x_next: torch.Tensor, groups: np.ndarray, params: list, extra_score: np.ndarray | None,
