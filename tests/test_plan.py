@@ -333,7 +333,7 @@ def test_fixture_atoms_are_held_at_their_observed_values(untrained):
     assert same and all(np.array_equal(c.symbols[~static], t[~static]) for c, t in same)   # the rest untouched
 
 
-def test_held_static_decoding_runs_the_pair_heads_on_free_pairs_only_and_matches_the_full_decoding(untrained):
+def test_held_static_decoding_runs_the_heads_where_an_atom_is_free_and_matches_the_full_decoding(untrained):
     names = ["A", "B", "C", "sink", "counter", "stove"]            # 3 roles, 3 fixtures
     static = torch.from_numpy(fixture_atoms(names, 3))
     torch.manual_seed(3)
@@ -342,7 +342,8 @@ def test_held_static_decoding_runs_the_pair_heads_on_free_pairs_only_and_matches
     s = GroundedSampler(untrained, len(names), ("pick",), SamplerConfig())
     full = flatten(*untrained.decode_symbols(x), len(names))
     s.hold_static(static, root)
-    left, right, _ = s._free_pairs
+    slots, _, left, right, _ = s._free
+    assert slots.tolist() == [0, 1, 2]                              # unary heads on the roles only
     assert len(left) == 6 * 5 - 3 * 2                               # off-diagonal pairs minus fixture-fixture
     held = s.logits(x)
     assert torch.allclose(held[:, ~static], full[:, ~static], atol=1e-5)

@@ -35,11 +35,13 @@ class SymbolHeads(nn.Module):
         binary = torch.cat([pair_head(h, x) for h in self.binary], dim=-1)
         return unary, binary
 
-    def at_pairs(self, x: torch.Tensor, left: torch.Tensor, right: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """x (B, K, D) and Q ordered pairs (left (Q,), right (Q,) slot indices) -> unary logits (B, K, U)
-        and binary logits (B, Q, Bn) of those pairs only ([b, q] = P(x_left[q], x_right[q]), as
-        :meth:`forward` gives at [b, left[q], right[q]])."""
-        unary = torch.cat([h(x) for h in self.unary], dim=-1)
+    def at(self, x: torch.Tensor, slots: torch.Tensor, left: torch.Tensor,
+           right: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """x (B, K, D), T slots (T,) and Q ordered pairs (left (Q,), right (Q,) slot indices) -> the
+        unary logits (B, T, U) of those slots and the binary logits (B, Q, Bn) of those pairs only,
+        as :meth:`forward` gives them at [b, slots[t]] and [b, left[q], right[q]]."""
+        xs = x[:, slots]
+        unary = torch.cat([h(xs) for h in self.unary], dim=-1)
         binary = torch.cat([pair_head(h, x, left, right) for h in self.binary], dim=-1)
         return unary, binary
 

@@ -153,26 +153,32 @@ class _Base:
     def hold_static(self, columns: torch.Tensor, root_logits: torch.Tensor) -> None:
         """Decode the atoms ``columns`` (A,) bool as ``root_logits`` (A,) in every predicted state.
 
-        The binary heads then run only on the ordered pairs with a free atom (not the diagonal, not
-        two fixtures): most of a node's decoding cost, e.g. 30 of Rearrangement's 7 x 7 pairs."""
+        The symbol heads then run only where an atom is free: the unary heads on the names with a
+        free unary atom (not the fixtures), the binary heads on the ordered pairs with a free atom
+        (not the diagonal, not two fixtures; e.g. 30 of Rearrangement's 7 x 7 pairs): most of a
+        node's decoding cost."""
         self.static = (columns, root_logits)
-        n, nu, nb = self.n, self.n * len(UNARY), len(BINARY)
+        n, U, nb = self.n, len(UNARY), len(BINARY)
+        nu = n * U
+        slots = [i for i in range(n) if not bool(columns[i * U:(i + 1) * U].all())]
         pairs = [(i, j) for i in range(n) for j in range(n) if i != j]           # flatten()'s binary order
         free = [q for q in range(len(pairs)) if not bool(columns[nu + q * nb:nu + (q + 1) * nb].all())]
-        self._free_pairs = (torch.tensor([pairs[q][0] for q in free], dtype=torch.long),
-                            torch.tensor([pairs[q][1] for q in free], dtype=torch.long),
-                            torch.tensor([nu + q * nb + p for q in free for p in range(nb)], dtype=torch.long))
+        self._free = (torch.tensor(slots, dtype=torch.long),
+                      torch.tensor([i * U + u for i in slots for u in range(U)], dtype=torch.long),
+                      torch.tensor([pairs[q][0] for q in free], dtype=torch.long),
+                      torch.tensor([pairs[q][1] for q in free], dtype=torch.long),
+                      torch.tensor([nu + q * nb + p for q in free for p in range(nb)], dtype=torch.long))
 
     def logits(self, x_next: torch.Tensor) -> torch.Tensor:
         """x_next (P, n, D) -> (P, A) atom logits, the static atoms held (see :meth:`hold_static`)."""
         if self.static is None:
             return flatten(*self.model.decode_symbols(x_next), self.n)
         cols, root = self.static
-        left, right, free_cols = self._free_pairs
-        unary, binary = self.model.rep.symbols.at_pairs(x_next, left, right)    # (P, n, U), (P, Q, Bn)
+        slots, unary_cols, left, right, binary_cols = self._free
+        unary, binary = self.model.rep.symbols.at(x_next, slots, left, right)  # (P, T, U), (P, Q, Bn)
         logits = root.to(unary.dtype).expand(len(x_next), -1).clone()
-        logits[:, :unary.shape[1] * unary.shape[2]] = unary.reshape(len(x_next), -1)
-        logits[:, free_cols] = binary.reshape(len(x_next), -1)
+        logits[:, unary_cols] = unary.reshape(len(x_next), -1)
+        logits[:, binary_cols] = binary.reshape(len(x_next), -1)
         logits[:, cols] = root[cols]
         return logits
 
