@@ -82,7 +82,8 @@ def run_plan(cfg: PlanConfig) -> dict[str, Any]:
     todo = rows_to_execute(res, names, frame, lm.model.param_kind, cfg.partial)
     report = {"task": cfg.task, "goal": str(goal), "method": lm.method, "model": str(cfg.model), "seed": cfg.seed,
               "objects": cfg.objects, "found": res.found, "confidence": res.confidence, "plan": rows,
-              "planning_s": res.seconds, "nodes_expanded": res.nodes_expanded, "model_evaluations": res.evaluations,
+              "planning_s": res.seconds, "nodes_expanded": res.nodes_expanded, "nodes_bounded": res.bounded,
+              "model_evaluations": res.evaluations,
               "timed_out": res.timed_out, "depth_reached": res.depth_reached, "max_depth": depth,
               "initial_predicted": info["root_atoms"], "revision": git_revision(), "written_at": now_iso(),
               "config": {k: (str(v) if isinstance(v, Path) else v) for k, v in asdict(cfg).items()}}
@@ -110,7 +111,8 @@ def run_plan(cfg: PlanConfig) -> dict[str, Any]:
 def format_plan(r: dict[str, Any]) -> str:
     """The plan as a text table (or the reason there is none)."""
     head = (f"{r['method']} on {r['task']}: goal {r['goal']} | {r['planning_s']:.2f} s, "
-            f"{r['nodes_expanded']} nodes, {r['model_evaluations']} model evaluations")
+            f"{r['nodes_expanded']} nodes ({r.get('nodes_bounded', 0)} skipped by the bound), "
+            f"{r['model_evaluations']} model evaluations")
     if r["timed_out"] and not r["found"]:
         return head + f"\nno plan found: time limit hit at depth {r['depth_reached']}"
     if not r["found"]:
