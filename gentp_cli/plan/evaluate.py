@@ -89,7 +89,8 @@ def run_trial(job: dict) -> dict[str, Any]:
                                     "model_sha256", "sampler", "merge", "beam", "time_limit", "replan",
                                     "partial")}
     rec.update({"found": res.found, "plan": rows, "planning_s": res.seconds, "nodes_expanded": res.nodes_expanded,
-                "nodes_bounded": res.bounded, "model_evaluations": res.evaluations, "timed_out": res.timed_out, "success": False})
+                "nodes_bounded": res.bounded, "model_evaluations": res.evaluations, "timed_out": res.timed_out,
+                "success": False})
     partial = bool(job.get("partial", False))
     if res.found or job["replan"] or partial:
         todo = rows_to_execute(res, names, frame, lm.model.param_kind, partial)

@@ -24,7 +24,7 @@ Options beyond the paper (``merge``, ``stop_at_goal_depth`` and ``bound`` defaul
   (nor, the level being sorted, any after it): a step's confidence is at most 1, so none of its
   descendants could beat the plan, and on a tie the plan found first (shorter or earlier) wins anyway.
   The plan returned is the one the unbounded search returns (up to exact ties in confidence; with
-  ``merge`` and ``stop_at_goal_depth`` off, a state reached only through skipped nodes may still be
+  ``merge`` on and ``stop_at_goal_depth`` off, a state reached only through skipped nodes may still be
   expanded at a later depth); the nodes expanded, the tree and the partial plan are those of the
   search that ran. ``SearchResult.bounded`` counts the nodes skipped.
 
