@@ -1,36 +1,51 @@
-"""A/B: the 4-step search-time goal, old full decoding vs free-slot decoding, same model and frames."""
-import sys, time, statistics
+"""A/B of the symbol decoding in the search: every n x n pair (the previous code, fixture atoms
+overwritten afterwards) vs only the names and pairs with a free atom (gentp now), on the search-time
+goal of K steps, 5 Seen rollouts, two alternating rounds.
+
+    python benchmarks/decode_ab.py CKPT K
+"""
+
+from __future__ import annotations
+
+import statistics
+import sys
 from pathlib import Path
-import torch
-from gentp_cli.plan import sampler as S
+
+from gentp_cli.plan import sampler
 from gentp_cli.plan.evaluate import SEARCH_TIME_GOALS
-from gentp_cli.plan.planner import SearchConfig, load_planner_model, plan_from_frame
+from gentp_cli.plan.planner import SearchConfig, plan_from_frame
 from gentp_cli.plan.sampler import SamplerConfig
+from gentp_cli.plan.search_time import rollout_frames
 from gentp_cli.plan.symbolic import flatten
-from gentp_cli.sim.oracle_bench import make_env
-from gentp_cli.sim.spec import load_spec
 from gentp_cli.symbols import parse_goal
-new_logits = S._Base.logits
-def old_logits(self, x_next):
+
+
+def all_pairs_logits(self, x_next):
+    """The previous ``_Base.logits``: decode every pair, then hold the static atoms."""
     logits = flatten(*self.model.decode_symbols(x_next), self.n)
     if self.static is not None:
         cols, root = self.static
         logits[:, cols] = root[cols]
     return logits
-ck, k = Path(sys.argv[1]), int(sys.argv[2])
-spec = load_spec("rearrangement"); names = list(spec.names)
-lm = load_planner_model(ck, "rearrangement", len(names))
-env = make_env("rearrangement", "seen"); frames = []
-for r in range(5):
-    env.reset(seed=r); frames.append(env.observe())
-env.close()
-goal = parse_goal(SEARCH_TIME_GOALS[k], names)
-for rep in range(2):
-    for name, fn in (("full", old_logits), ("free", new_logits)):
-        S._Base.logits = fn
-        ts, nodes = [], []
-        for r, f in enumerate(frames):
-            res, _ = plan_from_frame(lm, f, names, goal, SamplerConfig(), SearchConfig(k, True, 60.0, 0, True), r, n_roles=len(spec.roles))
-            ts.append(res.seconds); nodes.append(res.nodes_expanded)
-        print(name, f"median {statistics.median(ts):.3f} s, mean {statistics.mean(ts):.3f} s, nodes {nodes}, "
-              f"per node {sum(ts)/sum(nodes)*1000:.1f} ms", flush=True)
+
+
+def main() -> None:
+    k = int(sys.argv[2])
+    spec, names, lm, frames = rollout_frames(Path(sys.argv[1]), 5)
+    goal = parse_goal(SEARCH_TIME_GOALS[k], names)
+    free_slots = sampler._Base.logits
+    for _ in range(2):
+        for label, fn in (("all pairs", all_pairs_logits), ("free slots", free_slots)):
+            sampler.GroundedSampler.logits = fn
+            times, nodes = [], []
+            for r, frame in enumerate(frames):
+                res, _ = plan_from_frame(lm, frame, names, goal, SamplerConfig(), SearchConfig(k, True, 60.0, 0, True),
+                                         r, n_roles=len(spec.roles))
+                times.append(res.seconds)
+                nodes.append(res.nodes_expanded)
+            print(f"{label}: median {statistics.median(times):.3f} s, nodes {nodes}, "
+                  f"{sum(times) / sum(nodes) * 1000:.1f} ms per node", flush=True)
+
+
+if __name__ == "__main__":
+    main()

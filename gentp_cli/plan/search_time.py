@@ -58,24 +58,31 @@ def mean_ci(xs: list[float]) -> tuple[float, float]:
     return m, 1.96 * sd / math.sqrt(len(xs))
 
 
+def rollout_frames(model: Path, rollouts: int):
+    """The protocol's set-up: (Rearrangement spec, its names, the loaded model, the first frames of
+    the Seen episodes seeded 0 .. rollouts - 1)."""
+    from ..sim.oracle_bench import make_env
+    from ..sim.spec import load_spec
+    spec = load_spec("rearrangement")
+    names = list(spec.names)
+    lm = load_planner_model(model, "rearrangement", len(names))
+    env = make_env("rearrangement", "seen")
+    frames = []
+    for r in range(rollouts):
+        env.reset(seed=r)
+        frames.append(env.observe())
+    env.close()
+    return spec, names, lm, frames
+
+
 def run_search_time(cfg: SearchTimeConfig) -> dict[str, Any]:
     """Time the searches; returns {variant: {k: {mean_s, ci95_s, found, timed_out, n}}}."""
     from ..errors import UserError
-    from ..sim.oracle_bench import make_env
-    from ..sim.spec import load_spec
     from ..symbols import parse_goal
     bad = [v for v in cfg.variants if v not in VARIANTS] + [str(k) for k in cfg.steps if k not in SEARCH_TIME_GOALS]
     if bad:
         raise UserError(f"unknown variant/step {', '.join(bad)}; valid variants: {', '.join(VARIANTS)}; steps 1..5")
-    spec = load_spec("rearrangement")
-    names = list(spec.names)
-    lm = load_planner_model(cfg.model, "rearrangement", len(names))
-    env = make_env("rearrangement", "seen")
-    frames = []
-    for r in range(cfg.rollouts):
-        env.reset(seed=r)
-        frames.append(env.observe())
-    env.close()
+    spec, names, lm, frames = rollout_frames(cfg.model, cfg.rollouts)
     out: dict[str, Any] = {}
     for v in cfg.variants:
         scfg, merge, bound, beamed = VARIANTS[v]
