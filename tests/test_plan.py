@@ -165,6 +165,36 @@ def test_bound_returns_the_unbounded_plan_and_expands_fewer_nodes(merge, stop):
     assert saved > 0                                                # it does skip nodes
 
 
+class BatchGraphSampler(GraphSampler):
+    """A GraphSampler that records the batches it is asked to expand."""
+
+    def __init__(self, graph=GRAPH):
+        super().__init__(graph)
+        self.batches = []
+
+    def expand_many(self, states):
+        self.batches.append(len(states))
+        return [self.expand(s) for s in states]
+
+
+@pytest.mark.parametrize("bound", [False, True])
+def test_batched_levels_return_the_plan_of_one_node_at_a_time(bound):
+    for seed in range(40):
+        graph = _random_graph(seed)
+        one = bfs("s", "s", "s", lambda sym: sym == "G", GraphSampler(graph), 4, bound=bound)
+        sampler = BatchGraphSampler(graph)
+        many = bfs("s", "s", "s", lambda sym: sym == "G", sampler, 4, bound=bound, batch=3)
+        assert many.found == one.found and many.confidence == pytest.approx(one.confidence)
+        assert [c.skill for c in many.plan] == [c.skill for c in one.plan]
+        assert max(sampler.batches) <= 3 and sum(sampler.batches) == many.nodes_expanded
+        if not bound:
+            assert many.nodes_expanded == one.nodes_expanded
+        else:                                     # a batch may expand a node that its own goal would bound
+            assert many.nodes_expanded >= one.nodes_expanded
+            assert many.nodes_expanded + many.bounded == one.nodes_expanded + one.bounded
+    assert 3 in sampler.batches
+
+
 def test_bound_skips_the_nodes_that_cannot_beat_the_plan_found():
     # Level 1 is x (0.9), y (0.5): x gives G at 0.81, so y (0.5 <= 0.81) is not expanded.
     graph = {"s": [("a", "x", 0.9), ("b", "y", 0.5)], "x": [("d", "G", 0.9)], "y": [("g", "G", 0.99)]}
@@ -501,10 +531,10 @@ def test_an_object_predicted_where_it_was_observed_snaps_to_its_observed_cells(u
         p[1, 0] = 1.0
         return p
 
-    assert sorted(s._cells(predicted_at(11), at_root=False)[0].tolist()) == seen      # one cell off: unmoved
-    moved = s._cells(predicted_at(20), at_root=False)[0].tolist()
+    assert sorted(s._cells([0, 1], predicted_at(11), at_root=False)[0].tolist()) == seen      # one cell off: unmoved
+    moved = s._cells([0, 1], predicted_at(20), at_root=False)[0].tolist()
     assert sorted(moved) == [20 * 32 + 10, 20 * 32 + 11, 21 * 32 + 10, 21 * 32 + 11]   # moved: f_seg's cells
-    assert sorted(s._cells(predicted_at(20), at_root=False)[1].tolist()) == sorted(s.seen_cells[1].tolist())
+    assert sorted(s._cells([0, 1], predicted_at(20), at_root=False)[1].tolist()) == sorted(s.seen_cells[1].tolist())
 
 
 # ------------------------------------------------------------------------------- the CLI
@@ -615,3 +645,45 @@ def test_effects_keep_the_parent_value_of_atoms_the_data_never_saw_change(untrai
     # a kept value carries down: a child of a kept node decodes as the root where nothing may change
     deeper = s.expand(next(c for c in cands if c.skill == "place").state)
     assert deeper and all(np.array_equal(d.symbols, root) for d in deeper if not (d.skill == "pick" and d.target == 0))
+
+
+def test_effect_features_at_cells_equal_the_full_map():
+    from gentp_cli.models.transition import SkillEffectDecoder
+    torch.manual_seed(4)
+    aff = SkillEffectDecoder(16, 3, 8, 16, 4).eval()
+    skill, x = torch.tensor([0, 2, 1]), torch.randn(3, 16)
+    rows = torch.tensor([0, 0, 1, 2, 2, 1])
+    cells = torch.tensor([0, 15, 255, 240, 17, 100])              # corners (zero padding) and the inside
+    full = aff(skill, x).flatten(1, 2)                            # (3, 256, 8)
+    assert torch.allclose(aff.at(aff.hidden(skill, x), rows, cells), full[rows, cells], atol=1e-5)
+
+
+def test_a_batch_of_nodes_expands_as_each_node_alone(untrained):
+    from gentp_cli.data.schema import SKILLS
+    from gentp_cli.plan.invariants import Invariants
+    from gentp_cli.plan.preconditions import Preconditions
+    names = ["A", "B", "sink", "counter"]
+    keys = atom_keys(names)
+    counts = np.zeros((3, 3, 2, 2), dtype=np.int64)
+    counts[..., 1], counts[..., 0] = 100, 50
+    counts[0, 2] = [0, 100]                                      # no pick while another name is held
+    may = np.random.default_rng(0).random((len(SKILLS) * 4, len(keys))) < 0.5
+
+    def sampler():
+        s = GroundedSampler(untrained, 4, ("pick", "place"), SamplerConfig(max_pixels=8, threshold=0.3))
+        s.hold_static(torch.from_numpy(fixture_atoms(names, 2)), torch.randn(len(keys), generator=torch.manual_seed(6)))
+        s.require(Invariants.build(4, 2))
+        s.require_preconditions(Preconditions(counts), np.array([False, False, True, True]))
+        s.require_effects(may)
+        return s
+
+    one, many = sampler(), sampler()
+    roots = [_random_node(untrained, seed) for seed in (7, 8, 9)]
+    children = [one.expand(roots[0])[0].state, many.expand(roots[0])[0].state]   # a node with kept logits
+    alone = [one.expand(x) for x in roots + children[:1]]
+    batched = many.expand_many(roots + children[1:])
+    assert [len(a) for a in alone] == [len(b) for b in batched] and all(alone)
+    for a, b in zip(alone, batched):
+        assert [(c.skill, c.target, c.param, c.key) for c in a] == [(c.skill, c.target, c.param, c.key) for c in b]
+        assert np.allclose([c.confidence for c in a], [c.confidence for c in b], atol=1e-5)
+    assert one.evaluations == many.evaluations and many.forward_passes < one.forward_passes

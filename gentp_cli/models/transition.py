@@ -43,8 +43,27 @@ class SkillEffectDecoder(nn.Module):
 
     def forward(self, skill: torch.Tensor, x: torch.Tensor) -> torch.Tensor:
         """skill (B,) long, x (B, D) -> effect map (B, h, w, d)."""
+        return self.up[-1](self.hidden(skill, x)).permute(0, 2, 3, 1)
+
+    def hidden(self, skill: torch.Tensor, x: torch.Tensor) -> torch.Tensor:
+        """skill (B,) long, x (B, D) -> the map before the last convolution (B, c, h, w)."""
         h = self.fc(torch.cat([x, self.skill(skill)], dim=-1)).reshape(len(x), self.c0, 4, 4)
-        return self.up(torch.relu(h)).permute(0, 2, 3, 1)
+        return self.up[:-1](torch.relu(h))
+
+    def at(self, hidden: torch.Tensor, rows: torch.Tensor, cells: torch.Tensor) -> torch.Tensor:
+        """:meth:`hidden` maps (B, c, h, w), rows (P,) into them and flat cells (P,) -> the effect
+        features (P, d) at those cells: ``forward(...).flatten(1, 2)[rows, cells]``, with the last 3x3
+        convolution computed at the P cells only instead of at all h * w (most of f_aff's cost when a
+        search needs a few dozen cells of each map)."""
+        conv = self.up[-1]
+        w = hidden.shape[-1]
+        padded = nn.functional.pad(hidden, (1, 1, 1, 1))                        # (B, c, h+2, w+2)
+        k = torch.arange(3, device=hidden.device)
+        r = (cells // w)[:, None, None] + k[None, :, None]                       # (P, 3, 1)
+        c = (cells % w)[:, None, None] + k[None, None, :]                        # (P, 1, 3)
+        patches = padded[rows[:, None, None], :, r, c]                           # (P, 3, 3, c)
+        patches = patches.permute(0, 3, 1, 2).reshape(len(cells), -1)            # (P, c * 9), as conv.weight
+        return nn.functional.linear(patches, conv.weight.reshape(conv.out_channels, -1), conv.bias)
 
 
 def infer_valid(x: torch.Tensor) -> torch.Tensor:

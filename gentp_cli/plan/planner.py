@@ -127,6 +127,9 @@ class SearchConfig:
     bound: bool = True
     """Branch and bound: skip the nodes that cannot beat the goal plan already found (the same plan,
     fewer nodes; plan/search.py)."""
+    batch: int = 16
+    """Nodes of a search level expanded in one batch of forward passes (the same plans; fewer, larger
+    passes: plan/search.py)."""
 
 
 @torch.no_grad()
@@ -167,7 +170,7 @@ def plan_from_frame(lm: LoadedModel, frame, names: Sequence[str], goal: Goal, sc
     gm = GoalMask.build(goal, names)
     res = bfs(x, state_key(truth[0]), truth[0], gm, sampler, search.max_depth, merge=search.merge,
               time_limit=search.time_limit, keep_tree=keep_tree, beam=search.beam, progress=gm.progress,
-              bound=search.bound)
+              bound=search.bound, batch=search.batch)
     res.seconds = time.perf_counter() - t0
     return res, {"root_atoms": true_atoms(truth[0], names), "root_confidence": float(conf[0]), "sampler": sampler}
 

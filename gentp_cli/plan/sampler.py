@@ -112,13 +112,14 @@ class _Base:
         return kept[1] if kept is not None else self.logits(x[:, :self.n])
 
     def next_logits(self, x_next: torch.Tensor, groups: np.ndarray, parent: torch.Tensor) -> torch.Tensor:
-        """x_next (P, n, D) predicted from ``parent`` (1, K, D) by the (P,) groups -> (P, A) logits,
-        the atoms a group may not change copied from the parent (see :meth:`require_effects`)."""
+        """x_next (P, n, D) predicted by the (P,) groups from parents whose logits are ``parent``
+        (P, A) or (1, A) -> (P, A) logits, the atoms a group may not change copied from the parent
+        (see :meth:`require_effects`)."""
         logits = self.logits(x_next[:, :self.n])
         if self.effects is None:
             return logits
         keep = ~self.effects[torch.from_numpy(np.asarray(groups, dtype=np.int64))]          # (P, A)
-        return torch.where(keep, self.node_logits(parent).expand_as(logits), logits)
+        return torch.where(keep, parent.expand_as(logits), logits)
 
     def decode(self, x: torch.Tensor) -> tuple[np.ndarray, np.ndarray]:
         """x (1, K, D), a node's state -> truth (1, A) and confidence (1,) (see :meth:`decode_logits`)."""
@@ -138,17 +139,24 @@ class _Base:
         ``fixture`` (n,) bool says which names are fixtures."""
         self.preconditions = (preconditions, np.asarray(fixture, dtype=bool))
 
-    def _pairs(self, x: torch.Tensor) -> list[tuple[int, int]]:
-        """x (1, K, D) -> the (skill, target) pairs to evaluate in this node, skill-major."""
+    def _pairs(self, nodes: Sequence[torch.Tensor]) -> list[list[tuple[int, int]]]:
+        """States [(1, K, D)] -> per node the (skill, target) pairs to evaluate, skill-major."""
         S, n = len(self.skills), self.n
         if self.preconditions is None:
-            return [(s, t) for s in range(S) for t in range(n)]
-        truth, _ = self.decode(x)
-        held = truth[0, np.arange(n) * len(UNARY) + UNARY.index("InHand")]
+            return [[(s, t) for s in range(S) for t in range(n)] for _ in nodes]
+        truth, _ = self.decode_logits(torch.cat([self.node_logits(x) for x in nodes]))
+        held = truth[:, np.arange(n) * len(UNARY) + UNARY.index("InHand")]          # (N, n)
         pre, fixture = self.preconditions
-        ok = pre.allowed(held, fixture).reshape(len(SKILLS), n)              # rows in SKILLS order
         rows = [SKILLS.index(k) for k in self.skills]
-        return [(s, t) for s in range(S) for t in range(n) if ok[rows[s], t]]
+        out = []
+        for h in held:
+            ok = pre.allowed(h, fixture).reshape(len(SKILLS), n)                # rows in SKILLS order
+            out.append([(s, t) for s in range(S) for t in range(n) if ok[rows[s], t]])
+        return out
+
+    def expand(self, x: torch.Tensor) -> list[Candidate]:
+        """x (1, K, D) -> its candidates (see :meth:`expand_many`)."""
+        return self.expand_many([x])[0]
 
     def hold_static(self, columns: torch.Tensor, root_logits: torch.Tensor) -> None:
         """Decode the atoms ``columns`` (A,) bool as ``root_logits`` (A,) in every predicted state.
@@ -183,29 +191,40 @@ class _Base:
         return logits
 
     def _finish(self, x_next: torch.Tensor, groups: np.ndarray, params: list, extra_score: np.ndarray | None,
-                pixels: np.ndarray, parent: torch.Tensor) -> list[Candidate]:
+                pixels: np.ndarray, parent: torch.Tensor, node_of: np.ndarray, n_nodes: int) -> list[list[Candidate]]:
+        """The (P,) rows of a batch of ``n_nodes`` nodes -> each node's candidates. ``parent`` (P, A)
+        holds the logits of each row's node, ``node_of`` (P,) its index, sorted (a node's rows are
+        contiguous)."""
         logits = self.next_logits(x_next, groups, parent)
         truth, conf = self.decode_logits(logits)
         score = conf * extra_score if extra_score is not None else conf
         keys = [state_key(t) for t in truth]
         if self.record_maps and self.maps is None:
-            self.maps = {"groups": groups, "pixels": pixels, "keys": keys, "confidence": score,
-                         "skills": self.skills, "n": self.n}
-        if self.cfg.pixelwise:
-            rows = range(len(keys))
-        elif self.cfg.pixel_choice == "central":
-            rows = central_per_key(groups, keys, pixels)
-        else:
-            rows = best_per_key(groups, keys, score)
-        out = []
-        for i in rows:
-            s, t = divmod(int(groups[i]), self.n)
-            state = x_next[i:i + 1]
-            if self.effects is not None:                # the state is held too, so its id stays its own
-                self.kept_logits[id(state)] = (state, logits[i:i + 1])
-            out.append(Candidate(self.skills[s], t, params[i], state, keys[i], truth[i], float(score[i]),
-                                 {"pixel": [int(v) for v in pixels[i]], "state_confidence": float(conf[i])}))
-        return out
+            first = node_of == node_of[0]
+            self.maps = {"groups": groups[first], "pixels": pixels[first], "keys": keys[:int(first.sum())],
+                         "confidence": score[first], "skills": self.skills, "n": self.n}
+        starts = np.flatnonzero(np.r_[True, node_of[1:] != node_of[:-1]])
+        ends = np.r_[starts[1:], len(node_of)]
+        out: dict[int, list[Candidate]] = {}
+        for a, b in zip(starts.tolist(), ends.tolist()):
+            if self.cfg.pixelwise:
+                rows = range(a, b)
+            elif self.cfg.pixel_choice == "central":
+                rows = [a + i for i in central_per_key(groups[a:b], keys[a:b], pixels[a:b])]
+            else:
+                rows = [a + i for i in best_per_key(groups[a:b], keys[a:b], score[a:b])]
+            out[int(node_of[a])] = [self._candidate(x_next, logits, groups, params, keys, truth, score, conf,
+                                                    pixels, i) for i in rows]
+        return [out.get(k, []) for k in range(n_nodes)]
+
+    def _candidate(self, x_next, logits, groups, params, keys, truth, score, conf, pixels, i: int) -> Candidate:
+        """Row i of a batch as a candidate (its state and, with effects, its logits kept)."""
+        s, t = divmod(int(groups[i]), self.n)
+        state = x_next[i:i + 1]
+        if self.effects is not None:                    # the state is held too, so its id stays its own
+            self.kept_logits[id(state)] = (state, logits[i:i + 1])
+        return Candidate(self.skills[s], t, params[i], state, keys[i], truth[i], float(score[i]),
+                         {"pixel": [int(v) for v in pixels[i]], "state_confidence": float(conf[i])})
 
     def _count(self, rows: int) -> None:
         self.evaluations += rows
@@ -257,10 +276,11 @@ class GroundedSampler(_Base):
         return c is not None and len(idx) > 0 and self.model.rep.seg is not None and \
             float(np.hypot(*(_centre(idx, self.model.cfg.map_size) - c))) <= self.cfg.snap
 
-    def _cells(self, prob: torch.Tensor, at_root: bool) -> list[torch.Tensor]:
-        """prob (T, h*w) mask probabilities -> per target the flat cell indices to evaluate."""
+    def _cells(self, targets: Sequence[int], prob: torch.Tensor, at_root: bool) -> list[torch.Tensor]:
+        """Target slots (T,) and their mask probabilities (T, h*w) -> per target the flat cell
+        indices to evaluate."""
         out = []
-        for t, p in enumerate(prob):
+        for t, p in zip(targets, prob):
             idx = self.seen_cells[t] if at_root or self.fixed[t] else None
             if idx is None:
                 idx = torch.nonzero(p > self.cfg.threshold, as_tuple=True)[0]
@@ -274,34 +294,56 @@ class GroundedSampler(_Base):
         return out
 
     @torch.no_grad()
-    def expand(self, x: torch.Tensor) -> list[Candidate]:
-        """x (1, K, D) -> candidates (state (1, n, D), param = pixel (row, col) of the 128 frame).
+    def expand_many(self, nodes: Sequence[torch.Tensor]) -> list[list[Candidate]]:
+        """States [(1, K, D)] -> each one's candidates (state (1, n, D), param = pixel (row, col) of
+        the 128 frame), the rows of all the nodes in one batch: one f_seg pass over their targets, one
+        f_aff pass over their (skill, target) pairs (its last convolution at the chosen cells only),
+        f_trans and the decoding in chunks of ``chunk`` rows. f_seg runs on the targets of the pairs
+        that are evaluated only (see :meth:`require_preconditions`).
 
         Only the task's n slots are carried: f_trans masks padded slots as keys and zeroes their
         outputs, so dropping them changes no valid slot's prediction and saves (K - n) tokens."""
         m, n = self.model, self.n
-        at_root, node = x is self.root, x
-        x = x[:, :n]
-        pairs = self._pairs(node)
-        if not pairs:
-            return []
-        xt = x[0, :n]                                                           # (n, D)
-        prob = m.target_mask(xt).flatten(1)                                     # (n, h*w)
-        cells = self._cells(prob, at_root)
-        sk = torch.tensor([s for s, _ in pairs])
-        tg = torch.tensor([t for _, t in pairs])
-        fmap = m.aff(sk, xt[tg]).flatten(1, 2) * prob[tg].unsqueeze(-1)        # (pairs, h*w, d), masked by f_seg
-        row = torch.cat([torch.full((len(cells[t]),), i) for i, (_, t) in enumerate(pairs)])
-        g = torch.cat([torch.full((len(cells[t]),), s * n + t) for s, t in pairs])
-        c = torch.cat([cells[t] for _, t in pairs])
-        feats = fmap[row, c]                                                    # (P, d)
-        tgt = g % n
-        x_next = torch.cat([m.trans(x.expand(len(j), -1, -1), tgt[j], m.effect_in(feats[j]),
-                                    infer_valid(x.expand(len(j), -1, -1)))
+        pairs = self._pairs(nodes)
+        if not any(pairs):
+            return [[] for _ in nodes]
+        X = torch.cat([x[:, :n] for x in nodes])                                # (N, n, D)
+        prob = self._target_masks(X, pairs)                                     # (N, n, h*w)
+        pn, ps, pt, cells = self._pair_cells(nodes, pairs, prob)
+        row = torch.repeat_interleave(torch.arange(len(cells)), torch.tensor([len(c) for c in cells]))
+        c = torch.cat(cells)                                                    # (P,) map cell, (P,) its pair
+        node_of, tgt = pn[row], pt[row]
+        g = ps[row] * n + tgt
+        hidden = m.aff.hidden(ps, X[pn, pt])                                    # (pairs, c, h, w)
+        feats = m.aff.at(hidden, row, c) * prob[node_of, tgt, c].unsqueeze(-1)  # (P, d), masked by f_seg
+        x_next = torch.cat([m.trans(X[node_of[j]], tgt[j], m.effect_in(feats[j]), infer_valid(X[node_of[j]]))
                             for j in torch.arange(len(g)).split(self.cfg.chunk)])
         self._count(len(g))
+        parent = (torch.cat([self.node_logits(x) for x in nodes])[node_of] if self.effects is not None
+                  else torch.empty(0))
         pixels = map_to_pixel(c, m.cfg.map_size).numpy()
-        return self._finish(x_next, g.numpy(), [tuple(int(v) for v in p) for p in pixels], None, pixels, node)
+        return self._finish(x_next, g.numpy(), [tuple(int(v) for v in p) for p in pixels], None, pixels, parent,
+                            node_of.numpy(), len(nodes))
+
+    def _target_masks(self, X: torch.Tensor, pairs: list[list[tuple[int, int]]]) -> torch.Tensor:
+        """X (N, n, D) and each node's pairs -> f_seg's probabilities (N, n, h*w) on the targets of
+        the pairs (zero elsewhere: never read)."""
+        tn = torch.tensor([i for i, p in enumerate(pairs) for t in sorted({t for _, t in p})])
+        tt = torch.tensor([t for p in pairs for t in sorted({t for _, t in p})])
+        prob = X.new_zeros(*X.shape[:2], self.model.cfg.map_size ** 2)
+        prob[tn, tt] = self.model.target_mask(X[tn, tt]).flatten(1)
+        return prob
+
+    def _pair_cells(self, nodes: Sequence[torch.Tensor], pairs: list[list[tuple[int, int]]], prob: torch.Tensor
+                    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, list[torch.Tensor]]:
+        """Every (node, skill, target) to evaluate -> its node (Q,), skill (Q,), target (Q,) and cells."""
+        rows: list[tuple[int, int, int, torch.Tensor]] = []
+        for i, x in enumerate(nodes):
+            ts = sorted({t for _, t in pairs[i]})
+            cells = dict(zip(ts, self._cells(ts, prob[i, ts], x is self.root)))
+            rows += [(i, s, t, cells[t]) for s, t in pairs[i]]
+        pn, ps, pt = (torch.tensor([r[k] for r in rows]) for k in range(3))
+        return pn, ps, pt, [r[3] for r in rows]
 
 
 class DAFSampler(_Base):
@@ -321,10 +363,12 @@ class DAFSampler(_Base):
                                if len(rc) else np.zeros((0, 3)))
 
     @torch.no_grad()
-    def expand(self, x: torch.Tensor) -> list[Candidate]:
-        """x (1, K, D) -> candidates (param = 3D point (x, y, z) in metres)."""
+    def expand_many(self, nodes: Sequence[torch.Tensor]) -> list[list[Candidate]]:
+        """States [(1, K, D)] -> each one's candidates (param = 3D point (x, y, z) in metres)."""
+        return [self._expand(x, pairs) for x, pairs in zip(nodes, self._pairs(nodes))]
+
+    def _expand(self, x: torch.Tensor, pairs: list[tuple[int, int]]) -> list[Candidate]:
         n = self.n
-        pairs = self._pairs(x)
         if not pairs:
             return []
         g = np.concatenate([np.full(len(self.points[t]), s * n + t) for s, t in pairs]).astype(int)
@@ -341,4 +385,5 @@ class DAFSampler(_Base):
             feas.append(torch.sigmoid(self.model.feasibility(xs, sk[j], tg[j], prm[j])))
         self._count(len(g))
         params = [tuple(float(v) for v in p) for p in pts]
-        return self._finish(torch.cat(outs), g, params, torch.cat(feas).numpy().astype(np.float64), pix, x)
+        return self._finish(torch.cat(outs), g, params, torch.cat(feas).numpy().astype(np.float64), pix,
+                            self.node_logits(x), np.zeros(len(g), dtype=np.int64), 1)[0]

@@ -28,6 +28,9 @@ Options beyond the paper (``merge``, ``stop_at_goal_depth`` and ``bound`` defaul
   expanded at a later depth); the nodes expanded, the tree and the partial plan are those of the
   search that ran. ``SearchResult.bounded`` counts the nodes skipped.
 
+With ``batch`` > 1 the nodes of a level are expanded ``batch`` at a time, in the same order, through
+the sampler's ``expand_many`` (one set of larger forward passes; the same plans).
+
 A ``time_limit`` (seconds, checked between node expansions) ends the search with
 ``timed_out=True`` and the best plan found so far.
 
@@ -62,7 +65,10 @@ class Candidate:
 
 
 class Sampler(Protocol):
-    """Alg. 1: ``expand(state) -> candidates``; counts its model evaluations in ``evaluations``."""
+    """Alg. 1: ``expand(state) -> candidates``; counts its model evaluations in ``evaluations``.
+
+    A sampler may also have ``expand_many(states) -> [candidates]``, which the search then uses to
+    expand ``batch`` nodes at once (:func:`expand_all`)."""
 
     evaluations: int
 
@@ -101,6 +107,12 @@ class SearchResult:
     """Nodes not expanded because they could not beat the goal plan already found (``bound``)."""
 
 
+def expand_all(sampler: Sampler, states: list[Any]) -> list[list[Candidate]]:
+    """Expand several states: in one batch with the sampler's ``expand_many`` when it has one."""
+    many = getattr(sampler, "expand_many", None)
+    return many(states) if many is not None else [sampler.expand(s) for s in states]
+
+
 def better(a: tuple[float, int, int], b: tuple[float, int, int] | None) -> bool:
     """Is result a = (confidence, length, order) better than b? Higher confidence, then shorter, then earlier."""
     if b is None:
@@ -118,8 +130,12 @@ def prune(level: list[Node], beam: int, progress: Callable[[Any], float] | None)
 def bfs(root_state: Any, root_key: Hashable, root_symbols: Any, goal: Callable[[Any], bool], sampler: Sampler,
         max_depth: int, merge: bool = True, stop_at_goal_depth: bool = True, time_limit: float | None = None,
         keep_tree: bool = False, clock: Callable[[], float] = time.perf_counter, beam: int = 0,
-        progress: Callable[[Any], float] | None = None, bound: bool = True) -> SearchResult:
+        progress: Callable[[Any], float] | None = None, bound: bool = True, batch: int = 1) -> SearchResult:
     """Search plans of at most ``max_depth`` skills from ``root_state``; see the module docstring.
+
+    ``batch`` nodes of a level are expanded together (:func:`expand_all`); the time limit and the
+    bound are checked between batches, so a node that a goal plan found earlier in its own batch
+    would have bounded is expanded all the same (the plan is the same, ``nodes_expanded`` may grow).
 
     An already satisfied goal returns the empty plan with ``found=True`` and confidence 1."""
     t0 = clock()
@@ -138,39 +154,45 @@ def bfs(root_state: Any, root_key: Hashable, root_symbols: Any, goal: Callable[[
         nxt: dict[Hashable, Node] | list[Node] = {} if merge else []
         if bound:
             level = sorted(level, key=lambda n: -n.confidence)                  # stable: ties keep their order
-        for i, node in enumerate(level):
+        i = 0
+        while i < len(level):
             if time_limit is not None and clock() - t0 > time_limit:
                 timed_out = True
                 break
-            if bound and best is not None and node.confidence <= best.confidence:
-                bounded += len(level) - i                # sorted: no node left can beat the plan found
-                break
-            expanded += 1
-            for c in sampler.expand(node.state):
-                conf = node.confidence * c.confidence
-                child = Node(c.state, depth + 1, node.plan + (c,), conf, c.key, next_id, node.id, c.symbols)
-                next_id += 1
-                is_goal = goal(c.symbols)
-                if keep_tree:
-                    tree.append({"id": child.id, "parent": node.id, "depth": depth + 1, "skill": c.skill,
-                                 "target": c.target, "confidence": conf, "goal": bool(is_goal)})
-                if is_goal:
-                    rank = (conf, len(child.plan), order)
-                    order += 1
-                    if better(rank, best_rank):
-                        best, best_rank = child, rank
-                elif partial_rank is not None:
-                    rank = (progress(c.symbols), -len(child.plan), conf)
-                    if rank > partial_rank:
-                        partial, partial_rank = child.plan, rank
-                if merge:
-                    if seen.get(c.key, depth + 2) <= depth:
-                        continue                      # reached at a smaller depth already
-                    old = nxt.get(c.key)
-                    if old is None or conf > old.confidence:
-                        nxt[c.key] = child
-                else:
-                    nxt.append(child)
+            chunk = level[i:i + batch]
+            if bound and best is not None:               # sorted: a prefix of the chunk may beat the plan found
+                chunk = [nd for nd in chunk if nd.confidence > best.confidence]
+                if not chunk:
+                    bounded += len(level) - i            # no node left can
+                    break
+            i += len(chunk)
+            expanded += len(chunk)
+            for node, cands in zip(chunk, expand_all(sampler, [nd.state for nd in chunk])):
+                for c in cands:
+                    conf = node.confidence * c.confidence
+                    child = Node(c.state, depth + 1, node.plan + (c,), conf, c.key, next_id, node.id, c.symbols)
+                    next_id += 1
+                    is_goal = goal(c.symbols)
+                    if keep_tree:
+                        tree.append({"id": child.id, "parent": node.id, "depth": depth + 1, "skill": c.skill,
+                                     "target": c.target, "confidence": conf, "goal": bool(is_goal)})
+                    if is_goal:
+                        rank = (conf, len(child.plan), order)
+                        order += 1
+                        if better(rank, best_rank):
+                            best, best_rank = child, rank
+                    elif partial_rank is not None:
+                        rank = (progress(c.symbols), -len(child.plan), conf)
+                        if rank > partial_rank:
+                            partial, partial_rank = child.plan, rank
+                    if merge:
+                        if seen.get(c.key, depth + 2) <= depth:
+                            continue                      # reached at a smaller depth already
+                        old = nxt.get(c.key)
+                        if old is None or conf > old.confidence:
+                            nxt[c.key] = child
+                    else:
+                        nxt.append(child)
         depth += 1
         level = list(nxt.values()) if merge else nxt
         if beam > 0 and len(level) > beam:
