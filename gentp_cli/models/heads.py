@@ -60,7 +60,8 @@ def pair_head(head: nn.Sequential, x: torch.Tensor, left: torch.Tensor | None = 
     b = nn.functional.linear(x, first.weight[:, D:])                          # (B, K, H)
     if left is None:
         return rest(a.unsqueeze(2) + b.unsqueeze(1))
-    return rest(a[:, left] + b[:, right])                                     # (B, Q, out)
+    pairs = torch.index_select(a, 1, left).add_(torch.index_select(b, 1, right))   # (B, Q, H)
+    return rest(pairs)                                                        # (B, Q, out)
 
 
 class MaskDecoder(nn.Module):
