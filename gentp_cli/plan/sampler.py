@@ -114,8 +114,10 @@ class _Base:
     def next_logits(self, x_next: torch.Tensor, groups: np.ndarray, parent: torch.Tensor) -> torch.Tensor:
         """x_next (P, n, D) predicted by the (P,) groups from parents whose logits are ``parent``
         (P, A) or (1, A) -> (P, A) logits, the atoms a group may not change copied from the parent
-        (see :meth:`require_effects`)."""
-        logits = self.logits(x_next[:, :self.n])
+        (see :meth:`require_effects`). Decoded ``chunk`` rows at a time (the pair heads' hidden layer
+        is (rows, pairs, hidden))."""
+        rows = torch.arange(len(x_next)).split(self.cfg.chunk)
+        logits = torch.cat([self.logits(x_next[j, :self.n]) for j in rows])
         if self.effects is None:
             return logits
         keep = ~self.effects[torch.from_numpy(np.asarray(groups, dtype=np.int64))]          # (P, A)
