@@ -312,8 +312,8 @@ class GroundedSampler(_Base):
         X = torch.cat([x[:, :n] for x in nodes])                                # (N, n, D)
         prob = self._target_masks(X, pairs)                                     # (N, n, h*w)
         pn, ps, pt, cells = self._pair_cells(nodes, pairs, prob)
-        row = torch.repeat_interleave(torch.arange(len(cells)), torch.tensor([len(c) for c in cells]))
-        c = torch.cat(cells)                                                    # (P,) map cell, (P,) its pair
+        row = torch.repeat_interleave(torch.arange(len(cells)), torch.tensor([len(c) for c in cells]))  # (P,) pair
+        c = torch.cat(cells)                                                    # (P,) map cell
         node_of, tgt = pn[row], pt[row]
         g = ps[row] * n + tgt
         hidden = m.aff.hidden(ps, X[pn, pt])                                    # (pairs, c, h, w)
@@ -370,6 +370,7 @@ class DAFSampler(_Base):
         return [self._expand(x, pairs) for x, pairs in zip(nodes, self._pairs(nodes))]
 
     def _expand(self, x: torch.Tensor, pairs: list[tuple[int, int]]) -> list[Candidate]:
+        """One node x (1, K, D) and its (skill, target) pairs -> its candidates."""
         n = self.n
         if not pairs:
             return []
