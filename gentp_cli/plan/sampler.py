@@ -388,5 +388,6 @@ class DAFSampler(_Base):
             feas.append(torch.sigmoid(self.model.feasibility(xs, sk[j], tg[j], prm[j])))
         self._count(len(g))
         params = [tuple(float(v) for v in p) for p in pts]
+        parent = self.node_logits(x) if self.effects is not None else torch.empty(0)
         return self._finish(torch.cat(outs), g, params, torch.cat(feas).numpy().astype(np.float64), pix,
-                            self.node_logits(x), np.zeros(len(g), dtype=np.int64), 1)[0]
+                            parent, np.zeros(len(g), dtype=np.int64), 1)[0]
