@@ -11,9 +11,9 @@ import sys
 from pathlib import Path
 
 from gentp_cli.plan.evaluate import SEARCH_TIME_GOALS
-from gentp_cli.plan.planner import SearchConfig, plan_from_frame
+from gentp_cli.plan.planner import SearchConfig
 from gentp_cli.plan.sampler import SamplerConfig
-from gentp_cli.plan.search_time import rollout_frames
+from gentp_cli.plan.search_time import rollout_frames, search_rollouts
 from gentp_cli.symbols import parse_goal
 
 
@@ -26,9 +26,8 @@ def main() -> None:
     for _ in range(2):
         for b in batches:
             times, nodes, got = [], [], []
-            for r, frame in enumerate(frames):
-                res, _ = plan_from_frame(lm, frame, names, goal, SamplerConfig(),
-                                         SearchConfig(k, True, 60.0, 0, True, b), r, n_roles=len(spec.roles))
+            for res in search_rollouts(spec, names, lm, frames, goal, SamplerConfig(),
+                                       SearchConfig(k, True, 60.0, 0, True, b)):
                 times.append(res.seconds)
                 nodes.append(res.nodes_expanded)
                 got.append((res.found, [(c.skill, c.target, c.param) for c in res.plan], round(res.confidence, 4)))

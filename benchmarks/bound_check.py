@@ -9,9 +9,9 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from gentp_cli.plan.planner import SearchConfig, plan_from_frame
+from gentp_cli.plan.planner import SearchConfig
 from gentp_cli.plan.sampler import SamplerConfig
-from gentp_cli.plan.search_time import rollout_frames
+from gentp_cli.plan.search_time import rollout_frames, search_rollouts
 from gentp_cli.symbols import parse_goal
 
 
@@ -21,9 +21,8 @@ def main() -> None:
         goal = parse_goal(text, names)
         for bound in (False, True):
             rows = []
-            for r, frame in enumerate(frames):
-                res, _ = plan_from_frame(lm, frame, names, goal, SamplerConfig(), SearchConfig(4, True, 30.0, 0, bound),
-                                         r, n_roles=len(spec.roles))
+            for res in search_rollouts(spec, names, lm, frames, goal, SamplerConfig(),
+                                       SearchConfig(4, True, 30.0, 0, bound)):
                 rows.append((round(res.seconds, 2), res.found, res.nodes_expanded, res.bounded, len(res.plan),
                              round(res.confidence, 3)))
             print(text, "bound" if bound else "no bound", "(s, found, expanded, skipped, steps, confidence):", rows,

@@ -13,9 +13,9 @@ from pathlib import Path
 
 from gentp_cli.plan import sampler
 from gentp_cli.plan.evaluate import SEARCH_TIME_GOALS
-from gentp_cli.plan.planner import SearchConfig, plan_from_frame
+from gentp_cli.plan.planner import SearchConfig
 from gentp_cli.plan.sampler import SamplerConfig
-from gentp_cli.plan.search_time import rollout_frames
+from gentp_cli.plan.search_time import rollout_frames, search_rollouts
 from gentp_cli.plan.symbolic import flatten
 from gentp_cli.symbols import parse_goal
 
@@ -38,9 +38,8 @@ def main() -> None:
         for label, fn in (("all pairs", all_pairs_logits), ("free slots", free_slots)):
             sampler.GroundedSampler.logits = fn
             times, nodes = [], []
-            for r, frame in enumerate(frames):
-                res, _ = plan_from_frame(lm, frame, names, goal, SamplerConfig(), SearchConfig(k, True, 60.0, 0, True),
-                                         r, n_roles=len(spec.roles))
+            for res in search_rollouts(spec, names, lm, frames, goal, SamplerConfig(),
+                                       SearchConfig(k, True, 60.0, 0, True)):
                 times.append(res.seconds)
                 nodes.append(res.nodes_expanded)
             print(f"{label}: median {statistics.median(times):.3f} s, nodes {nodes}, "

@@ -310,8 +310,9 @@ class GroundedSampler(_Base):
         if not any(pairs):
             return [[] for _ in nodes]
         X = torch.cat([x[:, :n] for x in nodes])                                # (N, n, D)
-        prob = self._target_masks(X, pairs)                                     # (N, n, h*w)
-        pn, ps, pt, cells = self._pair_cells(nodes, pairs, prob)
+        targets = [sorted({t for _, t in p}) for p in pairs]                    # per node, f_seg's targets
+        prob = self._target_masks(X, targets)                                   # (N, n, h*w)
+        pn, ps, pt, cells = self._pair_cells(nodes, pairs, targets, prob)
         row = torch.repeat_interleave(torch.arange(len(cells)), torch.tensor([len(c) for c in cells]))  # (P,) pair
         c = torch.cat(cells)                                                    # (P,) map cell
         node_of, tgt = pn[row], pt[row]
@@ -327,21 +328,21 @@ class GroundedSampler(_Base):
         return self._finish(x_next, g.numpy(), [tuple(int(v) for v in p) for p in pixels], None, pixels, parent,
                             node_of.numpy(), len(nodes))
 
-    def _target_masks(self, X: torch.Tensor, pairs: list[list[tuple[int, int]]]) -> torch.Tensor:
-        """X (N, n, D) and each node's pairs -> f_seg's probabilities (N, n, h*w) on the targets of
-        the pairs (zero elsewhere: never read)."""
-        tn = torch.tensor([i for i, p in enumerate(pairs) for t in sorted({t for _, t in p})])
-        tt = torch.tensor([t for p in pairs for t in sorted({t for _, t in p})])
+    def _target_masks(self, X: torch.Tensor, targets: list[list[int]]) -> torch.Tensor:
+        """X (N, n, D) and each node's target slots -> f_seg's probabilities (N, n, h*w) on those
+        targets (zero elsewhere: never read)."""
+        tn = torch.tensor([i for i, ts in enumerate(targets) for _ in ts])
+        tt = torch.tensor([t for ts in targets for t in ts])
         prob = X.new_zeros(*X.shape[:2], self.model.cfg.map_size ** 2)
         prob[tn, tt] = self.model.target_mask(X[tn, tt]).flatten(1)
         return prob
 
-    def _pair_cells(self, nodes: Sequence[torch.Tensor], pairs: list[list[tuple[int, int]]], prob: torch.Tensor
+    def _pair_cells(self, nodes: Sequence[torch.Tensor], pairs: list[list[tuple[int, int]]],
+                    targets: list[list[int]], prob: torch.Tensor
                     ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, list[torch.Tensor]]:
         """Every (node, skill, target) to evaluate -> its node (Q,), skill (Q,), target (Q,) and cells."""
         rows: list[tuple[int, int, int, torch.Tensor]] = []
-        for i, x in enumerate(nodes):
-            ts = sorted({t for _, t in pairs[i]})
+        for i, (x, ts) in enumerate(zip(nodes, targets)):
             cells = dict(zip(ts, self._cells(ts, prob[i, ts], x is self.root)))
             rows += [(i, s, t, cells[t]) for s, t in pairs[i]]
         pn, ps, pt = (torch.tensor([r[k] for r in rows]) for k in range(3))

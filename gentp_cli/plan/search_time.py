@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterator
 
 import click
 
@@ -75,6 +75,13 @@ def rollout_frames(model: Path, rollouts: int):
     return spec, names, lm, frames
 
 
+def search_rollouts(spec, names: list[str], lm, frames: list, goal, scfg, search: SearchConfig) -> Iterator[Any]:
+    """The search from each rollout's frame (:func:`rollout_frames`; seeded by the rollout's index),
+    one :class:`~gentp_cli.plan.search.SearchResult` at a time."""
+    for r, frame in enumerate(frames):
+        yield plan_from_frame(lm, frame, names, goal, scfg, search, r, n_roles=len(spec.roles))[0]
+
+
 def run_search_time(cfg: SearchTimeConfig) -> dict[str, Any]:
     """Time the searches; returns {variant: {k: {mean_s, ci95_s, found, timed_out, n}}}."""
     from ..errors import UserError
@@ -94,9 +101,7 @@ def run_search_time(cfg: SearchTimeConfig) -> dict[str, Any]:
                 continue
             goal = parse_goal(SEARCH_TIME_GOALS[k], names)
             times, found, hit = [], 0, 0
-            for r, frame in enumerate(frames):
-                res, _ = plan_from_frame(lm, frame, names, goal, scfg, replace(search, max_depth=k), r,
-                                         n_roles=len(spec.roles))
+            for res in search_rollouts(spec, names, lm, frames, goal, scfg, replace(search, max_depth=k)):
                 times.append(min(res.seconds, cfg.time_limit) if not res.timed_out else cfg.time_limit)
                 found, hit = found + res.found, hit + res.timed_out
                 if res.timed_out:
