@@ -647,6 +647,54 @@ def test_effects_keep_the_parent_value_of_atoms_the_data_never_saw_change(untrai
     assert deeper and all(np.array_equal(d.symbols, root) for d in deeper if not (d.skill == "pick" and d.target == 0))
 
 
+def test_frame_counts_only_atoms_of_names_neither_targeted_nor_held():
+    from gentp_cli.plan.frame import PREDICATES, step_counts
+    N, U, B = 4, len(UNARY), len(BINARY)
+    unary, binary = np.zeros((2, N, U), dtype=np.int8), np.zeros((2, N, N, B), dtype=np.int8)
+    binary[:, np.arange(N), np.arange(N)] = -1                        # the diagonal is no atom
+    unary[:, 1, UNARY.index("InHand")] = 1                            # name 1 held, target 0: bystanders 2, 3
+    unary[1, 2, UNARY.index("Cooked")] = 1                            # a bystander changes
+    binary[1, 2, 3, BINARY.index("OnTop")] = 1                        # a bystander relation changes
+    binary[1, 0, 2, BINARY.index("Inside")] = 1                       # the target's relation: not counted
+    unary[1, 0, UNARY.index("Soaked")] = 1                            # the target's own atom: not counted
+    changed, seen = step_counts(unary, binary, 0)
+    want = dict.fromkeys(PREDICATES, 0)
+    want.update(Cooked=1, OnTop=1)
+    assert dict(zip(PREDICATES, changed.tolist())) == want
+    assert seen.tolist() == [2] * U + [2] * B                         # 2 names, 2 ordered pairs of them
+
+
+def test_frame_keeps_the_bystander_atoms_of_the_parent(untrained):
+    from gentp_cli.data.schema import SKILLS
+    from gentp_cli.plan.frame import PREDICATES, atom_arguments
+    names = ["A", "B", "sink", "counter"]
+    args, _ = atom_arguments(4)
+    x = _random_node(untrained, 5)
+    cfg = SamplerConfig(max_pixels=8, threshold=0.0)
+    free = GroundedSampler(untrained, 4, ("place", "pick"), cfg)
+    s = GroundedSampler(untrained, 4, ("place", "pick"), cfg)
+    hold = np.ones((len(SKILLS), len(PREDICATES)), dtype=bool)
+    hold[SKILLS.index("place"), PREDICATES.index("Inside")] = False      # a place may move Inside of anything
+    s.require_frame(hold)
+    with torch.no_grad():
+        root = s.decode(x)[0][0]
+    held = root[[i * len(UNARY) + UNARY.index("InHand") for i in range(4)]]
+    inside = np.array([k.startswith("Inside") for k in atom_keys(names)])
+
+    def bystanders(c):
+        touched = held.copy()
+        touched[c.target] = True
+        by = ~args[:, touched].any(axis=1)
+        return by & ~inside if c.skill == "place" else by
+
+    cands, free_cands = s.expand(x), free.expand(x)
+    assert all(np.array_equal(c.symbols[bystanders(c)], root[bystanders(c)]) for c in cands)
+    assert any(not np.array_equal(c.symbols[bystanders(c)], root[bystanders(c)]) for c in free_cands)
+    deeper = s.expand(cands[0].state)                                  # the kept values carry down
+    assert deeper and all(np.array_equal(d.symbols[bystanders(d) & bystanders(cands[0])],
+                                         root[bystanders(d) & bystanders(cands[0])]) for d in deeper)
+
+
 def test_effect_features_at_cells_equal_the_full_map():
     from gentp_cli.models.transition import SkillEffectDecoder
     torch.manual_seed(4)
@@ -675,6 +723,7 @@ def test_a_batch_of_nodes_expands_as_each_node_alone(untrained):
         s.require(Invariants.build(4, 2))
         s.require_preconditions(Preconditions(counts), np.array([False, False, True, True]))
         s.require_effects(may)
+        s.require_frame(np.random.default_rng(1).random((len(SKILLS), len(BINARY) + len(UNARY))) < 0.7)
         return s
 
     one, many = sampler(), sampler()

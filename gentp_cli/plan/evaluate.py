@@ -185,7 +185,7 @@ def search_settings(cfg: EvalConfig) -> dict[str, Any]:
 
 
 #: Sampler settings added after trials were first recorded, with the value every earlier trial ran with.
-ADDED_SAMPLER_SETTINGS = {"effects": False}
+ADDED_SAMPLER_SETTINGS = {"effects": False, "frame": False}
 #: Search settings added after trials were first recorded, likewise.
 ADDED_SETTINGS = {"partial": False}
 

@@ -20,6 +20,7 @@ from ..symbols import Goal
 from ..train.checkpoint import MODEL, data_content_sha256, load_model, read_config
 from ..train.config import METHODS, ModelConfig, TransitionConfig
 from .effects import fit as fit_effects
+from .frame import fit as fit_frame
 from .invariants import Invariants
 from .preconditions import Preconditions
 from .preconditions import fit as fit_preconditions
@@ -40,6 +41,7 @@ class LoadedModel:
     data_root: Path | None = None
     """The exploration data the model was trained on, when it is on disk unchanged."""
     _effects: dict = field(default_factory=dict, repr=False)
+    _frame: np.ndarray | None = field(default=None, repr=False)
 
     def effects(self, names: Sequence[str]) -> np.ndarray | None:
         """(S * n, A) bool: may each (skill, target) change each atom over ``names``, read off the
@@ -50,6 +52,16 @@ class LoadedModel:
         if key not in self._effects:
             self._effects[key] = fit_effects(self.data_root, names).may_change()
         return self._effects[key]
+
+    def frame(self) -> np.ndarray | None:
+        """(len(SKILLS), len(PREDICATES)) bool: are the bystander atoms of each (skill, predicate) kept
+        from the parent, read off the model's exploration data (plan/frame.py; cached); None when that
+        data is not on disk."""
+        if self.data_root is None:
+            return None
+        if self._frame is None:
+            self._frame = fit_frame(self.data_root).hold()
+        return self._frame
 
 
 def verified_data_root(cfg: dict, path: Path) -> Path | None:
@@ -156,6 +168,8 @@ def encode_root(lm: LoadedModel, frame, names: Sequence[str], scfg: SamplerConfi
         sampler.require_preconditions(lm.preconditions, np.arange(n) >= n_roles)
     if scfg.effects and (may_change := lm.effects(names[:n])) is not None:
         sampler.require_effects(may_change)
+    if scfg.frame and (hold := lm.frame()) is not None:
+        sampler.require_frame(hold)
     return x, truth, conf, sampler
 
 

@@ -30,6 +30,9 @@ predicted symbolic state (``pixelwise=True``: keep every parameter).
 * After :meth:`_Base.require_effects` (``SamplerConfig.effects``, both samplers alike) an atom that
   no step of the exploration data with the expanded (skill, target) ever changed is decoded as in
   the parent node (:mod:`gentp_cli.plan.effects`); the decoded logits travel with the state.
+* After :meth:`_Base.require_frame` (``SamplerConfig.frame``, both samplers alike) an atom none of whose
+  names is the expanded target or a name the node holds keeps its parent's value where the exploration
+  data says the skill leaves such atoms alone (:mod:`gentp_cli.plan.frame`); the logits travel likewise.
 * :class:`DAFSampler`: no pixel map; ``max_pixels`` parameters per (skill, target) are sampled
   once per plan (seeded) from the target's **true** mask in the observed frame and back-projected
   to 3D points with the frame's depth -- the same proposal the exploration data used, and the same
@@ -48,6 +51,7 @@ from ..models.observation import map_to_pixel
 from ..models.transition import infer_valid
 from ..sim.camera import backproject
 from ..symbols import BINARY, UNARY
+from .frame import atom_arguments
 from .invariants import Invariants
 from .preconditions import Preconditions
 from .sampler_config import SamplerConfig
@@ -90,6 +94,7 @@ class _Base:
         self.invariants: Invariants | None = None
         self.preconditions: tuple[Preconditions, np.ndarray] | None = None
         self.effects: torch.Tensor | None = None
+        self.frame: tuple[torch.Tensor, torch.Tensor] | None = None
         self.kept_logits: dict[int, tuple[torch.Tensor, torch.Tensor]] = {}
         self.repaired = 0
 
@@ -106,22 +111,58 @@ class _Base:
         rows = [SKILLS.index(k) for k in self.skills]                   # this sampler's skill order
         self.effects = torch.from_numpy(m[rows].reshape(len(rows) * self.n, -1))
 
+    def require_frame(self, hold: np.ndarray) -> None:
+        """``hold`` (len(SKILLS), len(PREDICATES)) bool, skills in :data:`SKILLS` order (plan/frame.py):
+        the bystander atoms of a held (skill, predicate) are decoded as in the parent node; the decoded
+        logits of every returned candidate are kept with its state, as with :meth:`require_effects`."""
+        args, pred = atom_arguments(self.n)
+        rows = [SKILLS.index(k) for k in self.skills]
+        self.frame = (torch.from_numpy(args).float(), torch.from_numpy(np.asarray(hold, dtype=bool)[rows][:, pred]))
+
+    @property
+    def keeps_logits(self) -> bool:
+        """Are atoms copied from parent nodes (effects or frame axioms), so that each candidate keeps
+        its decoded logits?"""
+        return self.effects is not None or self.frame is not None
+
     def node_logits(self, x: torch.Tensor) -> torch.Tensor:
         """x (1, K, D), a node's state -> its (1, A) atom logits (as decoded when it was predicted)."""
         kept = self.kept_logits.get(id(x))
         return kept[1] if kept is not None else self.logits(x[:, :self.n])
 
-    def next_logits(self, x_next: torch.Tensor, groups: np.ndarray, parent: torch.Tensor) -> torch.Tensor:
-        """x_next (P, n, D) predicted by the (P,) groups from parents whose logits are ``parent``
-        (P, A) or (1, A) -> (P, A) logits, the atoms a group may not change copied from the parent
-        (see :meth:`require_effects`). Decoded ``chunk`` rows at a time (the pair heads' hidden layer
-        is (rows, pairs, hidden))."""
+    def next_logits(self, x_next: torch.Tensor, carry: tuple[torch.Tensor, torch.Tensor] | None) -> torch.Tensor:
+        """x_next (P, n, D) -> (P, A) logits; with ``carry`` = (keep (P, A) bool, parent (P, A) logits)
+        the kept atoms are copied from the parent (see :meth:`carry`). Decoded ``chunk`` rows at a
+        time (the pair heads' hidden layer is (rows, pairs, hidden))."""
         rows = torch.arange(len(x_next)).split(self.cfg.chunk)
         logits = torch.cat([self.logits(x_next[j, :self.n]) for j in rows])
-        if self.effects is None:
+        if carry is None:
             return logits
-        keep = ~self.effects[torch.from_numpy(np.asarray(groups, dtype=np.int64))]          # (P, A)
-        return torch.where(keep, parent.expand_as(logits), logits)
+        keep, parent = carry
+        return torch.where(keep, parent, logits)
+
+    def node_truth(self, nodes: Sequence[torch.Tensor]) -> np.ndarray | None:
+        """States [(1, K, D)] -> their decoded truth (N, A) when preconditions or frame axioms read it."""
+        if self.preconditions is None and self.frame is None:
+            return None
+        return self.decode_logits(torch.cat([self.node_logits(x) for x in nodes]))[0]
+
+    def carry(self, nodes: Sequence[torch.Tensor], truth: np.ndarray | None, node_of: torch.Tensor,
+              groups: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor] | None:
+        """The (P,) rows of ``nodes`` (their node index ``node_of``, their (skill, target) ``groups``)
+        -> (keep (P, A) bool, parent logits (P, A)): the atoms a row copies from its node -- those its
+        (skill, target) may not change (:meth:`require_effects`) and its bystanders
+        (:meth:`require_frame`); None when nothing is copied."""
+        keep = None if self.effects is None else ~self.effects[groups]
+        if self.frame is not None:
+            args, hold = self.frame
+            held = torch.from_numpy(truth[:, np.arange(self.n) * len(UNARY) + UNARY.index("InHand")])[node_of]
+            held[torch.arange(len(groups)), groups % self.n] = True                 # (P, n) names touched
+            bystander = hold[groups // self.n] & ~((held.float() @ args.T) > 0)    # (P, A)
+            keep = bystander if keep is None else keep | bystander
+        if keep is None:
+            return None
+        return keep, torch.cat([self.node_logits(x) for x in nodes])[node_of]
 
     def decode(self, x: torch.Tensor) -> tuple[np.ndarray, np.ndarray]:
         """x (1, K, D), a node's state -> truth (1, A) and confidence (1,) (see :meth:`decode_logits`)."""
@@ -141,12 +182,12 @@ class _Base:
         ``fixture`` (n,) bool says which names are fixtures."""
         self.preconditions = (preconditions, np.asarray(fixture, dtype=bool))
 
-    def _pairs(self, nodes: Sequence[torch.Tensor]) -> list[list[tuple[int, int]]]:
-        """States [(1, K, D)] -> per node the (skill, target) pairs to evaluate, skill-major."""
+    def _pairs(self, nodes: Sequence[torch.Tensor], truth: np.ndarray | None) -> list[list[tuple[int, int]]]:
+        """States [(1, K, D)] and their truth (:meth:`node_truth`) -> per node the (skill, target)
+        pairs to evaluate, skill-major."""
         S, n = len(self.skills), self.n
         if self.preconditions is None:
             return [[(s, t) for s in range(S) for t in range(n)] for _ in nodes]
-        truth, _ = self.decode_logits(torch.cat([self.node_logits(x) for x in nodes]))
         held = truth[:, np.arange(n) * len(UNARY) + UNARY.index("InHand")]          # (N, n)
         pre, fixture = self.preconditions
         rows = [SKILLS.index(k) for k in self.skills]
@@ -193,11 +234,12 @@ class _Base:
         return logits
 
     def _finish(self, x_next: torch.Tensor, groups: np.ndarray, params: list, extra_score: np.ndarray | None,
-                pixels: np.ndarray, parent: torch.Tensor, node_of: np.ndarray, n_nodes: int) -> list[list[Candidate]]:
-        """The (P,) rows of a batch of ``n_nodes`` nodes -> each node's candidates. ``parent`` (P, A)
-        holds the logits of each row's node, ``node_of`` (P,) its index, sorted (a node's rows are
-        contiguous)."""
-        logits = self.next_logits(x_next, groups, parent)
+                pixels: np.ndarray, carry: tuple[torch.Tensor, torch.Tensor] | None, node_of: np.ndarray,
+                n_nodes: int) -> list[list[Candidate]]:
+        """The (P,) rows of a batch of ``n_nodes`` nodes -> each node's candidates. ``carry`` says
+        what each row copies from its node (:meth:`carry`), ``node_of`` (P,) its node's index, sorted
+        (a node's rows are contiguous)."""
+        logits = self.next_logits(x_next, carry)
         truth, conf = self.decode_logits(logits)
         score = conf * extra_score if extra_score is not None else conf
         keys = [state_key(t) for t in truth]
@@ -223,7 +265,7 @@ class _Base:
         """Row i of a batch as a candidate (its state and, with effects, its logits kept)."""
         s, t = divmod(int(groups[i]), self.n)
         state = x_next[i:i + 1]
-        if self.effects is not None:                    # the state is held too, so its id stays its own
+        if self.keeps_logits:                            # the state is held too, so its id stays its own
             self.kept_logits[id(state)] = (state, logits[i:i + 1])
         return Candidate(self.skills[s], t, params[i], state, keys[i], truth[i], float(score[i]),
                          {"pixel": [int(v) for v in pixels[i]], "state_confidence": float(conf[i])})
@@ -306,7 +348,8 @@ class GroundedSampler(_Base):
         Only the task's n slots are carried: f_trans masks padded slots as keys and zeroes their
         outputs, so dropping them changes no valid slot's prediction and saves (K - n) tokens."""
         m, n = self.model, self.n
-        pairs = self._pairs(nodes)
+        truth = self.node_truth(nodes)
+        pairs = self._pairs(nodes, truth)
         if not any(pairs):
             return [[] for _ in nodes]
         X = torch.cat([x[:, :n] for x in nodes])                                # (N, n, D)
@@ -322,11 +365,9 @@ class GroundedSampler(_Base):
         x_next = torch.cat([m.trans(X[node_of[j]], tgt[j], m.effect_in(feats[j]), infer_valid(X[node_of[j]]))
                             for j in torch.arange(len(g)).split(self.cfg.chunk)])
         self._count(len(g))
-        parent = (torch.cat([self.node_logits(x) for x in nodes])[node_of] if self.effects is not None
-                  else torch.empty(0))
         pixels = map_to_pixel(c, m.cfg.map_size).numpy()
-        return self._finish(x_next, g.numpy(), [tuple(int(v) for v in p) for p in pixels], None, pixels, parent,
-                            node_of.numpy(), len(nodes))
+        return self._finish(x_next, g.numpy(), [tuple(int(v) for v in p) for p in pixels], None, pixels,
+                            self.carry(nodes, truth, node_of, g), node_of.numpy(), len(nodes))
 
     def _target_masks(self, X: torch.Tensor, targets: list[list[int]]) -> torch.Tensor:
         """X (N, n, D) and each node's target slots -> f_seg's probabilities (N, n, h*w) on those
@@ -368,10 +409,12 @@ class DAFSampler(_Base):
     @torch.no_grad()
     def expand_many(self, nodes: Sequence[torch.Tensor]) -> list[list[Candidate]]:
         """States [(1, K, D)] -> each one's candidates (param = 3D point (x, y, z) in metres)."""
-        return [self._expand(x, pairs) for x, pairs in zip(nodes, self._pairs(nodes))]
+        truth = self.node_truth(nodes)
+        pairs = self._pairs(nodes, truth)
+        return [self._expand(x, p, None if truth is None else truth[i:i + 1]) for i, (x, p) in enumerate(zip(nodes, pairs))]
 
-    def _expand(self, x: torch.Tensor, pairs: list[tuple[int, int]]) -> list[Candidate]:
-        """One node x (1, K, D) and its (skill, target) pairs -> its candidates."""
+    def _expand(self, x: torch.Tensor, pairs: list[tuple[int, int]], truth: np.ndarray | None) -> list[Candidate]:
+        """One node x (1, K, D), its (skill, target) pairs and its truth (1, A) -> its candidates."""
         n = self.n
         if not pairs:
             return []
@@ -389,6 +432,6 @@ class DAFSampler(_Base):
             feas.append(torch.sigmoid(self.model.feasibility(xs, sk[j], tg[j], prm[j])))
         self._count(len(g))
         params = [tuple(float(v) for v in p) for p in pts]
-        parent = self.node_logits(x) if self.effects is not None else torch.empty(0)
+        carry = self.carry([x], truth, torch.zeros(len(g), dtype=torch.long), gt)
         return self._finish(torch.cat(outs), g, params, torch.cat(feas).numpy().astype(np.float64), pix,
-                            parent, np.zeros(len(g), dtype=np.int64), 1)[0]
+                            carry, np.zeros(len(g), dtype=np.int64), 1)[0]

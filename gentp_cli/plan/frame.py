@@ -1,0 +1,111 @@
+"""Frame axioms read off the exploration data: a skill leaves alone the names it does not touch.
+
+A transition model predicts every atom of the next state, also those of names the skill never
+touches, and there it is noisy: after "pick B, place B in the sink, pick A" the Rearrangement model
+predicts, for 47 of the 48 cells of "place A on the stove", that B is back on the stove; the one
+cell that keeps B in the sink -- at the stove's front edge -- is the only goal state, so the search
+returns it and A falls off the stove's edge (seventeenth and eighteenth sessions, RESULTS.md). The
+search looks for the goal among the model's predictions and finds exactly its noise.
+
+The data says what a step leaves alone. A *bystander* atom of a step is one none of whose
+arguments is the step's target or a name held when the step starts (a unary atom of another name,
+a relation between two other names). For every skill and predicate, the exploration data's steps
+give how many bystander atoms there were and how many changed: on the 300-trajectory Rearrangement
+data 5 of 44,990 bystander ``OnTop`` atoms changed in a place and 57 of 85,120 in a pick (an object
+knocked over), none in a pour. With ``SamplerConfig.frame`` a bystander atom of a (skill, predicate)
+that changed in at most ``MAX_RATE`` of at least ``MIN_SEEN`` bystander instances keeps its value in
+the parent node (its logit is copied) when the model expands a node; the held names come from the
+node's predicted ``InHand`` atoms. Nothing here names a task, an object, a predicate or a skill: a
+new task spec gets its own table from its own data.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..data.schema import NOT_VISIBLE, SKILLS
+from ..errors import UserError
+from ..symbols import BINARY, UNARY
+
+PREDICATES = UNARY + BINARY
+MAX_RATE = 0.01
+MIN_SEEN = 100
+_IN_HAND = UNARY.index("InHand")
+
+
+def atom_arguments(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The flattened atoms of n names (:func:`~.symbolic.flatten` order) -> which names each atom
+    takes, (A, n) bool, and its predicate, (A,) int into :data:`PREDICATES`."""
+    U, B = len(UNARY), len(BINARY)
+    pairs = [(i, j) for i in range(n) for j in range(n) if i != j]
+    A = n * U + len(pairs) * B
+    args, pred = np.zeros((A, n), dtype=bool), np.zeros(A, dtype=np.int64)
+    for i in range(n):
+        args[i * U:(i + 1) * U, i] = True
+        pred[i * U:(i + 1) * U] = np.arange(U)
+    for q, (i, j) in enumerate(pairs):
+        rows = slice(n * U + q * B, n * U + (q + 1) * B)
+        args[rows, i] = args[rows, j] = True
+        pred[rows] = U + np.arange(B)
+    return args, pred
+
+
+@dataclass(frozen=True)
+class Bystanders:
+    """Per skill (in :data:`SKILLS` order) and predicate (:data:`PREDICATES`): bystander atoms that
+    changed, and bystander atoms seen, (S, len(PREDICATES)) int each."""
+
+    changed: np.ndarray
+    seen: np.ndarray
+
+    def hold(self) -> np.ndarray:
+        """(S, len(PREDICATES)) bool: are a skill's bystander atoms of the predicate kept from the
+        parent (see the module docstring)."""
+        return (self.seen >= MIN_SEEN) & (self.changed <= MAX_RATE * self.seen)
+
+    def table(self) -> dict[str, dict[str, list[int]]]:
+        """skill -> predicate -> [changed, seen] (for logs and notes)."""
+        return {s: {p: [int(self.changed[i, k]), int(self.seen[i, k])] for k, p in enumerate(PREDICATES)}
+                for i, s in enumerate(SKILLS)}
+
+
+def step_counts(unary: np.ndarray, binary: np.ndarray, target: int) -> tuple[np.ndarray, np.ndarray]:
+    """One step's labels before and after, unary (2, N, U), binary (2, N, N, B) (1 true), and its
+    target slot -> per predicate the bystander atoms that changed and those seen, (P,) int each."""
+    N = unary.shape[1]
+    involved = unary[0, :, _IN_HAND] == 1
+    involved[target] = True
+    free = ~involved                                                            # (N,)
+    du = unary[1] != unary[0]                                                   # (N, U)
+    pair = free[:, None] & free[None, :] & ~np.eye(N, dtype=bool)               # (N, N)
+    db = binary[1] != binary[0]                                                 # (N, N, B)
+    changed = np.concatenate([du[free].sum(axis=0), db[pair].sum(axis=0)])
+    seen = np.concatenate([np.full(len(UNARY), free.sum()), np.full(len(BINARY), pair.sum())])
+    return changed, seen
+
+
+def fit(root: Path) -> Bystanders:
+    """Count, over an exploration dataset's ground-truth labels, the bystander atoms each skill
+    changed, per predicate (every name of every trajectory: the counts are over predicates, not names)."""
+    from ..data.reader import decode, open_dataset
+    ds = open_dataset(Path(root), "explore", verify=False)
+    changed = np.zeros((len(SKILLS), len(PREDICATES)), dtype=np.int64)
+    seen = np.zeros_like(changed)
+    for rec in ds.records():
+        with ds.open(rec) as h5:
+            for i in range(rec["start"], rec["stop"]):
+                g = h5[f"traj_{i}"]
+                unary, binary = g["labels/unary"][()], g["labels/binary"][()]
+                reasons = decode(g["reason"][()])
+                for t, (s, tg) in enumerate(zip(g["actions/skill"][()], g["actions/target"][()])):
+                    if reasons[t] == NOT_VISIBLE:
+                        continue
+                    c, n = step_counts(unary[t:t + 2], binary[t:t + 2], int(tg))
+                    changed[int(s)] += c
+                    seen[int(s)] += n
+    if seen.sum() == 0:
+        raise UserError(f"exploration dataset {root} has no attempted skill to read frame axioms from")
+    return Bystanders(changed, seen)
