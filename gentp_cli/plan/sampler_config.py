@@ -46,8 +46,9 @@ class SamplerConfig:
     """Decode each atom that the model's exploration data never saw the expanded (skill, target)
     change as in the parent node (plan/effects.py; off when that data is not on disk), e.g. no
     Cooked(food) after placing the food in a bowl when only places on the pan ever cooked it."""
-    frame: bool = False
+    frame: bool = True
     """Frame axioms: decode each atom none of whose names is the expanded target or a name the node
     holds as in the parent node, for the skills and predicates whose such atoms the model's
     exploration data saw change in at most 1% of steps (plan/frame.py; off when that data is not on
-    disk), e.g. B stays in the sink while A is placed on the stove."""
+    disk), e.g. B stays in the sink while A is placed on the stove (the model alone often predicts B
+    back on the stove, and the search then finds its plans through that noise)."""
