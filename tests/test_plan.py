@@ -657,11 +657,18 @@ def test_frame_counts_only_atoms_of_names_neither_targeted_nor_held():
     binary[1, 2, 3, BINARY.index("OnTop")] = 1                        # a bystander relation changes
     binary[1, 0, 2, BINARY.index("Inside")] = 1                       # the target's relation: not counted
     unary[1, 0, UNARY.index("Soaked")] = 1                            # the target's own atom: not counted
-    changed, seen = step_counts(unary, binary, 0)
+    changed, seen = step_counts(unary, binary, np.array([0]))
     want = dict.fromkeys(PREDICATES, 0)
     want.update(Cooked=1, OnTop=1)
-    assert dict(zip(PREDICATES, changed.tolist())) == want
-    assert seen.tolist() == [2] * U + [2] * B                         # 2 names, 2 ordered pairs of them
+    assert dict(zip(PREDICATES, changed[0].tolist())) == want
+    assert seen[0].tolist() == [2] * U + [2] * B                      # 2 names, 2 ordered pairs of them
+    # a second step, target 2, that releases name 1: held at its start, so 0 and 3 are its bystanders
+    unary, binary = np.concatenate([unary, unary[1:]]), np.concatenate([binary, binary[1:]])
+    unary[2, 1, UNARY.index("InHand")] = 0                            # not counted: held at the start
+    binary[2, 0, 3, BINARY.index("OnTop")] = 1                        # counted
+    changed, seen = step_counts(unary, binary, np.array([0, 2]))
+    assert changed[1, PREDICATES.index("OnTop")] == 1 and changed[1].sum() == 1
+    assert seen[1].tolist() == [2] * U + [2] * B
 
 
 def test_frame_keeps_the_bystander_atoms_of_the_parent(untrained):

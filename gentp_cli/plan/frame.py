@@ -72,18 +72,20 @@ class Bystanders:
                 for i, s in enumerate(SKILLS)}
 
 
-def step_counts(unary: np.ndarray, binary: np.ndarray, target: int) -> tuple[np.ndarray, np.ndarray]:
-    """One step's labels before and after, unary (2, N, U), binary (2, N, N, B) (1 true), and its
-    target slot -> per predicate the bystander atoms that changed and those seen, (P,) int each."""
-    N = unary.shape[1]
-    involved = unary[0, :, _IN_HAND] == 1
-    involved[target] = True
-    free = ~involved                                                            # (N,)
-    du = unary[1] != unary[0]                                                   # (N, U)
-    pair = free[:, None] & free[None, :] & ~np.eye(N, dtype=bool)               # (N, N)
-    db = binary[1] != binary[0]                                                 # (N, N, B)
-    changed = np.concatenate([du[free].sum(axis=0), db[pair].sum(axis=0)])
-    seen = np.concatenate([np.full(len(UNARY), free.sum()), np.full(len(BINARY), pair.sum())])
+def step_counts(unary: np.ndarray, binary: np.ndarray, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A trajectory's labels, unary (T + 1, N, U), binary (T + 1, N, N, B) (1 true), and its steps'
+    target slots (T,) -> per step and predicate the bystander atoms that changed and those seen,
+    (T, len(PREDICATES)) int each."""
+    T, N = len(targets), unary.shape[1]
+    involved = unary[:-1, :, _IN_HAND] == 1                                     # (T, N) held at the start
+    involved[np.arange(T), targets] = True
+    free = ~involved
+    pair = free[:, :, None] & free[:, None, :] & ~np.eye(N, dtype=bool)          # (T, N, N)
+    du = (unary[1:] != unary[:-1]) & free[..., None]                            # (T, N, U)
+    db = (binary[1:] != binary[:-1]) & pair[..., None]                          # (T, N, N, B)
+    changed = np.concatenate([du.sum(axis=1), db.sum(axis=(1, 2))], axis=1)
+    seen = np.concatenate([np.repeat(free.sum(axis=1)[:, None], len(UNARY), axis=1),
+                           np.repeat(pair.sum(axis=(1, 2))[:, None], len(BINARY), axis=1)], axis=1)
     return changed, seen
 
 
@@ -98,14 +100,11 @@ def fit(root: Path) -> Bystanders:
         with ds.open(rec) as h5:
             for i in range(rec["start"], rec["stop"]):
                 g = h5[f"traj_{i}"]
-                unary, binary = g["labels/unary"][()], g["labels/binary"][()]
-                reasons = decode(g["reason"][()])
-                for t, (s, tg) in enumerate(zip(g["actions/skill"][()], g["actions/target"][()])):
-                    if reasons[t] == NOT_VISIBLE:
-                        continue
-                    c, n = step_counts(unary[t:t + 2], binary[t:t + 2], int(tg))
-                    changed[int(s)] += c
-                    seen[int(s)] += n
+                skills, targets = g["actions/skill"][()].astype(np.int64), g["actions/target"][()].astype(np.int64)
+                c, n = step_counts(g["labels/unary"][()], g["labels/binary"][()], targets)
+                visible = np.array([r != NOT_VISIBLE for r in decode(g["reason"][()])], dtype=bool)
+                np.add.at(changed, skills[visible], c[visible])
+                np.add.at(seen, skills[visible], n[visible])
     if seen.sum() == 0:
         raise UserError(f"exploration dataset {root} has no attempted skill to read frame axioms from")
     return Bystanders(changed, seen)

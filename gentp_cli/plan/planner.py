@@ -40,8 +40,11 @@ class LoadedModel:
     """Read off the model's exploration data (None when that data is not on disk)."""
     data_root: Path | None = None
     """The exploration data the model was trained on, when it is on disk unchanged."""
+    frame: np.ndarray | None = None
+    """(len(SKILLS), len(PREDICATES)) bool: the (skill, predicate) whose bystander atoms keep their
+    parent's value, read off the model's exploration data at load (plan/frame.py; None when that data
+    is not on disk)."""
     _effects: dict = field(default_factory=dict, repr=False)
-    _frame: np.ndarray | None = field(default=None, repr=False)
 
     def effects(self, names: Sequence[str]) -> np.ndarray | None:
         """(S * n, A) bool: may each (skill, target) change each atom over ``names``, read off the
@@ -52,16 +55,6 @@ class LoadedModel:
         if key not in self._effects:
             self._effects[key] = fit_effects(self.data_root, names).may_change()
         return self._effects[key]
-
-    def frame(self) -> np.ndarray | None:
-        """(len(SKILLS), len(PREDICATES)) bool: are the bystander atoms of each (skill, predicate) kept
-        from the parent, read off the model's exploration data (plan/frame.py; cached); None when that
-        data is not on disk."""
-        if self.data_root is None:
-            return None
-        if self._frame is None:
-            self._frame = fit_frame(self.data_root).hold()
-        return self._frame
 
 
 def verified_data_root(cfg: dict, path: Path) -> Path | None:
@@ -76,7 +69,7 @@ def verified_data_root(cfg: dict, path: Path) -> Path | None:
     else:
         return root
     click.echo(f"note: the exploration data of {path} ({ref.get('root')}) {why}; planning without skill "
-               f"preconditions and effects", err=True)
+               f"preconditions, effects and frame axioms", err=True)
     return None
 
 
@@ -113,7 +106,9 @@ def load_planner_model(path: Path, task: str, n_names: int) -> LoadedModel:
     load_model(Path(path) / MODEL, model)
     model.eval()
     root = verified_data_root(cfg, Path(path))
-    return LoadedModel(model, cfg["method"], cfg, Path(path), None if root is None else fit_preconditions(root), root)
+    if root is None:
+        return LoadedModel(model, cfg["method"], cfg, Path(path))
+    return LoadedModel(model, cfg["method"], cfg, Path(path), fit_preconditions(root), root, fit_frame(root).hold())
 
 
 def make_sampler(lm: LoadedModel, n: int, cfg: SamplerConfig, frame, names: Sequence[str], seed: int):
@@ -168,8 +163,8 @@ def encode_root(lm: LoadedModel, frame, names: Sequence[str], scfg: SamplerConfi
         sampler.require_preconditions(lm.preconditions, np.arange(n) >= n_roles)
     if scfg.effects and (may_change := lm.effects(names[:n])) is not None:
         sampler.require_effects(may_change)
-    if scfg.frame and (hold := lm.frame()) is not None:
-        sampler.require_frame(hold)
+    if scfg.frame and lm.frame is not None:
+        sampler.require_frame(lm.frame)
     return x, truth, conf, sampler
 
 
