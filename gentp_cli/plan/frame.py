@@ -2,8 +2,9 @@
 
 A transition model predicts every atom of the next state, also those of names the skill never
 touches, and there it is noisy: after "pick B, place B in the sink, pick A" the Rearrangement model
-predicts, for 47 of the 48 cells of "place A on the stove", that B is back on the stove; the one
-cell that keeps B in the sink -- at the stove's front edge -- is the only goal state, so the search
+predicts, for 40 of the 48 cells of "place A on the stove", that B is back on the stove (4 put it
+nowhere); of the 4 that keep B in the sink one also puts A on the stove -- at the stove's front
+edge -- and it is the only goal state, so the search
 returns it and A falls off the stove's edge (seventeenth and eighteenth sessions, RESULTS.md). The
 search looks for the goal among the model's predictions and finds exactly its noise.
 

@@ -262,7 +262,7 @@ class _Base:
         return [out.get(k, []) for k in range(n_nodes)]
 
     def _candidate(self, x_next, logits, groups, params, keys, truth, score, conf, pixels, i: int) -> Candidate:
-        """Row i of a batch as a candidate (its state and, with effects, its logits kept)."""
+        """Row i of a batch as a candidate (its state and, with effects or frame axioms, its logits kept)."""
         s, t = divmod(int(groups[i]), self.n)
         state = x_next[i:i + 1]
         if self.keeps_logits:                            # the state is held too, so its id stays its own
@@ -411,7 +411,8 @@ class DAFSampler(_Base):
         """States [(1, K, D)] -> each one's candidates (param = 3D point (x, y, z) in metres)."""
         truth = self.node_truth(nodes)
         pairs = self._pairs(nodes, truth)
-        return [self._expand(x, p, None if truth is None else truth[i:i + 1]) for i, (x, p) in enumerate(zip(nodes, pairs))]
+        return [self._expand(x, p, None if truth is None else truth[i:i + 1])
+                for i, (x, p) in enumerate(zip(nodes, pairs))]
 
     def _expand(self, x: torch.Tensor, pairs: list[tuple[int, int]], truth: np.ndarray | None) -> list[Candidate]:
         """One node x (1, K, D), its (skill, target) pairs and its truth (1, A) -> its candidates."""
