@@ -673,7 +673,8 @@ def test_frame_counts_only_atoms_of_names_neither_targeted_nor_held():
 
 def test_frame_keeps_the_bystander_atoms_of_the_parent(untrained):
     from gentp_cli.data.schema import SKILLS
-    from gentp_cli.plan.frame import PREDICATES, atom_arguments
+    from gentp_cli.plan.frame import PREDICATES
+    from gentp_cli.plan.symbolic import atom_arguments
     names = ["A", "B", "sink", "counter"]
     args, _ = atom_arguments(4)
     x = _random_node(untrained, 5)

@@ -4,8 +4,7 @@ A transition model predicts every atom of the next state, also those of names th
 touches, and there it is noisy: after "pick B, place B in the sink, pick A" the Rearrangement model
 predicts, for 40 of the 48 cells of "place A on the stove", that B is back on the stove (4 put it
 nowhere); of the 4 that keep B in the sink one also puts A on the stove -- at the stove's front
-edge -- and it is the only goal state, so the search
-returns it and A falls off the stove's edge (seventeenth and eighteenth sessions, RESULTS.md). The
+edge -- and it is the only goal state, so the search returns it and A falls off the stove's edge (seventeenth and eighteenth sessions, RESULTS.md). The
 search looks for the goal among the model's predictions and finds exactly its noise.
 
 The data says what a step leaves alone. A *bystander* atom of a step is one none of whose
@@ -35,23 +34,6 @@ PREDICATES = UNARY + BINARY
 MAX_RATE = 0.01
 MIN_SEEN = 100
 _IN_HAND = UNARY.index("InHand")
-
-
-def atom_arguments(n: int) -> tuple[np.ndarray, np.ndarray]:
-    """The flattened atoms of n names (:func:`~.symbolic.flatten` order) -> which names each atom
-    takes, (A, n) bool, and its predicate, (A,) int into :data:`PREDICATES`."""
-    U, B = len(UNARY), len(BINARY)
-    pairs = [(i, j) for i in range(n) for j in range(n) if i != j]
-    A = n * U + len(pairs) * B
-    args, pred = np.zeros((A, n), dtype=bool), np.zeros(A, dtype=np.int64)
-    for i in range(n):
-        args[i * U:(i + 1) * U, i] = True
-        pred[i * U:(i + 1) * U] = np.arange(U)
-    for q, (i, j) in enumerate(pairs):
-        rows = slice(n * U + q * B, n * U + (q + 1) * B)
-        args[rows, i] = args[rows, j] = True
-        pred[rows] = U + np.arange(B)
-    return args, pred
 
 
 @dataclass(frozen=True)

@@ -51,12 +51,16 @@ from ..models.observation import map_to_pixel
 from ..models.transition import infer_valid
 from ..sim.camera import backproject
 from ..symbols import BINARY, UNARY
-from .frame import atom_arguments
 from .invariants import Invariants
 from .preconditions import Preconditions
 from .sampler_config import SamplerConfig
 from .search import Candidate
-from .symbolic import flatten, state_key, truth_and_confidence
+from .symbolic import atom_arguments, flatten, state_key, truth_and_confidence
+
+
+def held_names(truth: np.ndarray, n: int) -> np.ndarray:
+    """Decoded truth (N, A) of states over n names -> (N, n) bool: which names each state holds."""
+    return truth[:, np.arange(n) * len(UNARY) + UNARY.index("InHand")]
 
 
 def best_per_key(groups: np.ndarray, keys: Sequence[bytes], scores: np.ndarray) -> list[int]:
@@ -156,7 +160,7 @@ class _Base:
         keep = None if self.effects is None else ~self.effects[groups]
         if self.frame is not None:
             args, hold = self.frame
-            held = torch.from_numpy(truth[:, np.arange(self.n) * len(UNARY) + UNARY.index("InHand")])[node_of]
+            held = torch.from_numpy(held_names(truth, self.n))[node_of]
             held[torch.arange(len(groups)), groups % self.n] = True                 # (P, n) names touched
             bystander = hold[groups // self.n] & ~((held.float() @ args.T) > 0)    # (P, A)
             keep = bystander if keep is None else keep | bystander
@@ -188,7 +192,7 @@ class _Base:
         S, n = len(self.skills), self.n
         if self.preconditions is None:
             return [[(s, t) for s in range(S) for t in range(n)] for _ in nodes]
-        held = truth[:, np.arange(n) * len(UNARY) + UNARY.index("InHand")]          # (N, n)
+        held = held_names(truth, n)                                             # (N, n)
         pre, fixture = self.preconditions
         rows = [SKILLS.index(k) for k in self.skills]
         out = []

@@ -31,14 +31,27 @@ def atom_keys(names: Sequence[str]) -> list[str]:
     return keys
 
 
+def atom_arguments(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The flattened atoms of n names (:func:`flatten` order) -> which names each atom takes, (A, n)
+    bool, and its predicate, (A,) int into ``UNARY + BINARY``."""
+    U, B = len(UNARY), len(BINARY)
+    pairs = [(i, j) for i in range(n) for j in range(n) if i != j]
+    A = n * U + len(pairs) * B
+    args, pred = np.zeros((A, n), dtype=bool), np.zeros(A, dtype=np.int64)
+    for i in range(n):
+        args[i * U:(i + 1) * U, i] = True
+        pred[i * U:(i + 1) * U] = np.arange(U)
+    for q, (i, j) in enumerate(pairs):
+        rows = slice(n * U + q * B, n * U + (q + 1) * B)
+        args[rows, i] = args[rows, j] = True
+        pred[rows] = U + np.arange(B)
+    return args, pred
+
+
 def fixture_atoms(names: Sequence[str], n_roles: int) -> np.ndarray:
     """(A,) bool in :func:`flatten` order: the atoms whose arguments are all fixtures (the names
     after the first ``n_roles``), which no skill can change."""
-    fixed = [i >= n_roles for i in range(len(names))]
-    n = len(names)
-    out = [fixed[a] for a in range(n) for _ in UNARY]
-    out += [fixed[i] and fixed[j] for i in range(n) for j in range(n) if i != j for _ in BINARY]
-    return np.array(out, dtype=bool)
+    return ~atom_arguments(len(names))[0][:, :n_roles].any(axis=1)
 
 
 def _offdiag(n: int) -> torch.Tensor:
