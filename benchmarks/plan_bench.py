@@ -2,7 +2,9 @@
 
 Uses ``--model CKPT`` (a Rearrangement transition checkpoint) or trains a debug one into
 /tmp/gentp-plan-bench. Records ``search_time.pruned.<k>.{mean_s,ci95_s}`` (Alg. 1 + merge + branch
-and bound, gentp's default search: variant ``bounded``), ``search_time.merged_nobound.<k>.*`` (Alg. 1
+and bound + the last level narrowed to the goal, gentp's default search: variant ``bounded``),
+``search_time.bounded_unnarrowed.<k>.*`` (the same without the narrowing, variant ``unnarrowed``;
+until the nineteenth session the ``pruned`` key had no narrowing), ``search_time.merged_nobound.<k>.*`` (Alg. 1
 + merge, without the bound; before 2026-12-18 this was the ``pruned`` key),
 ``search_time.pruned_nomerge.<k>.*`` (the paper's plain BFS over Alg. 1),
 ``search_time.beam.<k>.*`` (bounded + ``--beam`` nodes per level, those nearest the goal first) and
@@ -64,7 +66,8 @@ def main() -> None:
                                                tuple(a.variants.split(",")), Path("/tmp/gentp-plan-bench/st"), a.beam))
         cmd = (f"python benchmarks/plan_bench.py --model {model} --rollouts {a.rollouts} --time-limit {a.time_limit}"
                f" --variants {a.variants} --beam {a.beam}")
-    for variant, key in (("bounded", "pruned"), ("merged", "merged_nobound"), ("beam", "beam"),
+    for variant, key in (("bounded", "pruned"), ("unnarrowed", "bounded_unnarrowed"), ("merged", "merged_nobound"),
+                         ("beam", "beam"),
                          ("pruned", "pruned_nomerge"), ("pixelwise", "pixelwise")):
         for k, r in res.get(variant, {}).items():
             over = r.get("over_limit")

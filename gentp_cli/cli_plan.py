@@ -162,7 +162,8 @@ def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, partia
 @click.option("--time-limit", type=float, default=1000.0, show_default=True, help="Seconds per search.")
 @click.option("--variants", default="pruned,bounded,pixelwise", show_default=True,
               help="Comma-separated: pruned (Alg. 1 in the paper's BFS), merged (pruned + merge), bounded "
-                   "(merged + branch and bound: gentp plan's search), pixelwise, beam (bounded + --beam).")
+                   "(merged + branch and bound + the last level narrowed to the goal: gentp plan's search), "
+                   "unnarrowed (bounded, the last level in full), pixelwise, beam (bounded + --beam).")
 @click.option("--beam", type=int, default=8, show_default=True, help="Nodes kept per level by the beam variant.")
 @click.option("--out", type=click.Path(path_type=Path), default=None, help="Where search_time.json goes.")
 def search_time(model, rollouts, steps, time_limit, variants, beam, out) -> None:

@@ -195,6 +195,42 @@ def test_batched_levels_return_the_plan_of_one_node_at_a_time(bound):
     assert 3 in sampler.batches
 
 
+class TowardGraphSampler(BatchGraphSampler):
+    """Told the goal, it drops the candidates that do not satisfy it (as a sampler may: plan/search.py)."""
+
+    def __init__(self, graph=GRAPH):
+        super().__init__(graph)
+        self.toward = 0
+
+    def expand_many(self, states, toward=None):
+        out = super().expand_many(states)
+        if toward is None:
+            return out
+        self.toward += len(states)
+        return [[c for c in cands if toward(c.symbols)] for cands in out]
+
+
+@pytest.mark.parametrize("merge", [False, True])
+def test_narrowing_the_last_level_to_the_goal_keeps_the_plan_and_the_partial_plan(merge):
+    literals = {"n0": 2, "n1": 1, "n2": 1}                              # few states near the goal
+    progress = lambda sym: 3 if sym == "G" else literals.get(sym, 0)   # noqa: E731
+    saved, unfound = 0, 0
+    for seed in range(40):
+        graph = _random_graph(seed, fanout=3)
+        goal = lambda sym: sym == "G"                                      # noqa: E731
+        full_s, narrow_s = BatchGraphSampler(graph), TowardGraphSampler(graph)
+        full = bfs("s", "s", "s", goal, full_s, 3, merge=merge, progress=progress, batch=2)
+        narrow = bfs("s", "s", "s", goal, narrow_s, 3, merge=merge, progress=progress, batch=2, toward=goal)
+        assert narrow.found == full.found and narrow.confidence == pytest.approx(full.confidence)
+        assert [c.skill for c in narrow.plan] == [c.skill for c in full.plan]
+        if not full.found:                            # the partial plan is what a failed search returns
+            assert [c.skill for c in narrow.partial] == [c.skill for c in full.partial]
+        assert narrow.nodes_expanded == full.nodes_expanded
+        saved += narrow_s.toward > 0 and narrow.found
+        unfound += not full.found and len(full.partial) == 3
+    assert saved > 0 and unfound > 0                  # plans found narrowed; partial plans of the last level redone
+
+
 def test_bound_skips_the_nodes_that_cannot_beat_the_plan_found():
     # Level 1 is x (0.9), y (0.5): x gives G at 0.81, so y (0.5 <= 0.81) is not expanded.
     graph = {"s": [("a", "x", 0.9), ("b", "y", 0.5)], "x": [("d", "G", 0.9)], "y": [("g", "G", 0.99)]}
@@ -701,6 +737,40 @@ def test_frame_keeps_the_bystander_atoms_of_the_parent(untrained):
     deeper = s.expand(cands[0].state)                                  # the kept values carry down
     assert deeper and all(np.array_equal(d.symbols[bystanders(d) & bystanders(cands[0])],
                                          root[bystanders(d) & bystanders(cands[0])]) for d in deeper)
+
+
+def test_toward_a_goal_the_sampler_skips_only_pairs_that_copy_a_false_goal_atom(untrained):
+    from gentp_cli.data.schema import SKILLS
+    from gentp_cli.plan.frame import PREDICATES
+    from gentp_cli.plan.invariants import Invariants
+    from gentp_cli.plan.symbolic import atom_arguments
+
+    def sampler():
+        s = GroundedSampler(untrained, 4, ("pick", "place"), SamplerConfig(max_pixels=8, threshold=0.3))
+        s.require(Invariants.build(4, 2))
+        s.require_frame(np.ones((len(SKILLS), len(PREDICATES)), dtype=bool))
+        return s
+
+    x = _random_node(untrained, 3)
+    full_s, narrow_s = sampler(), sampler()
+    full = full_s.expand(x)
+    with torch.no_grad():
+        root, held = full_s.node_logits(x)[0].numpy(), full_s.decode(x)[0][0]
+    changed = [(c, a) for c in full for a in np.flatnonzero(c.symbols & (root <= 0))]
+    assert changed                                             # some candidate makes a false atom true
+    c, a = changed[0]
+    args, _ = atom_arguments(4)
+    touched = held[[i * len(UNARY) + UNARY.index("InHand") for i in range(4)]]
+    touched[c.target] = True
+    b = np.flatnonzero((root > 0) & ~args[:, touched].any(axis=1))[0]     # true, and copied by c's pair
+    goal = GoalMask(np.array([a, b]), np.array([True, True]))
+    narrow = narrow_s.expand_many([x], toward=goal)[0]
+    rows = lambda cs: [(c.skill, c.target, c.param, c.key) for c in cs]     # noqa: E731
+    kept = {(d.skill, d.target) for d in narrow}
+    assert rows(narrow) == [r for r in rows(full) if r[:2] in kept]        # the pairs kept, as in full
+    assert rows([c]) and rows([c])[0] in rows(narrow)                      # the goal candidate is there
+    assert all(not goal(d.symbols) for d in full if (d.skill, d.target) not in kept)
+    assert narrow_s.evaluations < full_s.evaluations                       # and pairs were skipped
 
 
 def test_effect_features_at_cells_equal_the_full_map():

@@ -137,6 +137,11 @@ class SearchConfig:
     batch: int = 16
     """Nodes of a search level expanded in one batch of forward passes (the same plans; fewer, larger
     passes: plan/search.py)."""
+    narrow: bool = True
+    """At the last level evaluate only the (skill, target) pairs whose candidates may satisfy the
+    goal -- not those that copy a false goal atom from their node (frame axioms, effects) -- the same
+    plans and partial plans, fewer model calls (plan/search.py). Off while the search tree is kept
+    (``gentp plan --record``), so that the tree and the skill-effect maps hold every candidate."""
 
 
 @torch.no_grad()
@@ -179,7 +184,7 @@ def plan_from_frame(lm: LoadedModel, frame, names: Sequence[str], goal: Goal, sc
     gm = GoalMask.build(goal, names)
     res = bfs(x, state_key(truth[0]), truth[0], gm, sampler, search.max_depth, merge=search.merge,
               time_limit=search.time_limit, keep_tree=keep_tree, beam=search.beam, progress=gm.progress,
-              bound=search.bound, batch=search.batch)
+              bound=search.bound, batch=search.batch, toward=gm if search.narrow and not keep_tree else None)
     res.seconds = time.perf_counter() - t0
     return res, {"root_atoms": true_atoms(truth[0], names), "root_confidence": float(conf[0]), "sampler": sampler}
 

@@ -33,6 +33,9 @@ predicted symbolic state (``pixelwise=True``: keep every parameter).
 * After :meth:`_Base.require_frame` (``SamplerConfig.frame``, both samplers alike) an atom none of whose
   names is the expanded target or a name the node holds keeps its parent's value where the exploration
   data says the skill leaves such atoms alone (:mod:`gentp_cli.plan.frame`); the logits travel likewise.
+* ``expand_many(nodes, toward=goal)`` (the search's last level) skips the (skill, target) pairs that
+  copy a false atom of a positive goal literal from their node (effects or frame axioms): none of
+  their candidates could satisfy the goal (:meth:`_Base.reachable`).
 * :class:`DAFSampler`: no pixel map; ``max_pixels`` parameters per (skill, target) are sampled
   once per plan (seeded) from the target's **true** mask in the observed frame and back-projected
   to 3D points with the frame's depth -- the same proposal the exploration data used, and the same
@@ -55,7 +58,7 @@ from .invariants import Invariants
 from .preconditions import Preconditions
 from .sampler_config import SamplerConfig
 from .search import Candidate
-from .symbolic import atom_arguments, flatten, state_key, truth_and_confidence
+from .symbolic import GoalMask, atom_arguments, flatten, state_key, truth_and_confidence
 
 
 def held_names(truth: np.ndarray, n: int) -> np.ndarray:
@@ -151,11 +154,10 @@ class _Base:
             return None
         return self.decode_logits(torch.cat([self.node_logits(x) for x in nodes]))[0]
 
-    def carry(self, nodes: Sequence[torch.Tensor], truth: np.ndarray | None, node_of: torch.Tensor,
-              groups: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor] | None:
-        """The (P,) rows of ``nodes`` (their node index ``node_of``, their (skill, target) ``groups``)
-        -> (keep (P, A) bool, parent logits (P, A)): the atoms a row copies from its node -- those its
-        (skill, target) may not change (:meth:`require_effects`) and its bystanders
+    def kept(self, truth: np.ndarray | None, node_of: torch.Tensor, groups: torch.Tensor) -> torch.Tensor | None:
+        """Rows (P,) of nodes with decoded ``truth`` (:meth:`node_truth`; their node index ``node_of``,
+        their (skill, target) ``groups``) -> (P, A) bool: the atoms each row copies from its node --
+        those its (skill, target) may not change (:meth:`require_effects`) and its bystanders
         (:meth:`require_frame`); None when nothing is copied."""
         keep = None if self.effects is None else ~self.effects[groups]
         if self.frame is not None:
@@ -164,9 +166,39 @@ class _Base:
             held[torch.arange(len(groups)), groups % self.n] = True                 # (P, n) names touched
             bystander = hold[groups // self.n] & ~((held.float() @ args.T) > 0)    # (P, A)
             keep = bystander if keep is None else keep | bystander
+        return keep
+
+    def carry(self, nodes: Sequence[torch.Tensor], truth: np.ndarray | None, node_of: torch.Tensor,
+              groups: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor] | None:
+        """The (P,) rows of ``nodes`` -> (keep (P, A) bool, parent logits (P, A)): what each row copies
+        from its node (:meth:`kept`); None when nothing is copied."""
+        keep = self.kept(truth, node_of, groups)
         if keep is None:
             return None
         return keep, torch.cat([self.node_logits(x) for x in nodes])[node_of]
+
+    def reachable(self, nodes: Sequence[torch.Tensor], truth: np.ndarray | None, pairs: list[list[tuple[int, int]]],
+                  goal: GoalMask) -> list[list[tuple[int, int]]]:
+        """Per node its (skill, target) pairs (:meth:`_pairs`) -> those whose candidates may satisfy
+        ``goal``: not a pair that copies from its node (:meth:`kept`) the atom of a positive goal
+        literal whose logit there is <= 0 -- its every candidate keeps that atom false (decoding,
+        invariants included, never makes an atom with a logit <= 0 true). Negative literals are not
+        used: the invariants may set a copied true atom false."""
+        want = torch.from_numpy(goal.index[goal.value])
+        flat = [(i, s * self.n + t) for i, p in enumerate(pairs) for s, t in p]
+        if not flat or len(want) == 0:
+            return pairs
+        node_of, groups = (torch.tensor(v) for v in zip(*flat))
+        keep = self.kept(truth, node_of, groups)
+        if keep is None:
+            return pairs
+        false = torch.cat([self.node_logits(x) for x in nodes])[:, want] <= 0      # (N, G)
+        blocked = (keep[:, want] & false[node_of]).any(dim=1).tolist()
+        out: list[list[tuple[int, int]]] = [[] for _ in pairs]
+        for (i, g), b in zip(flat, blocked):
+            if not b:
+                out[i].append(divmod(g, self.n))
+        return out
 
     def decode(self, x: torch.Tensor) -> tuple[np.ndarray, np.ndarray]:
         """x (1, K, D), a node's state -> truth (1, A) and confidence (1,) (see :meth:`decode_logits`)."""
@@ -342,18 +374,21 @@ class GroundedSampler(_Base):
         return out
 
     @torch.no_grad()
-    def expand_many(self, nodes: Sequence[torch.Tensor]) -> list[list[Candidate]]:
+    def expand_many(self, nodes: Sequence[torch.Tensor], toward: GoalMask | None = None) -> list[list[Candidate]]:
         """States [(1, K, D)] -> each one's candidates (state (1, n, D), param = pixel (row, col) of
         the 128 frame), the rows of all the nodes in one batch: one f_seg pass over their targets, one
         f_aff pass over their (skill, target) pairs (its last convolution at the chosen cells only),
         f_trans and the decoding in chunks of ``chunk`` rows. f_seg runs on the targets of the pairs
-        that are evaluated only (see :meth:`require_preconditions`).
+        that are evaluated only (see :meth:`require_preconditions`; with ``toward``, only the pairs
+        that may reach that goal, :meth:`reachable`).
 
         Only the task's n slots are carried: f_trans masks padded slots as keys and zeroes their
         outputs, so dropping them changes no valid slot's prediction and saves (K - n) tokens."""
         m, n = self.model, self.n
         truth = self.node_truth(nodes)
         pairs = self._pairs(nodes, truth)
+        if toward is not None:
+            pairs = self.reachable(nodes, truth, pairs, toward)
         if not any(pairs):
             return [[] for _ in nodes]
         X = torch.cat([x[:, :n] for x in nodes])                                # (N, n, D)
@@ -411,10 +446,13 @@ class DAFSampler(_Base):
                                if len(rc) else np.zeros((0, 3)))
 
     @torch.no_grad()
-    def expand_many(self, nodes: Sequence[torch.Tensor]) -> list[list[Candidate]]:
-        """States [(1, K, D)] -> each one's candidates (param = 3D point (x, y, z) in metres)."""
+    def expand_many(self, nodes: Sequence[torch.Tensor], toward: GoalMask | None = None) -> list[list[Candidate]]:
+        """States [(1, K, D)] -> each one's candidates (param = 3D point (x, y, z) in metres; with
+        ``toward`` only of the pairs that may reach that goal, :meth:`_Base.reachable`)."""
         truth = self.node_truth(nodes)
         pairs = self._pairs(nodes, truth)
+        if toward is not None:
+            pairs = self.reachable(nodes, truth, pairs, toward)
         return [self._expand(x, p, None if truth is None else truth[i:i + 1])
                 for i, (x, p) in enumerate(zip(nodes, pairs))]
 

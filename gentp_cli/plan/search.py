@@ -31,6 +31,13 @@ Options beyond the paper (``merge``, ``stop_at_goal_depth`` and ``bound`` defaul
 With ``batch`` > 1 the nodes of a level are expanded ``batch`` at a time, in the same order, through
 the sampler's ``expand_many`` (one set of larger forward passes; the same plans).
 
+With ``toward`` (the goal as the sampler reads it, e.g. a :class:`~.symbolic.GoalMask`) the last
+level (depth ``max_depth - 1``, whose children are only tested for the goal) is expanded through
+``expand_many(states, toward)``: the sampler may skip the candidates it knows cannot satisfy the
+goal (:meth:`~.sampler._Base.reachable`: a (skill, target) that copies a false goal atom from its
+node). The goal plans are the same; when none is found and a partial plan is wanted, the last
+level is expanded again in full for it, so the partial plan is the same too (up to exact ties).
+
 A ``time_limit`` (seconds, checked between node expansions) ends the search with
 ``timed_out=True`` and the best plan found so far.
 
@@ -107,10 +114,13 @@ class SearchResult:
     """Nodes not expanded because they could not beat the goal plan already found (``bound``)."""
 
 
-def expand_all(sampler: Sampler, states: list[Any]) -> list[list[Candidate]]:
-    """Expand several states: in one batch with the sampler's ``expand_many`` when it has one."""
+def expand_all(sampler: Sampler, states: list[Any], toward: Any = None) -> list[list[Candidate]]:
+    """Expand several states: in one batch with the sampler's ``expand_many`` when it has one
+    (told ``toward``, the goal only candidates satisfying it are wanted for, when given)."""
     many = getattr(sampler, "expand_many", None)
-    return many(states) if many is not None else [sampler.expand(s) for s in states]
+    if many is None:
+        return [sampler.expand(s) for s in states]
+    return many(states) if toward is None else many(states, toward)
 
 
 def better(a: tuple[float, int, int], b: tuple[float, int, int] | None) -> bool:
@@ -127,15 +137,25 @@ def prune(level: list[Node], beam: int, progress: Callable[[Any], float] | None)
     return sorted(level, key=lambda n: (-progress(n.symbols), -n.confidence))[:beam]
 
 
+def better_partial(partial: tuple[Candidate, ...], rank: tuple, node: Node, c: Candidate,
+                   progress: Callable[[Any], float]) -> tuple[tuple[Candidate, ...], tuple]:
+    """The partial plan (and its rank) after seeing candidate ``c`` of ``node``: most goal literals,
+    then shortest, then most confident; a tie keeps the one seen first."""
+    new = (progress(c.symbols), -(len(node.plan) + 1), node.confidence * c.confidence)
+    return (node.plan + (c,), new) if new > rank else (partial, rank)
+
+
 def bfs(root_state: Any, root_key: Hashable, root_symbols: Any, goal: Callable[[Any], bool], sampler: Sampler,
         max_depth: int, merge: bool = True, stop_at_goal_depth: bool = True, time_limit: float | None = None,
         keep_tree: bool = False, clock: Callable[[], float] = time.perf_counter, beam: int = 0,
-        progress: Callable[[Any], float] | None = None, bound: bool = True, batch: int = 1) -> SearchResult:
+        progress: Callable[[Any], float] | None = None, bound: bool = True, batch: int = 1,
+        toward: Any = None) -> SearchResult:
     """Search plans of at most ``max_depth`` skills from ``root_state``; see the module docstring.
 
     ``batch`` nodes of a level are expanded together (:func:`expand_all`); the time limit and the
     bound are checked between batches, so a node that a goal plan found earlier in its own batch
     would have bounded is expanded all the same (the plan is the same, ``nodes_expanded`` may grow).
+    ``toward``: see the module docstring.
 
     An already satisfied goal returns the empty plan with ``found=True`` and confidence 1."""
     t0 = clock()
@@ -150,8 +170,10 @@ def bfs(root_state: Any, root_key: Hashable, root_symbols: Any, goal: Callable[[
     next_id = 1
     partial: tuple[Candidate, ...] = ()
     partial_rank = None if progress is None else (progress(root_symbols), 0, 0.0)    # what a partial plan must beat
+    narrowed: list[Node] = []                    # last-level nodes expanded toward the goal only
     while level and depth < max_depth and not timed_out:
         nxt: dict[Hashable, Node] | list[Node] = {} if merge else []
+        aim = toward if depth == max_depth - 1 else None
         if bound:
             level = sorted(level, key=lambda n: -n.confidence)                  # stable: ties keep their order
         i = 0
@@ -167,7 +189,9 @@ def bfs(root_state: Any, root_key: Hashable, root_symbols: Any, goal: Callable[[
                     break
             i += len(chunk)
             expanded += len(chunk)
-            for node, cands in zip(chunk, expand_all(sampler, [nd.state for nd in chunk])):
+            if aim is not None:
+                narrowed += chunk
+            for node, cands in zip(chunk, expand_all(sampler, [nd.state for nd in chunk], aim)):
                 for c in cands:
                     conf = node.confidence * c.confidence
                     child = Node(c.state, depth + 1, node.plan + (c,), conf, c.key, next_id, node.id, c.symbols)
@@ -182,9 +206,7 @@ def bfs(root_state: Any, root_key: Hashable, root_symbols: Any, goal: Callable[[
                         if better(rank, best_rank):
                             best, best_rank = child, rank
                     elif partial_rank is not None:
-                        rank = (progress(c.symbols), -len(child.plan), conf)
-                        if rank > partial_rank:
-                            partial, partial_rank = child.plan, rank
+                        partial, partial_rank = better_partial(partial, partial_rank, node, c, progress)
                     if merge:
                         if seen.get(c.key, depth + 2) <= depth:
                             continue                      # reached at a smaller depth already
@@ -202,6 +224,15 @@ def bfs(root_state: Any, root_key: Hashable, root_symbols: Any, goal: Callable[[
                 seen.setdefault(n.key, depth)
         if best is not None and stop_at_goal_depth:
             break
+    if best is None and partial_rank is not None and narrowed:     # the partial plan of the full last level
+        for j in range(0, len(narrowed), batch):
+            if time_limit is not None and clock() - t0 > time_limit:
+                timed_out = True
+                break
+            chunk = narrowed[j:j + batch]
+            for node, cands in zip(chunk, expand_all(sampler, [nd.state for nd in chunk])):
+                for c in cands:
+                    partial, partial_rank = better_partial(partial, partial_rank, node, c, progress)
     plan = best.plan if best is not None else ()
     return SearchResult(plan, best.confidence if best is not None else 0.0, best is not None, expanded,
                         sampler.evaluations - e0, clock() - t0, timed_out, depth, tree, partial, bounded)

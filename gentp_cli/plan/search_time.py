@@ -5,7 +5,9 @@ searched with max depth k in ``rollouts`` seeded episodes, by each variant:
 
 * ``pruned``    -- Alg. 1 (best pixel per predicted state) in the paper's plain BFS (no merge);
 * ``merged``    -- pruned + merging of states already reached;
-* ``bounded``   -- merged + branch and bound (gentp's default: the same plan as merged, fewer nodes);
+* ``bounded``   -- merged + branch and bound + the last level narrowed to the goal (gentp's default:
+  the same plan as merged, fewer nodes and model calls);
+* ``unnarrowed`` -- bounded without narrowing the last level (``SearchConfig.narrow``);
 * ``pixelwise`` -- every masked pixel a node, no merge (the appendix's baseline);
 * ``beam``      -- bounded, keeping the ``beam`` most confident nodes per level (beyond the paper).
 
@@ -29,11 +31,13 @@ from .evaluate import SEARCH_TIME_GOALS
 from .planner import SearchConfig, load_planner_model, plan_from_frame
 from .sampler import SamplerConfig
 
-#: variant -> (sampler, merge, bound, beam?): beam uses SearchTimeConfig.beam nodes per level.
-VARIANTS = {"pruned": (SamplerConfig(), False, False, False), "merged": (SamplerConfig(), True, False, False),
-            "bounded": (SamplerConfig(), True, True, False),
-            "pixelwise": (SamplerConfig(pixelwise=True), False, False, False),
-            "beam": (SamplerConfig(), True, True, True)}
+#: variant -> (sampler, merge, bound, beam?, narrow): beam uses SearchTimeConfig.beam nodes per level.
+VARIANTS = {"pruned": (SamplerConfig(), False, False, False, False),
+            "merged": (SamplerConfig(), True, False, False, False),
+            "bounded": (SamplerConfig(), True, True, False, True),
+            "unnarrowed": (SamplerConfig(), True, True, False, False),
+            "pixelwise": (SamplerConfig(pixelwise=True), False, False, False, False),
+            "beam": (SamplerConfig(), True, True, True, True)}
 
 
 @dataclass(frozen=True)
@@ -83,7 +87,8 @@ def search_rollouts(spec, names: list[str], lm, frames: list, goal, scfg, search
 
 
 def run_search_time(cfg: SearchTimeConfig) -> dict[str, Any]:
-    """Time the searches; returns {variant: {k: {mean_s, ci95_s, found, timed_out, n}}}."""
+    """Time the searches; returns {variant: {k: {mean_s, ci95_s, found, timed_out, n, nodes_expanded,
+    model_evaluations}}} (the last two: means over the rollouts)."""
     from ..errors import UserError
     from ..symbols import parse_goal
     bad = [v for v in cfg.variants if v not in VARIANTS] + [str(k) for k in cfg.steps if k not in SEARCH_TIME_GOALS]
@@ -92,24 +97,27 @@ def run_search_time(cfg: SearchTimeConfig) -> dict[str, Any]:
     spec, names, lm, frames = rollout_frames(cfg.model, cfg.rollouts)
     out: dict[str, Any] = {}
     for v in cfg.variants:
-        scfg, merge, bound, beamed = VARIANTS[v]
-        search = SearchConfig(0, merge, cfg.time_limit, cfg.beam if beamed else 0, bound)
+        scfg, merge, bound, beamed, narrow = VARIANTS[v]
+        search = SearchConfig(0, merge, cfg.time_limit, cfg.beam if beamed else 0, bound, narrow=narrow)
         out[v], over = {}, False
         for k in cfg.steps:
             if over:
                 out[v][k] = {"mean_s": None, "ci95_s": None, "over_limit": True}
                 continue
             goal = parse_goal(SEARCH_TIME_GOALS[k], names)
-            times, found, hit = [], 0, 0
+            times, found, hit, nodes, calls = [], 0, 0, [], []
             for res in search_rollouts(spec, names, lm, frames, goal, scfg, replace(search, max_depth=k)):
                 times.append(min(res.seconds, cfg.time_limit) if not res.timed_out else cfg.time_limit)
                 found, hit = found + res.found, hit + res.timed_out
+                nodes.append(res.nodes_expanded)
+                calls.append(res.evaluations)
                 if res.timed_out:
                     over = True
                     break
             m, ci = mean_ci(times)
             out[v][k] = {"mean_s": m, "ci95_s": ci, "found": found, "timed_out": hit, "n": len(times),
-                         "over_limit": hit > 0}
+                         "over_limit": hit > 0, "nodes_expanded": sum(nodes) / len(nodes),
+                         "model_evaluations": sum(calls) / len(calls)}
             click.echo(f"{v} {k} step(s): {m:.3f} +- {ci:.3f} s ({found}/{len(times)} found"
                        f"{', time limit hit' if hit else ''})")
     write_json(Path(cfg.out or "runs/search_time") / "search_time.json",
