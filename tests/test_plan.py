@@ -202,9 +202,9 @@ class TowardGraphSampler(BatchGraphSampler):
         super().__init__(graph)
         self.toward = 0
 
-    def expand_many(self, states, toward=None):
+    def expand_many(self, states, toward=None, left=1):
         out = super().expand_many(states)
-        if toward is None:
+        if toward is None or left > 1:
             return out
         self.toward += len(states)
         return [[c for c in cands if toward(c.symbols)] for cands in out]
@@ -771,6 +771,44 @@ def test_toward_a_goal_the_sampler_skips_only_pairs_that_copy_a_false_goal_atom(
     assert rows([c]) and rows([c])[0] in rows(narrow)                      # the goal candidate is there
     assert all(not goal(d.symbols) for d in full if (d.skill, d.target) not in kept)
     assert narrow_s.evaluations < full_s.evaluations                       # and pairs were skipped
+
+
+def test_coverable_asks_whether_k_target_names_touch_every_atom_left():
+    from gentp_cli.plan.reach import coverable
+    names = np.array([[1, 0, 0, 0], [0, 1, 1, 0], [0, 0, 1, 1]], dtype=bool)   # A; (B, sink); (sink, counter)
+    atoms = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 1], [1, 1, 1]], dtype=bool)
+    assert coverable(atoms, names, 0).tolist() == [True, False, False, False, False]
+    assert coverable(atoms, names, 1).tolist() == [True, True, False, True, False]    # sink hits both pairs
+    assert coverable(atoms, names, 2).tolist() == [True, True, True, True, True]      # A and sink
+
+
+def test_lookahead_skips_only_pairs_whose_children_cannot_reach_the_goal_next(untrained):
+    from gentp_cli.data.schema import SKILLS
+    from gentp_cli.plan.frame import PREDICATES
+    from gentp_cli.plan.invariants import Invariants
+    from gentp_cli.plan.symbolic import atom_arguments
+
+    def sampler():
+        s = GroundedSampler(untrained, 4, ("pick", "place"), SamplerConfig(max_pixels=8, threshold=0.3))
+        s.require(Invariants.build(4, 2))
+        s.require_frame(np.ones((len(SKILLS), len(PREDICATES)), dtype=bool))
+        return s
+
+    args, _ = atom_arguments(4)
+    x = _random_node(untrained, 3)
+    full_s, ahead_s = sampler(), sampler()
+    with torch.no_grad():
+        root = full_s.node_logits(x)[0].numpy()
+    may_hold = root[[i * len(UNARY) + UNARY.index("InHand") for i in range(4)]] > 0
+    free = [a for a in np.flatnonzero(root <= 0) if not args[a, may_hold].any()]
+    a, b = next((a, b) for a in free for b in free if not (args[a] & args[b]).any())   # false, disjoint names
+    goal = GoalMask(np.array([a, b]), np.array([True, True]))
+    full, ahead = full_s.expand(x), ahead_s.expand_many([x], toward=goal, left=2)[0]
+    kept = {(c.skill, c.target) for c in ahead}
+    skipped = [c for c in full if (c.skill, c.target) not in kept]
+    assert skipped and ahead_s.evaluations < full_s.evaluations
+    assert all(c.target not in np.flatnonzero(args[a] | args[b]) for c in skipped)   # they touch neither atom
+    assert not any(goal(d.symbols) for c in skipped for d in full_s.expand(c.state))  # nor can their children
 
 
 def test_effect_features_at_cells_equal_the_full_map():

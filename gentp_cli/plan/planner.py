@@ -142,6 +142,11 @@ class SearchConfig:
     goal -- not those that copy a false goal atom from their node (frame axioms, effects) -- the same
     plans and partial plans, fewer model calls (plan/search.py). Off while the search tree is kept
     (``gentp plan --record``), so that the tree and the skill-effect maps hold every candidate."""
+    lookahead: bool = True
+    """With ``narrow``, at every level skip the pairs whose candidates cannot reach the goal in the
+    steps left -- they copy false goal atoms that too few later targets could change (frame axioms;
+    plan/reach.py); plans as without it, but merge keeps for a state only nodes that can still reach
+    the goal (plan/search.py)."""
 
 
 @torch.no_grad()
@@ -184,7 +189,8 @@ def plan_from_frame(lm: LoadedModel, frame, names: Sequence[str], goal: Goal, sc
     gm = GoalMask.build(goal, names)
     res = bfs(x, state_key(truth[0]), truth[0], gm, sampler, search.max_depth, merge=search.merge,
               time_limit=search.time_limit, keep_tree=keep_tree, beam=search.beam, progress=gm.progress,
-              bound=search.bound, batch=search.batch, toward=gm if search.narrow and not keep_tree else None)
+              bound=search.bound, batch=search.batch, toward=gm if search.narrow and not keep_tree else None,
+              lookahead=search.lookahead)
     res.seconds = time.perf_counter() - t0
     return res, {"root_atoms": true_atoms(truth[0], names), "root_confidence": float(conf[0]), "sampler": sampler}
 

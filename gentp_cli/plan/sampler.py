@@ -33,9 +33,10 @@ predicted symbolic state (``pixelwise=True``: keep every parameter).
 * After :meth:`_Base.require_frame` (``SamplerConfig.frame``, both samplers alike) an atom none of whose
   names is the expanded target or a name the node holds keeps its parent's value where the exploration
   data says the skill leaves such atoms alone (:mod:`gentp_cli.plan.frame`); the logits travel likewise.
-* ``expand_many(nodes, toward=goal)`` (the search's last level) skips the (skill, target) pairs that
-  copy a false atom of a positive goal literal from their node (effects or frame axioms): none of
-  their candidates could satisfy the goal (:meth:`_Base.reachable`).
+* ``expand_many(nodes, toward=goal, left=k)`` skips the (skill, target) pairs none of whose candidates
+  could satisfy the goal within k steps: at the search's last level (k = 1) those that copy a false
+  atom of a positive goal literal from their node (effects or frame axioms), earlier those that copy
+  false goal atoms k - 1 later targets cannot cover (:meth:`_Base.reachable`, plan/reach.py).
 * :class:`DAFSampler`: no pixel map; ``max_pixels`` parameters per (skill, target) are sampled
   once per plan (seeded) from the target's **true** mask in the observed frame and back-projected
   to 3D points with the frame's depth -- the same proposal the exploration data used, and the same
@@ -56,14 +57,20 @@ from ..sim.camera import backproject
 from ..symbols import BINARY, UNARY
 from .invariants import Invariants
 from .preconditions import Preconditions
+from .reach import coverable
 from .sampler_config import SamplerConfig
 from .search import Candidate
 from .symbolic import GoalMask, atom_arguments, flatten, state_key, truth_and_confidence
 
 
+def held_names_index(n: int) -> np.ndarray:
+    """(n,) positions of the ``InHand`` atoms of n names in the flattened atom order."""
+    return np.arange(n) * len(UNARY) + UNARY.index("InHand")
+
+
 def held_names(truth: np.ndarray, n: int) -> np.ndarray:
     """Decoded truth (N, A) of states over n names -> (N, n) bool: which names each state holds."""
-    return truth[:, np.arange(n) * len(UNARY) + UNARY.index("InHand")]
+    return truth[:, held_names_index(n)]
 
 
 def best_per_key(groups: np.ndarray, keys: Sequence[bytes], scores: np.ndarray) -> list[int]:
@@ -178,27 +185,50 @@ class _Base:
         return keep, torch.cat([self.node_logits(x) for x in nodes])[node_of]
 
     def reachable(self, nodes: Sequence[torch.Tensor], truth: np.ndarray | None, pairs: list[list[tuple[int, int]]],
-                  goal: GoalMask) -> list[list[tuple[int, int]]]:
-        """Per node its (skill, target) pairs (:meth:`_pairs`) -> those whose candidates may satisfy
-        ``goal``: not a pair that copies from its node (:meth:`kept`) the atom of a positive goal
+                  goal: GoalMask, left: int = 1) -> list[list[tuple[int, int]]]:
+        """Per node its (skill, target) pairs (:meth:`_pairs`) -> those whose candidates may still
+        satisfy ``goal`` within ``left`` steps (this one included).
+
+        ``left`` = 1: not a pair that copies from its node (:meth:`kept`) the atom of a positive goal
         literal whose logit there is <= 0 -- its every candidate keeps that atom false (decoding,
-        invariants included, never makes an atom with a logit <= 0 true). Negative literals are not
-        used: the invariants may set a copied true atom false."""
+        invariants included, never makes an atom with a logit <= 0 true). ``left`` > 1 (frame axioms
+        only): of those atoms, the ones that every skill keeps while none of their names is touched,
+        and none of whose names may be held at the node (InHand logit > 0), can be changed by a later
+        step only by targeting one of their names (plan/reach.py; atoms of the pair's own target are
+        left out too): a pair is skipped when ``left`` - 1 names cannot cover them. Negative literals are not used: the invariants may set a copied true
+        atom false."""
         want = torch.from_numpy(goal.index[goal.value])
         flat = [(i, s * self.n + t) for i, p in enumerate(pairs) for s, t in p]
-        if not flat or len(want) == 0:
+        if not flat or len(want) == 0 or (left > 1 and not self.frames_hands):
             return pairs
         node_of, groups = (torch.tensor(v) for v in zip(*flat))
         keep = self.kept(truth, node_of, groups)
         if keep is None:
             return pairs
-        false = torch.cat([self.node_logits(x) for x in nodes])[:, want] <= 0      # (N, G)
-        blocked = (keep[:, want] & false[node_of]).any(dim=1).tolist()
+        logits = torch.cat([self.node_logits(x) for x in nodes])                  # (N, A)
+        stuck = keep[:, want] & (logits[:, want] <= 0)[node_of]                  # (P, G) copied and false
+        if left == 1:
+            blocked = stuck.any(dim=1).numpy()
+        else:
+            args, hold = self.frame
+            names = args[want] > 0                                              # (G, n)
+            touched = (logits[:, held_names_index(self.n)] > 0)[node_of]        # (P, n) may be held
+            touched[torch.arange(len(groups)), groups % self.n] = True          # or is the target
+            stuck &= hold.all(dim=0)[want] & ~((touched.float() @ names.float().T) > 0)
+            blocked = ~coverable(stuck.numpy(), names.numpy(), left - 1)
         out: list[list[tuple[int, int]]] = [[] for _ in pairs]
-        for (i, g), b in zip(flat, blocked):
+        for (i, g), b in zip(flat, blocked.tolist()):
             if not b:
                 out[i].append(divmod(g, self.n))
         return out
+
+    @property
+    def frames_hands(self) -> bool:
+        """Do the frame axioms keep, for every skill, ``InHand`` of the names a step does not touch
+        (so that only a target starts being held; :meth:`reachable` with ``left`` > 1 needs it)?"""
+        if self.frame is None:
+            return False
+        return bool(self.frame[1][:, held_names_index(self.n)].all())
 
     def decode(self, x: torch.Tensor) -> tuple[np.ndarray, np.ndarray]:
         """x (1, K, D), a node's state -> truth (1, A) and confidence (1,) (see :meth:`decode_logits`)."""
@@ -374,13 +404,14 @@ class GroundedSampler(_Base):
         return out
 
     @torch.no_grad()
-    def expand_many(self, nodes: Sequence[torch.Tensor], toward: GoalMask | None = None) -> list[list[Candidate]]:
+    def expand_many(self, nodes: Sequence[torch.Tensor], toward: GoalMask | None = None,
+                    left: int = 1) -> list[list[Candidate]]:
         """States [(1, K, D)] -> each one's candidates (state (1, n, D), param = pixel (row, col) of
         the 128 frame), the rows of all the nodes in one batch: one f_seg pass over their targets, one
         f_aff pass over their (skill, target) pairs (its last convolution at the chosen cells only),
         f_trans and the decoding in chunks of ``chunk`` rows. f_seg runs on the targets of the pairs
         that are evaluated only (see :meth:`require_preconditions`; with ``toward``, only the pairs
-        that may reach that goal, :meth:`reachable`).
+        that may reach that goal in ``left`` steps, :meth:`reachable`).
 
         Only the task's n slots are carried: f_trans masks padded slots as keys and zeroes their
         outputs, so dropping them changes no valid slot's prediction and saves (K - n) tokens."""
@@ -388,7 +419,7 @@ class GroundedSampler(_Base):
         truth = self.node_truth(nodes)
         pairs = self._pairs(nodes, truth)
         if toward is not None:
-            pairs = self.reachable(nodes, truth, pairs, toward)
+            pairs = self.reachable(nodes, truth, pairs, toward, left)
         if not any(pairs):
             return [[] for _ in nodes]
         X = torch.cat([x[:, :n] for x in nodes])                                # (N, n, D)
@@ -446,13 +477,14 @@ class DAFSampler(_Base):
                                if len(rc) else np.zeros((0, 3)))
 
     @torch.no_grad()
-    def expand_many(self, nodes: Sequence[torch.Tensor], toward: GoalMask | None = None) -> list[list[Candidate]]:
+    def expand_many(self, nodes: Sequence[torch.Tensor], toward: GoalMask | None = None,
+                    left: int = 1) -> list[list[Candidate]]:
         """States [(1, K, D)] -> each one's candidates (param = 3D point (x, y, z) in metres; with
-        ``toward`` only of the pairs that may reach that goal, :meth:`_Base.reachable`)."""
+        ``toward`` only of the pairs that may reach that goal in ``left`` steps, :meth:`_Base.reachable`)."""
         truth = self.node_truth(nodes)
         pairs = self._pairs(nodes, truth)
         if toward is not None:
-            pairs = self.reachable(nodes, truth, pairs, toward)
+            pairs = self.reachable(nodes, truth, pairs, toward, left)
         return [self._expand(x, p, None if truth is None else truth[i:i + 1])
                 for i, (x, p) in enumerate(zip(nodes, pairs))]
 

@@ -33,10 +33,18 @@ the sampler's ``expand_many`` (one set of larger forward passes; the same plans)
 
 With ``toward`` (the goal as the sampler reads it, e.g. a :class:`~.symbolic.GoalMask`) the last
 level (depth ``max_depth - 1``, whose children are only tested for the goal) is expanded through
-``expand_many(states, toward)``: the sampler may skip the candidates it knows cannot satisfy the
+``expand_many(states, toward, 1)``: the sampler may skip the candidates it knows cannot satisfy the
 goal (:meth:`~.sampler._Base.reachable`: a (skill, target) that copies a false goal atom from its
 node). The goal plans are the same; when none is found and a partial plan is wanted, the last
 level is expanded again in full for it, so the partial plan is the same too (up to exact ties).
+
+With ``lookahead`` as well, every level is expanded through ``expand_many(states, toward, k)``, k
+the steps left: the sampler may skip candidates that cannot reach the goal within them (plan/reach.py).
+Those are never goal plans, so the plans found are those of the search without lookahead, except
+that merge no longer lets such a node stand for a symbolic state that another node, one that can
+still reach the goal, also reaches (or mark it as reached). When no plan is found and a partial
+plan is wanted, the search runs again without lookahead (narrowing the last level only), so that
+the partial plan is the one the other candidates would give.
 
 A ``time_limit`` (seconds, checked between node expansions) ends the search with
 ``timed_out=True`` and the best plan found so far.
@@ -114,13 +122,14 @@ class SearchResult:
     """Nodes not expanded because they could not beat the goal plan already found (``bound``)."""
 
 
-def expand_all(sampler: Sampler, states: list[Any], toward: Any = None) -> list[list[Candidate]]:
+def expand_all(sampler: Sampler, states: list[Any], toward: Any = None, left: int = 1) -> list[list[Candidate]]:
     """Expand several states: in one batch with the sampler's ``expand_many`` when it has one
-    (told ``toward``, the goal only candidates satisfying it are wanted for, when given)."""
+    (told ``toward``, the goal, and ``left``, the steps left: only candidates that may satisfy it
+    within them are wanted, when given)."""
     many = getattr(sampler, "expand_many", None)
     if many is None:
         return [sampler.expand(s) for s in states]
-    return many(states) if toward is None else many(states, toward)
+    return many(states) if toward is None else many(states, toward, left)
 
 
 def better(a: tuple[float, int, int], b: tuple[float, int, int] | None) -> bool:
@@ -149,7 +158,7 @@ def bfs(root_state: Any, root_key: Hashable, root_symbols: Any, goal: Callable[[
         max_depth: int, merge: bool = True, stop_at_goal_depth: bool = True, time_limit: float | None = None,
         keep_tree: bool = False, clock: Callable[[], float] = time.perf_counter, beam: int = 0,
         progress: Callable[[Any], float] | None = None, bound: bool = True, batch: int = 1,
-        toward: Any = None) -> SearchResult:
+        toward: Any = None, lookahead: bool = False) -> SearchResult:
     """Search plans of at most ``max_depth`` skills from ``root_state``; see the module docstring.
 
     ``batch`` nodes of a level are expanded together (:func:`expand_all`); the time limit and the
@@ -173,7 +182,7 @@ def bfs(root_state: Any, root_key: Hashable, root_symbols: Any, goal: Callable[[
     narrowed: list[Node] = []                    # last-level nodes expanded toward the goal only
     while level and depth < max_depth and not timed_out:
         nxt: dict[Hashable, Node] | list[Node] = {} if merge else []
-        aim = toward if depth == max_depth - 1 else None
+        aim = toward if depth == max_depth - 1 or lookahead else None
         if bound:
             level = sorted(level, key=lambda n: -n.confidence)                  # stable: ties keep their order
         i = 0
@@ -189,9 +198,9 @@ def bfs(root_state: Any, root_key: Hashable, root_symbols: Any, goal: Callable[[
                     break
             i += len(chunk)
             expanded += len(chunk)
-            if aim is not None:
+            if aim is not None and depth == max_depth - 1:
                 narrowed += chunk
-            for node, cands in zip(chunk, expand_all(sampler, [nd.state for nd in chunk], aim)):
+            for node, cands in zip(chunk, expand_all(sampler, [nd.state for nd in chunk], aim, max_depth - depth)):
                 for c in cands:
                     conf = node.confidence * c.confidence
                     child = Node(c.state, depth + 1, node.plan + (c,), conf, c.key, next_id, node.id, c.symbols)
@@ -224,6 +233,15 @@ def bfs(root_state: Any, root_key: Hashable, root_symbols: Any, goal: Callable[[
                 seen.setdefault(n.key, depth)
         if best is not None and stop_at_goal_depth:
             break
+    if best is None and partial_rank is not None and lookahead and toward is not None and max_depth > 1 \
+            and not timed_out:                                     # the partial plan of the search narrowed last
+        left = None if time_limit is None else max(0.0, time_limit - (clock() - t0))
+        again = bfs(root_state, root_key, root_symbols, goal, sampler, max_depth, merge, stop_at_goal_depth, left,
+                    keep_tree, clock, beam, progress, bound, batch, toward, lookahead=False)
+        again.nodes_expanded += expanded
+        again.bounded += bounded
+        again.evaluations, again.seconds = sampler.evaluations - e0, clock() - t0
+        return again
     if best is None and partial_rank is not None and narrowed:     # the partial plan of the full last level
         for j in range(0, len(narrowed), batch):
             if time_limit is not None and clock() - t0 > time_limit:

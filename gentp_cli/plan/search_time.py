@@ -5,8 +5,9 @@ searched with max depth k in ``rollouts`` seeded episodes, by each variant:
 
 * ``pruned``    -- Alg. 1 (best pixel per predicted state) in the paper's plain BFS (no merge);
 * ``merged``    -- pruned + merging of states already reached;
-* ``bounded``   -- merged + branch and bound + the last level narrowed to the goal (gentp's default:
-  the same plan as merged, fewer nodes and model calls);
+* ``bounded``   -- merged + branch and bound + every level narrowed to the goal in the steps left
+  (gentp's default: the plan of merged, fewer nodes and model calls);
+* ``narrowed``  -- bounded with the last level narrowed only, no lookahead (``SearchConfig.lookahead``);
 * ``unnarrowed`` -- bounded without narrowing the last level (``SearchConfig.narrow``);
 * ``pixelwise`` -- every masked pixel a node, no merge (the appendix's baseline);
 * ``beam``      -- bounded, keeping the ``beam`` most confident nodes per level (beyond the paper).
@@ -36,6 +37,7 @@ VARIANTS = {"pruned": (SamplerConfig(), False, False, False, False),
             "merged": (SamplerConfig(), True, False, False, False),
             "bounded": (SamplerConfig(), True, True, False, True),
             "unnarrowed": (SamplerConfig(), True, True, False, False),
+            "narrowed": (SamplerConfig(), True, True, False, True),
             "pixelwise": (SamplerConfig(pixelwise=True), False, False, False, False),
             "beam": (SamplerConfig(), True, True, True, True)}
 
@@ -98,7 +100,8 @@ def run_search_time(cfg: SearchTimeConfig) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for v in cfg.variants:
         scfg, merge, bound, beamed, narrow = VARIANTS[v]
-        search = SearchConfig(0, merge, cfg.time_limit, cfg.beam if beamed else 0, bound, narrow=narrow)
+        search = SearchConfig(0, merge, cfg.time_limit, cfg.beam if beamed else 0, bound, narrow=narrow,
+                              lookahead=v not in ("narrowed",))
         out[v], over = {}, False
         for k in cfg.steps:
             if over:
