@@ -2,14 +2,15 @@
 
 Uses ``--model CKPT`` (a Rearrangement transition checkpoint) or trains a debug one into
 /tmp/gentp-plan-bench. Records ``search_time.pruned.<k>.{mean_s,ci95_s}`` (Alg. 1 + merge + branch
-and bound + the last level narrowed to the goal, gentp's default search: variant ``bounded``),
-``search_time.bounded_unnarrowed.<k>.*`` (the same without the narrowing, variant ``unnarrowed``;
+and bound + the levels narrowed to the goal, gentp's default search: variant ``bounded``),
+``search_time.bounded_last_only.<k>.*`` (narrowing the last level only, no lookahead: variant
+``narrowed``), ``search_time.bounded_unnarrowed.<k>.*`` (no narrowing, variant ``unnarrowed``;
 until the nineteenth session the ``pruned`` key had no narrowing), ``search_time.merged_nobound.<k>.*`` (Alg. 1
 + merge, without the bound; before 2026-12-18 this was the ``pruned`` key),
 ``search_time.pruned_nomerge.<k>.*`` (the paper's plain BFS over Alg. 1),
 ``search_time.beam.<k>.*`` (bounded + ``--beam`` nodes per level, those nearest the goal first) and
 ``search_time.pixelwise.<k>.mean_s``, each with ``.found`` (the share of rollouts whose search
-reached the goal); a variant that hits the time limit is recorded as the limit with
+reached the goal) and ``.model_evaluations`` (mean per search); a variant that hits the time limit is recorded as the limit with
 ``over_limit`` in the note.
 
     python benchmarks/plan_bench.py [--model CKPT] [--rollouts 20] [--time-limit 60] [--variants merged,beam]
@@ -66,7 +67,8 @@ def main() -> None:
                                                tuple(a.variants.split(",")), Path("/tmp/gentp-plan-bench/st"), a.beam))
         cmd = (f"python benchmarks/plan_bench.py --model {model} --rollouts {a.rollouts} --time-limit {a.time_limit}"
                f" --variants {a.variants} --beam {a.beam}")
-    for variant, key in (("bounded", "pruned"), ("unnarrowed", "bounded_unnarrowed"), ("merged", "merged_nobound"),
+    for variant, key in (("bounded", "pruned"), ("narrowed", "bounded_last_only"), ("unnarrowed", "bounded_unnarrowed"),
+                         ("merged", "merged_nobound"),
                          ("beam", "beam"),
                          ("pruned", "pruned_nomerge"), ("pixelwise", "pixelwise")):
         for k, r in res.get(variant, {}).items():
@@ -78,6 +80,9 @@ def main() -> None:
             record(f"search_time.{key}.{k}.mean_s", round(mean, 4), "s", cmd, note)
             if r["ci95_s"] is not None and not over:
                 record(f"search_time.{key}.{k}.ci95_s", round(r["ci95_s"], 4), "s", cmd)
+            if not over and r.get("model_evaluations") is not None:
+                record(f"search_time.{key}.{k}.model_evaluations", round(r["model_evaluations"], 1),
+                       "model evaluations (mean over rollouts)", cmd)
             if not over and r.get("n"):
                 record(f"search_time.{key}.{k}.found", round(r.get("found", 0) / r["n"], 3),
                        "fraction of rollouts whose search reached the goal", cmd, note)
