@@ -231,6 +231,47 @@ def test_narrowing_the_last_level_to_the_goal_keeps_the_plan_and_the_partial_pla
     assert saved > 0 and unfound > 0                  # plans found narrowed; partial plans of the last level redone
 
 
+class LookaheadGraphSampler(BatchGraphSampler):
+    """Told the goal and the steps left, it drops the candidates farther than that from G."""
+
+    def __init__(self, graph):
+        super().__init__(graph)
+        self.dropped = 0
+        self.dist, frontier, d = {"G": 0}, {"G"}, 0            # steps to G, breadth-first backwards
+        while frontier:
+            d += 1
+            frontier = {a for a, edges in graph.items() if a not in self.dist and any(b in frontier for _, b, _ in edges)}
+            self.dist.update(dict.fromkeys(frontier, d))
+
+    def expand_many(self, states, toward=None, left=1):
+        out = super().expand_many(states)
+        if toward is None:
+            return out
+        kept = [[c for c in cands if self.dist.get(c.state, 99) <= left - 1] for cands in out]
+        self.dropped += sum(map(len, out)) - sum(map(len, kept))
+        return kept
+
+
+@pytest.mark.parametrize("merge", [False, True])
+def test_lookahead_keeps_the_plan_and_reruns_for_the_partial_plan(merge):
+    literals = {"n0": 2, "n1": 1, "n2": 1}
+    progress = lambda sym: 3 if sym == "G" else literals.get(sym, 0)   # noqa: E731
+    goal = lambda sym: sym == "G"                                      # noqa: E731
+    dropped, reran = 0, 0
+    for seed in range(40):
+        graph = _random_graph(seed, fanout=2)
+        plain = bfs("s", "s", "s", goal, BatchGraphSampler(graph), 3, merge=merge, progress=progress, batch=2)
+        s = LookaheadGraphSampler(graph)
+        ahead = bfs("s", "s", "s", goal, s, 3, merge=merge, progress=progress, batch=2, toward=goal, lookahead=True)
+        assert ahead.found == plain.found and ahead.confidence == pytest.approx(plain.confidence)
+        assert [c.skill for c in ahead.plan] == [c.skill for c in plain.plan]
+        if not plain.found:
+            assert [c.skill for c in ahead.partial] == [c.skill for c in plain.partial]
+            reran += len(plain.partial) > 0
+        dropped += s.dropped
+    assert dropped > 0 and reran > 0
+
+
 def test_bound_skips_the_nodes_that_cannot_beat_the_plan_found():
     # Level 1 is x (0.9), y (0.5): x gives G at 0.81, so y (0.5 <= 0.81) is not expanded.
     graph = {"s": [("a", "x", 0.9), ("b", "y", 0.5)], "x": [("d", "G", 0.9)], "y": [("g", "G", 0.99)]}

@@ -164,7 +164,7 @@ def bfs(root_state: Any, root_key: Hashable, root_symbols: Any, goal: Callable[[
     ``batch`` nodes of a level are expanded together (:func:`expand_all`); the time limit and the
     bound are checked between batches, so a node that a goal plan found earlier in its own batch
     would have bounded is expanded all the same (the plan is the same, ``nodes_expanded`` may grow).
-    ``toward``: see the module docstring.
+    ``toward`` and ``lookahead``: see the module docstring.
 
     An already satisfied goal returns the empty plan with ``found=True`` and confidence 1."""
     t0 = clock()
