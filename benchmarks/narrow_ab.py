@@ -30,7 +30,8 @@ def main() -> None:
                                        SearchConfig(k, True, 60.0, lookahead=ahead)))
             plans[ahead] = [(r.found, [(c.skill, c.target, c.param) for c in r.plan], round(r.confidence, 5))
                             for r in res]
-            print(f"{k} steps, lookahead {'on ' if ahead else 'off'}: mean {statistics.mean(r.seconds for r in res):.3f} s, "
+            mean_s = statistics.mean(r.seconds for r in res)
+            print(f"{k} steps, lookahead {'on ' if ahead else 'off'}: mean {mean_s:.3f} s, "
                   f"nodes {statistics.mean(r.nodes_expanded for r in res):.0f}, model evaluations "
                   f"{statistics.mean(r.evaluations for r in res):.0f}, found {sum(r.found for r in res)}/{len(res)}",
                   flush=True)

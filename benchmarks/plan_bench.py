@@ -10,8 +10,8 @@ until the nineteenth session the ``pruned`` key had no narrowing), ``search_time
 ``search_time.pruned_nomerge.<k>.*`` (the paper's plain BFS over Alg. 1),
 ``search_time.beam.<k>.*`` (bounded + ``--beam`` nodes per level, those nearest the goal first) and
 ``search_time.pixelwise.<k>.mean_s``, each with ``.found`` (the share of rollouts whose search
-reached the goal) and ``.model_evaluations`` (mean per search); a variant that hits the time limit is recorded as the limit with
-``over_limit`` in the note.
+reached the goal) and ``.model_evaluations`` (mean per search); a variant that hits the time limit
+is recorded as the limit with ``over_limit`` in the note.
 
     python benchmarks/plan_bench.py [--model CKPT] [--rollouts 20] [--time-limit 60] [--variants merged,beam]
 """

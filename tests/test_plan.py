@@ -240,7 +240,8 @@ class LookaheadGraphSampler(BatchGraphSampler):
         self.dist, frontier, d = {"G": 0}, {"G"}, 0            # steps to G, breadth-first backwards
         while frontier:
             d += 1
-            frontier = {a for a, edges in graph.items() if a not in self.dist and any(b in frontier for _, b, _ in edges)}
+            frontier = {a for a, edges in graph.items()
+                        if a not in self.dist and any(b in frontier for _, b, _ in edges)}
             self.dist.update(dict.fromkeys(frontier, d))
 
     def expand_many(self, states, toward=None, left=1):

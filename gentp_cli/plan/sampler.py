@@ -195,8 +195,8 @@ class _Base:
         only): of those atoms, the ones that every skill keeps while none of their names is touched,
         and none of whose names may be held at the node (InHand logit > 0), can be changed by a later
         step only by targeting one of their names (plan/reach.py; atoms of the pair's own target are
-        left out too): a pair is skipped when ``left`` - 1 names cannot cover them. Negative literals are not used: the invariants may set a copied true
-        atom false."""
+        left out too): a pair is skipped when ``left`` - 1 names cannot cover them. Negative literals
+        are not used: the invariants may set a copied true atom false."""
         want = torch.from_numpy(goal.index[goal.value])
         flat = [(i, s * self.n + t) for i, p in enumerate(pairs) for s, t in p]
         if not flat or len(want) == 0 or (left > 1 and not self.frames_hands):
