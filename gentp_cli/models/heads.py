@@ -40,10 +40,29 @@ class SymbolHeads(nn.Module):
         """x (B, K, D), T slots (T,) and Q ordered pairs (left (Q,), right (Q,) slot indices) -> the
         unary logits (B, T, U) of those slots and the binary logits (B, Q, Bn) of those pairs only,
         as :meth:`forward` gives them at [b, slots[t]] and [b, left[q], right[q]]."""
-        xs = x[:, slots]
-        unary = torch.cat([h(xs) for h in self.unary], dim=-1)
         binary = torch.cat([pair_head(h, x, left, right) for h in self.binary], dim=-1)
-        return unary, binary
+        return self.unary_at(x, slots), binary
+
+    def unary_at(self, x: torch.Tensor, slots: torch.Tensor) -> torch.Tensor:
+        """x (B, K, D) and T slots (T,) -> the unary logits (B, T, U) of those slots."""
+        xs = x[:, slots]
+        return torch.cat([h(xs) for h in self.unary], dim=-1)
+
+    def pairs_at(self, x: torch.Tensor, rows: torch.Tensor, left: torch.Tensor, right: torch.Tensor) -> torch.Tensor:
+        """x (B, K, D) and R (row, left slot, right slot) triples, (R,) each -> the binary logits (R, Bn)
+        of those pairs only, as :meth:`forward` gives them at [rows[r], left[r], right[r]]."""
+        return torch.cat([pair_rows(h, x, rows, left, right) for h in self.binary], dim=-1)
+
+
+def pair_rows(head: nn.Sequential, x: torch.Tensor, rows: torch.Tensor, left: torch.Tensor,
+              right: torch.Tensor) -> torch.Tensor:
+    """``head([x_i, x_j])`` at R (row, i, j) triples of x (B, K, D) -> (R, out), with the first layer
+    split as in :func:`pair_head` (applied to the B x K slots once per half)."""
+    first, rest = head[0], head[1:]
+    D = x.shape[-1]
+    a = nn.functional.linear(x, first.weight[:, :D], first.bias)              # (B, K, H)
+    b = nn.functional.linear(x, first.weight[:, D:])                          # (B, K, H)
+    return rest(a[rows, left] + b[rows, right])                               # (R, out)
 
 
 def pair_head(head: nn.Sequential, x: torch.Tensor, left: torch.Tensor | None = None,

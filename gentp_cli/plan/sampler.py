@@ -146,14 +146,15 @@ class _Base:
 
     def next_logits(self, x_next: torch.Tensor, carry: tuple[torch.Tensor, torch.Tensor] | None) -> torch.Tensor:
         """x_next (P, n, D) -> (P, A) logits; with ``carry`` = (keep (P, A) bool, parent (P, A) logits)
-        the kept atoms are copied from the parent (see :meth:`carry`). Decoded ``chunk`` rows at a
-        time (the pair heads' hidden layer is (rows, pairs, hidden))."""
+        the kept atoms are copied from the parent (see :meth:`carry`), and the pair heads run only on
+        the pairs of a row with an atom not kept. Decoded ``chunk`` rows at a time (the pair heads'
+        hidden layer is (rows, pairs, hidden))."""
         rows = torch.arange(len(x_next)).split(self.cfg.chunk)
-        logits = torch.cat([self.logits(x_next[j, :self.n]) for j in rows])
+        keep = None if carry is None else carry[0]
+        logits = torch.cat([self.logits(x_next[j, :self.n], None if keep is None else keep[j]) for j in rows])
         if carry is None:
             return logits
-        keep, parent = carry
-        return torch.where(keep, parent, logits)
+        return torch.where(keep, carry[1], logits)
 
     def node_truth(self, nodes: Sequence[torch.Tensor]) -> np.ndarray | None:
         """States [(1, K, D)] -> their decoded truth (N, A) when preconditions or frame axioms read it."""
@@ -286,16 +287,27 @@ class _Base:
                       torch.tensor([pairs[q][1] for q in free], dtype=torch.long),
                       torch.tensor([nu + q * nb + p for q in free for p in range(nb)], dtype=torch.long))
 
-    def logits(self, x_next: torch.Tensor) -> torch.Tensor:
-        """x_next (P, n, D) -> (P, A) atom logits, the static atoms held (see :meth:`hold_static`)."""
+    def logits(self, x_next: torch.Tensor, keep: torch.Tensor | None = None) -> torch.Tensor:
+        """x_next (P, n, D) -> (P, A) atom logits, the static atoms held (see :meth:`hold_static`).
+
+        With ``keep`` (P, A) bool -- atoms the caller overwrites (:meth:`next_logits`) -- a binary
+        pair all of whose atoms are kept in a row is not computed there (its logits are left 0)."""
         if self.static is None:
             return flatten(*self.model.decode_symbols(x_next), self.n)
         cols, root = self.static
         slots, unary_cols, left, right, binary_cols = self._free
-        unary, binary = self.model.rep.symbols.at(x_next, slots, left, right)  # (P, T, U), (P, Q, Bn)
-        logits = root.to(unary.dtype).expand(len(x_next), -1).clone()
-        logits[:, unary_cols] = unary.reshape(len(x_next), -1)
-        logits[:, binary_cols] = binary.reshape(len(x_next), -1)
+        P, heads = len(x_next), self.model.rep.symbols
+        if keep is None:
+            unary, binary = heads.at(x_next, slots, left, right)               # (P, T, U), (P, Q, Bn)
+        else:
+            unary = heads.unary_at(x_next, slots)
+            need = ~keep[:, binary_cols].reshape(P, len(left), -1).all(dim=2)  # (P, Q) pairs to compute
+            r, q = torch.nonzero(need, as_tuple=True)
+            binary = unary.new_zeros(P, len(left), len(BINARY))
+            binary[r, q] = heads.pairs_at(x_next, r, left[q], right[q])
+        logits = root.to(unary.dtype).expand(P, -1).clone()
+        logits[:, unary_cols] = unary.reshape(P, -1)
+        logits[:, binary_cols] = binary.reshape(P, -1)
         logits[:, cols] = root[cols]
         return logits
 
