@@ -57,14 +57,16 @@ def test_eval_step_expects_the_ids_gentp_eval_writes_under_a_relative_root(tmp_p
     assert Path(folder) == (tmp_path / "rel" / "train" / f"rearrangement-{method}-s0").resolve()
 
 
-def test_report_keeps_an_earlier_search_time_when_this_run_has_no_ours(tmp_path):
-    """A chain run for other methods rewrites the report; Table IV's search times stay in it."""
-    def report_args() -> list[str]:
-        return [str(a) for a in next(s for s in plan_chain(_cfg(tmp_path, methods=("daf",))) if s.kind == "report").args]
-    assert str(tmp_path / "search_time") not in report_args()
+@pytest.mark.parametrize("kw", [{"methods": ("daf",)}, {"search_time": False}])
+def test_report_keeps_an_earlier_search_time_when_this_run_does_not_time(tmp_path, kw):
+    """A chain run for other methods, or with --no-search-time, rewrites the report; Table IV's search
+    times stay in it (tables and the search-time figure)."""
+    def report_args() -> list[list[str]]:
+        return [[str(a) for a in s.args] for s in plan_chain(_cfg(tmp_path, **kw)) if s.kind == "report"]
+    assert all(str(tmp_path / "search_time") not in args for args in report_args())
     (tmp_path / "search_time").mkdir()
     (tmp_path / "search_time" / "search_time.json").write_text("{}")
-    assert str(tmp_path / "search_time") in report_args()
+    assert len(report_args()) == 2 and all(str(tmp_path / "search_time") in args for args in report_args())
 
 
 def test_chain_rejects_unknown_names(tmp_path):

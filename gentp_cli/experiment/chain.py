@@ -202,7 +202,7 @@ def _search_time_step(cfg: ExperimentConfig) -> list[Step]:
 
 def _report_steps(cfg: ExperimentConfig) -> list[Step]:
     rep = cfg.root / "report"
-    timed = cfg.search_time and ("ours" in cfg.methods or (cfg.root / "search_time" / SEARCH_TIME).is_file())
+    timed = (cfg.search_time and "ours" in cfg.methods) or (cfg.root / "search_time" / SEARCH_TIME).is_file()
     results = [a for r in ("eval", "search_time") for a in ("--results", cfg.root / r) if r == "eval" or timed]
     return [Step("report: tables I-IV", "report", _gentp("report", "tables", *results, "--vs-paper", "--out",
                                                           rep / "tables.md"), rep),
