@@ -32,14 +32,14 @@ from .evaluate import SEARCH_TIME_GOALS
 from .planner import SearchConfig, load_planner_model, plan_from_frame
 from .sampler import SamplerConfig
 
-#: variant -> (sampler, merge, bound, beam?, narrow): beam uses SearchTimeConfig.beam nodes per level.
-VARIANTS = {"pruned": (SamplerConfig(), False, False, False, False),
-            "merged": (SamplerConfig(), True, False, False, False),
-            "bounded": (SamplerConfig(), True, True, False, True),
-            "unnarrowed": (SamplerConfig(), True, True, False, False),
-            "narrowed": (SamplerConfig(), True, True, False, True),
-            "pixelwise": (SamplerConfig(pixelwise=True), False, False, False, False),
-            "beam": (SamplerConfig(), True, True, True, True)}
+#: variant -> (sampler, merge, bound, beam?, narrow, lookahead): beam uses SearchTimeConfig.beam nodes per level.
+VARIANTS = {"pruned": (SamplerConfig(), False, False, False, False, False),
+            "merged": (SamplerConfig(), True, False, False, False, False),
+            "bounded": (SamplerConfig(), True, True, False, True, True),
+            "unnarrowed": (SamplerConfig(), True, True, False, False, False),
+            "narrowed": (SamplerConfig(), True, True, False, True, False),
+            "pixelwise": (SamplerConfig(pixelwise=True), False, False, False, False, False),
+            "beam": (SamplerConfig(), True, True, True, True, True)}
 
 
 @dataclass(frozen=True)
@@ -99,9 +99,9 @@ def run_search_time(cfg: SearchTimeConfig) -> dict[str, Any]:
     spec, names, lm, frames = rollout_frames(cfg.model, cfg.rollouts)
     out: dict[str, Any] = {}
     for v in cfg.variants:
-        scfg, merge, bound, beamed, narrow = VARIANTS[v]
+        scfg, merge, bound, beamed, narrow, ahead = VARIANTS[v]
         search = SearchConfig(0, merge, cfg.time_limit, cfg.beam if beamed else 0, bound, narrow=narrow,
-                              lookahead=v not in ("narrowed",))
+                              lookahead=ahead)
         out[v], over = {}, False
         for k in cfg.steps:
             if over:
