@@ -752,7 +752,7 @@ def test_frame_counts_only_atoms_of_names_neither_targeted_nor_held():
 def test_frame_keeps_the_bystander_atoms_of_the_parent(untrained):
     from gentp_cli.data.schema import SKILLS
     from gentp_cli.plan.frame import PREDICATES
-    from gentp_cli.plan.symbolic import atom_arguments
+    from gentp_cli.plan.symbolic import atom_arguments, held_names_index
     names = ["A", "B", "sink", "counter"]
     args, _ = atom_arguments(4)
     x = _random_node(untrained, 5)
@@ -764,7 +764,7 @@ def test_frame_keeps_the_bystander_atoms_of_the_parent(untrained):
     s.require_frame(hold)
     with torch.no_grad():
         root = s.decode(x)[0][0]
-    held = root[[i * len(UNARY) + UNARY.index("InHand") for i in range(4)]]
+    held = root[held_names_index(4)]
     inside = np.array([k.startswith("Inside") for k in atom_keys(names)])
 
     def bystanders(c):
@@ -781,20 +781,21 @@ def test_frame_keeps_the_bystander_atoms_of_the_parent(untrained):
                                          root[bystanders(d) & bystanders(cands[0])]) for d in deeper)
 
 
-def test_toward_a_goal_the_sampler_skips_only_pairs_that_copy_a_false_goal_atom(untrained):
+def _framed_sampler(model) -> GroundedSampler:
+    """A sampler over 4 names (2 fixtures) with the invariants and every (skill, predicate) framed."""
     from gentp_cli.data.schema import SKILLS
     from gentp_cli.plan.frame import PREDICATES
     from gentp_cli.plan.invariants import Invariants
-    from gentp_cli.plan.symbolic import atom_arguments
+    s = GroundedSampler(model, 4, ("pick", "place"), SamplerConfig(max_pixels=8, threshold=0.3))
+    s.require(Invariants.build(4, 2))
+    s.require_frame(np.ones((len(SKILLS), len(PREDICATES)), dtype=bool))
+    return s
 
-    def sampler():
-        s = GroundedSampler(untrained, 4, ("pick", "place"), SamplerConfig(max_pixels=8, threshold=0.3))
-        s.require(Invariants.build(4, 2))
-        s.require_frame(np.ones((len(SKILLS), len(PREDICATES)), dtype=bool))
-        return s
 
+def test_toward_a_goal_the_sampler_skips_only_pairs_that_copy_a_false_goal_atom(untrained):
+    from gentp_cli.plan.symbolic import atom_arguments, held_names_index
     x = _random_node(untrained, 3)
-    full_s, narrow_s = sampler(), sampler()
+    full_s, narrow_s = _framed_sampler(untrained), _framed_sampler(untrained)
     full = full_s.expand(x)
     with torch.no_grad():
         root, held = full_s.node_logits(x)[0].numpy(), full_s.decode(x)[0][0]
@@ -802,7 +803,7 @@ def test_toward_a_goal_the_sampler_skips_only_pairs_that_copy_a_false_goal_atom(
     assert changed                                             # some candidate makes a false atom true
     c, a = changed[0]
     args, _ = atom_arguments(4)
-    touched = held[[i * len(UNARY) + UNARY.index("InHand") for i in range(4)]]
+    touched = held[held_names_index(4)]
     touched[c.target] = True
     b = np.flatnonzero((root > 0) & ~args[:, touched].any(axis=1))[0]     # true, and copied by c's pair
     goal = GoalMask(np.array([a, b]), np.array([True, True]))
@@ -825,23 +826,13 @@ def test_coverable_asks_whether_k_target_names_touch_every_atom_left():
 
 
 def test_lookahead_skips_only_pairs_whose_children_cannot_reach_the_goal_next(untrained):
-    from gentp_cli.data.schema import SKILLS
-    from gentp_cli.plan.frame import PREDICATES
-    from gentp_cli.plan.invariants import Invariants
-    from gentp_cli.plan.symbolic import atom_arguments
-
-    def sampler():
-        s = GroundedSampler(untrained, 4, ("pick", "place"), SamplerConfig(max_pixels=8, threshold=0.3))
-        s.require(Invariants.build(4, 2))
-        s.require_frame(np.ones((len(SKILLS), len(PREDICATES)), dtype=bool))
-        return s
-
+    from gentp_cli.plan.symbolic import atom_arguments, held_names_index
     args, _ = atom_arguments(4)
     x = _random_node(untrained, 3)
-    full_s, ahead_s = sampler(), sampler()
+    full_s, ahead_s = _framed_sampler(untrained), _framed_sampler(untrained)
     with torch.no_grad():
         root = full_s.node_logits(x)[0].numpy()
-    may_hold = root[[i * len(UNARY) + UNARY.index("InHand") for i in range(4)]] > 0
+    may_hold = root[held_names_index(4)] > 0
     free = [a for a in np.flatnonzero(root <= 0) if not args[a, may_hold].any()]
     a, b = next((a, b) for a in free for b in free if not (args[a] & args[b]).any())   # false, disjoint names
     goal = GoalMask(np.array([a, b]), np.array([True, True]))

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..symbols import BINARY, UNARY
-from .symbolic import flatten
+from .symbolic import flatten, held_names_index
 
 MAX_SUPPORTS = 2
 NAMES = ("one_held", "held_rests", "mutual", "supports", "one_fixture")
@@ -75,7 +75,7 @@ class Invariants:
     @staticmethod
     def build(n: int, n_roles: int | None = None) -> "Invariants":
         """``n_roles`` None: every name counts as an object (``one_fixture`` never applies)."""
-        held = np.arange(n) * len(UNARY) + UNARY.index("InHand")
+        held = held_names_index(n)
         fixture = np.arange(n) >= (n if n_roles is None else n_roles)
         return Invariants(held, _binary_index(n, BINARY.index("OnTop")), _binary_index(n, BINARY.index("Inside")),
                           fixture)

@@ -60,12 +60,7 @@ from .preconditions import Preconditions
 from .reach import coverable
 from .sampler_config import SamplerConfig
 from .search import Candidate
-from .symbolic import GoalMask, atom_arguments, flatten, state_key, truth_and_confidence
-
-
-def held_names_index(n: int) -> np.ndarray:
-    """(n,) positions of the ``InHand`` atoms of n names in the flattened atom order."""
-    return np.arange(n) * len(UNARY) + UNARY.index("InHand")
+from .symbolic import GoalMask, atom_arguments, flatten, held_names_index, state_key, truth_and_confidence
 
 
 def held_names(truth: np.ndarray, n: int) -> np.ndarray:
@@ -156,11 +151,17 @@ class _Base:
             return logits
         return torch.where(keep, carry[1], logits)
 
-    def node_truth(self, nodes: Sequence[torch.Tensor]) -> np.ndarray | None:
-        """States [(1, K, D)] -> their decoded truth (N, A) when preconditions or frame axioms read it."""
+    def parent_logits(self, nodes: Sequence[torch.Tensor]) -> torch.Tensor:
+        """States [(1, K, D)] -> their (N, A) atom logits (:meth:`node_logits`), read once per batch by
+        :meth:`node_truth`, :meth:`reachable` and :meth:`carry`."""
+        return torch.cat([self.node_logits(x) for x in nodes])
+
+    def node_truth(self, parents: torch.Tensor) -> np.ndarray | None:
+        """Nodes' logits (N, A) (:meth:`parent_logits`) -> their decoded truth (N, A) when
+        preconditions or frame axioms read it."""
         if self.preconditions is None and self.frame is None:
             return None
-        return self.decode_logits(torch.cat([self.node_logits(x) for x in nodes]))[0]
+        return self.decode_logits(parents)[0]
 
     def kept(self, truth: np.ndarray | None, node_of: torch.Tensor, groups: torch.Tensor) -> torch.Tensor | None:
         """Rows (P,) of nodes with decoded ``truth`` (:meth:`node_truth`; their node index ``node_of``,
@@ -176,19 +177,20 @@ class _Base:
             keep = bystander if keep is None else keep | bystander
         return keep
 
-    def carry(self, nodes: Sequence[torch.Tensor], truth: np.ndarray | None, node_of: torch.Tensor,
+    def carry(self, parents: torch.Tensor, truth: np.ndarray | None, node_of: torch.Tensor,
               groups: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor] | None:
-        """The (P,) rows of ``nodes`` -> (keep (P, A) bool, parent logits (P, A)): what each row copies
-        from its node (:meth:`kept`); None when nothing is copied."""
+        """The (P,) rows of nodes with logits ``parents`` (N, A) -> (keep (P, A) bool, parent logits
+        (P, A)): what each row copies from its node (:meth:`kept`); None when nothing is copied."""
         keep = self.kept(truth, node_of, groups)
         if keep is None:
             return None
-        return keep, torch.cat([self.node_logits(x) for x in nodes])[node_of]
+        return keep, parents[node_of]
 
-    def reachable(self, nodes: Sequence[torch.Tensor], truth: np.ndarray | None, pairs: list[list[tuple[int, int]]],
+    def reachable(self, parents: torch.Tensor, truth: np.ndarray | None, pairs: list[list[tuple[int, int]]],
                   goal: GoalMask, left: int = 1) -> list[list[tuple[int, int]]]:
-        """Per node its (skill, target) pairs (:meth:`_pairs`) -> those whose candidates may still
-        satisfy ``goal`` within ``left`` steps (this one included).
+        """Nodes' logits (N, A) and decoded truth, and per node its (skill, target) pairs
+        (:meth:`_pairs`) -> those whose candidates may still satisfy ``goal`` within ``left`` steps
+        (this one included).
 
         ``left`` = 1: not a pair that copies from its node (:meth:`kept`) the atom of a positive goal
         literal whose logit there is <= 0 -- its every candidate keeps that atom false (decoding,
@@ -206,14 +208,13 @@ class _Base:
         keep = self.kept(truth, node_of, groups)
         if keep is None:
             return pairs
-        logits = torch.cat([self.node_logits(x) for x in nodes])                  # (N, A)
-        stuck = keep[:, want] & (logits[:, want] <= 0)[node_of]                  # (P, G) copied and false
+        stuck = keep[:, want] & (parents[:, want] <= 0)[node_of]                  # (P, G) copied and false
         if left == 1:
             blocked = stuck.any(dim=1).numpy()
         else:
             args, hold = self.frame
             names = args[want] > 0                                              # (G, n)
-            touched = (logits[:, held_names_index(self.n)] > 0)[node_of]        # (P, n) may be held
+            touched = (parents[:, held_names_index(self.n)] > 0)[node_of]        # (P, n) may be held
             touched[torch.arange(len(groups)), groups % self.n] = True          # or is the target
             stuck &= hold.all(dim=0)[want] & ~((touched.float() @ names.float().T) > 0)
             blocked = ~coverable(stuck.numpy(), names.numpy(), left - 1)
@@ -428,10 +429,11 @@ class GroundedSampler(_Base):
         Only the task's n slots are carried: f_trans masks padded slots as keys and zeroes their
         outputs, so dropping them changes no valid slot's prediction and saves (K - n) tokens."""
         m, n = self.model, self.n
-        truth = self.node_truth(nodes)
+        parents = self.parent_logits(nodes)
+        truth = self.node_truth(parents)
         pairs = self._pairs(nodes, truth)
         if toward is not None:
-            pairs = self.reachable(nodes, truth, pairs, toward, left)
+            pairs = self.reachable(parents, truth, pairs, toward, left)
         if not any(pairs):
             return [[] for _ in nodes]
         X = torch.cat([x[:, :n] for x in nodes])                                # (N, n, D)
@@ -449,7 +451,7 @@ class GroundedSampler(_Base):
         self._count(len(g))
         pixels = map_to_pixel(c, m.cfg.map_size).numpy()
         return self._finish(x_next, g.numpy(), [tuple(int(v) for v in p) for p in pixels], None, pixels,
-                            self.carry(nodes, truth, node_of, g), node_of.numpy(), len(nodes))
+                            self.carry(parents, truth, node_of, g), node_of.numpy(), len(nodes))
 
     def _target_masks(self, X: torch.Tensor, targets: list[list[int]]) -> torch.Tensor:
         """X (N, n, D) and each node's target slots -> f_seg's probabilities (N, n, h*w) on those
@@ -493,15 +495,18 @@ class DAFSampler(_Base):
                     left: int = 1) -> list[list[Candidate]]:
         """States [(1, K, D)] -> each one's candidates (param = 3D point (x, y, z) in metres; with
         ``toward`` only of the pairs that may reach that goal in ``left`` steps, :meth:`_Base.reachable`)."""
-        truth = self.node_truth(nodes)
+        parents = self.parent_logits(nodes)
+        truth = self.node_truth(parents)
         pairs = self._pairs(nodes, truth)
         if toward is not None:
-            pairs = self.reachable(nodes, truth, pairs, toward, left)
-        return [self._expand(x, p, None if truth is None else truth[i:i + 1])
+            pairs = self.reachable(parents, truth, pairs, toward, left)
+        return [self._expand(x, p, parents[i:i + 1], None if truth is None else truth[i:i + 1])
                 for i, (x, p) in enumerate(zip(nodes, pairs))]
 
-    def _expand(self, x: torch.Tensor, pairs: list[tuple[int, int]], truth: np.ndarray | None) -> list[Candidate]:
-        """One node x (1, K, D), its (skill, target) pairs and its truth (1, A) -> its candidates."""
+    def _expand(self, x: torch.Tensor, pairs: list[tuple[int, int]], parent: torch.Tensor,
+                truth: np.ndarray | None) -> list[Candidate]:
+        """One node x (1, K, D), its (skill, target) pairs, its logits (1, A) and its truth (1, A) ->
+        its candidates."""
         n = self.n
         if not pairs:
             return []
@@ -519,6 +524,6 @@ class DAFSampler(_Base):
             feas.append(torch.sigmoid(self.model.feasibility(xs, sk[j], tg[j], prm[j])))
         self._count(len(g))
         params = [tuple(float(v) for v in p) for p in pts]
-        carry = self.carry([x], truth, torch.zeros(len(g), dtype=torch.long), gt)
+        carry = self.carry(parent, truth, torch.zeros(len(g), dtype=torch.long), gt)
         return self._finish(torch.cat(outs), g, params, torch.cat(feas).numpy().astype(np.float64), pix,
                             carry, np.zeros(len(g), dtype=np.int64), 1)[0]

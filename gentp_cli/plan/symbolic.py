@@ -48,6 +48,11 @@ def atom_arguments(n: int) -> tuple[np.ndarray, np.ndarray]:
     return args, pred
 
 
+def held_names_index(n: int) -> np.ndarray:
+    """(n,) positions of the ``InHand`` atoms of n names in the :func:`flatten` order."""
+    return np.arange(n) * len(UNARY) + UNARY.index("InHand")
+
+
 def fixture_atoms(names: Sequence[str], n_roles: int) -> np.ndarray:
     """(A,) bool in :func:`flatten` order: the atoms whose arguments are all fixtures (the names
     after the first ``n_roles``), which no skill can change."""
