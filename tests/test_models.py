@@ -49,6 +49,23 @@ def test_binary_heads_equal_the_mlp_on_concatenated_pairs():
     assert not torch.allclose(got, got.transpose(1, 2), atol=1e-3)     # ordered: P(i, j) != P(j, i)
 
 
+def test_channels_last_decoders_compute_the_plain_layers_and_their_gradients():
+    """f_seg and f_aff run channels-last for speed: same outputs and gradients as the layers applied to
+    an ordinary (contiguous) tensor."""
+    torch.manual_seed(0)
+    seg, x = MaskDecoder(16, 8, 32), torch.randn(B, K, 16, requires_grad=True)
+    got = seg(x)
+    plain = seg.up(torch.relu(seg.fc(x.reshape(B * K, 16)).reshape(B * K, seg.c0, 4, 4))).reshape(B, K, 32, 32)
+    assert torch.allclose(got, plain, atol=1e-5)
+    g1, = torch.autograd.grad(got.square().sum(), x)
+    g2, = torch.autograd.grad(plain.square().sum(), x)
+    assert torch.allclose(g1, g2, atol=1e-4)
+    aff = GroundedTransition(Representation(MODEL_PRESETS["debug"]), TRANSITION_PRESETS["debug"]).aff
+    skill, xt = torch.tensor([0, 2]), torch.randn(2, aff.skill.embedding_dim)
+    h = aff.fc(torch.cat([xt, aff.skill(skill)], dim=-1)).reshape(2, aff.c0, 4, 4)
+    assert torch.allclose(aff.hidden(skill, xt), aff.up[:-1](torch.relu(h)), atol=1e-5)
+
+
 def test_object_inputs_and_pixel_maps():
     b = _batch()
     assert object_inputs(b, 32, False).shape == (B, K, 6, 32, 32)

@@ -48,7 +48,7 @@ class SkillEffectDecoder(nn.Module):
     def hidden(self, skill: torch.Tensor, x: torch.Tensor) -> torch.Tensor:
         """skill (B,) long, x (B, D) -> the map before the last convolution (B, c, h, w)."""
         h = self.fc(torch.cat([x, self.skill(skill)], dim=-1)).reshape(len(x), self.c0, 4, 4)
-        return self.up[:-1](torch.relu(h))
+        return self.up[:-1](torch.relu(h).contiguous(memory_format=torch.channels_last))   # as MaskDecoder
 
     def at(self, hidden: torch.Tensor, rows: torch.Tensor, cells: torch.Tensor) -> torch.Tensor:
         """:meth:`hidden` maps (B, c, h, w), rows (P,) into them and flat cells (P,) -> the effect
