@@ -145,5 +145,5 @@ class Invariants:
         off = self.on >= 0
         truth[:, self.on[off]] = on[:, off]
         truth[:, self.inside[off]] = inside[:, off]
-        logp = np.where(truth, -_softplus(-L), -_softplus(L))
+        logp = -_softplus(np.where(truth, -L, L))                               # log P(value kept)
         return truth, np.exp(logp.mean(axis=1))
