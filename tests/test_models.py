@@ -223,6 +223,29 @@ def test_overfit_tiny_set_reaches_full_accuracy():
     assert iou.value() > 0.5
 
 
+def test_training_steps_are_bitwise_deterministic_for_a_seed():
+    """Same seed, same data -> the very same weights after a few Adam steps (the channels-last
+    decoders included): a rerun of a training command reproduces its checkpoint."""
+    frames = _toy_frames()
+    b = frames.batch(torch.arange(len(frames)))
+
+    def train(seed: int) -> dict[str, torch.Tensor]:
+        torch.manual_seed(seed)
+        rep = Representation(MODEL_PRESETS["debug"].with_overrides(input_size=16, max_objects=6))
+        opt = torch.optim.Adam(rep.parameters(), lr=3e-3)
+        for _ in range(4):
+            x = rep.encode(b)
+            loss = symbol_loss(*rep.decode_symbols(x), b) + seg_loss(rep.decode_mask(x), b["masks"], b["valid"])
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+        return rep.state_dict()
+
+    a, again, other = train(0), train(0), train(1)
+    assert all(torch.equal(a[k], again[k]) for k in a)
+    assert not all(torch.equal(a[k], other[k]) for k in a)
+
+
 def test_change_loss_reads_only_the_atoms_a_step_changes():
     frames = _toy_frames()
     prev, nxt = frames.batch(torch.tensor([0])), frames.batch(torch.tensor([0]))
