@@ -86,8 +86,8 @@ def pair_head(head: nn.Sequential, x: torch.Tensor, left: torch.Tensor | None = 
 class MaskDecoder(nn.Module):
     """f_seg: x_i (D) -> mask logits (S, S): a linear map to (C, 4, 4), then stride-2 deconvolutions.
 
-    The maps run channels-last: the same function (identical outputs on CPU), but PyTorch's CPU
-    (de)convolutions are about twice as fast in that layout at these small channel counts."""
+    The maps run channels-last: the same function (outputs equal up to float rounding, ~1e-6), but
+    PyTorch's CPU (de)convolutions are about twice as fast in that layout at these channel counts."""
 
     def __init__(self, dim: int, width: int, size: int):
         super().__init__()
@@ -110,5 +110,5 @@ class MaskDecoder(nn.Module):
         """x (B, K, D) -> mask logits (B, K, S, S)."""
         B, K, D = x.shape
         h = self.fc(x.reshape(B * K, D)).reshape(B * K, self.c0, 4, 4)
-        h = torch.relu(h).contiguous(memory_format=torch.channels_last)    # same values, ~2x faster on CPU
+        h = torch.relu(h).contiguous(memory_format=torch.channels_last)    # same function, ~2x faster on CPU
         return self.up(h).reshape(B, K, self.size, self.size)
