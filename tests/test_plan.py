@@ -338,6 +338,23 @@ def test_central_per_key_keeps_the_pixel_nearest_the_middle_of_its_state():
     assert central_per_key(groups, keys, pixels) == [1, 3, 5]
 
 
+def test_central_per_key_equals_the_per_state_loop_with_ties():
+    """The vectorized choice equals the plain loop (mean pixel of each (group, key), nearest row, the
+    first on ties, in order of first appearance) on random rows with many ties."""
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        P = int(rng.integers(1, 60))
+        groups, pixels = rng.integers(0, 3, P), rng.integers(0, 4, (P, 2))
+        keys = [bytes([int(v)]) for v in rng.integers(0, 3, P)]
+        members: dict = {}
+        for i, gk in enumerate(zip(groups.tolist(), keys)):
+            members.setdefault(gk, []).append(i)
+        want = [rows[int(np.argmin(((pixels[rows] - pixels[rows].mean(axis=0)) ** 2).sum(axis=1)))]
+                for rows in members.values()]
+        assert central_per_key(groups, keys, pixels) == want
+    assert central_per_key(np.zeros(0, dtype=int), [], np.zeros((0, 2))) == []
+
+
 # ---------------------------------------------------------------------------- symbolic decoding
 def test_flatten_matches_the_atom_order_and_goal_mask():
     names = ["food", "bowl", "stove"]

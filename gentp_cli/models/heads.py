@@ -59,10 +59,11 @@ def pair_rows(head: nn.Sequential, x: torch.Tensor, rows: torch.Tensor, left: to
     """``head([x_i, x_j])`` at R (row, i, j) triples of x (B, K, D) -> (R, out), with the first layer
     split as in :func:`pair_head` (applied to the B x K slots once per half)."""
     first, rest = head[0], head[1:]
-    D = x.shape[-1]
-    a = nn.functional.linear(x, first.weight[:, :D], first.bias)              # (B, K, H)
-    b = nn.functional.linear(x, first.weight[:, D:])                          # (B, K, H)
-    return rest(a[rows, left] + b[rows, right])                               # (R, out)
+    K, D = x.shape[-2:]
+    a = nn.functional.linear(x, first.weight[:, :D], first.bias).flatten(0, 1)   # (B * K, H)
+    b = nn.functional.linear(x, first.weight[:, D:]).flatten(0, 1)               # (B * K, H)
+    pairs = a.index_select(0, rows * K + left).add_(b.index_select(0, rows * K + right))   # (R, H)
+    return rest(pairs)                                                        # (R, out)
 
 
 def pair_head(head: nn.Sequential, x: torch.Tensor, left: torch.Tensor | None = None,

@@ -82,14 +82,16 @@ def best_per_key(groups: np.ndarray, keys: Sequence[bytes], scores: np.ndarray) 
 def central_per_key(groups: np.ndarray, keys: Sequence[bytes], pixels: np.ndarray) -> list[int]:
     """Rows (P,) with group ids, state keys and pixels (P, 2) -> for every (group, key), in order of
     first appearance, the row whose pixel is nearest the mean pixel of the rows sharing it."""
-    members: dict[tuple[int, bytes], list[int]] = {}
-    for i, (g, k) in enumerate(zip(groups.tolist(), keys)):
-        members.setdefault((g, k), []).append(i)
-    out = []
-    for rows in members.values():
-        p = pixels[rows].astype(np.float64)
-        out.append(rows[int(np.argmin(((p - p.mean(axis=0)) ** 2).sum(axis=1)))])
-    return out
+    codes: dict[tuple[int, bytes], int] = {}
+    ids = np.array([codes.setdefault(gk, len(codes)) for gk in zip(groups.tolist(), keys)], dtype=np.int64)
+    if len(ids) == 0:
+        return []
+    p = pixels.astype(np.float64)
+    count = np.bincount(ids, minlength=len(codes))
+    mean = np.stack([np.bincount(ids, p[:, d], len(codes)) for d in range(p.shape[1])], axis=1) / count[:, None]
+    dist = ((p - mean[ids]) ** 2).sum(axis=1)
+    order = np.lexsort((np.arange(len(ids)), dist, ids))          # by (group, key), nearest, first
+    return order[np.r_[True, ids[order][1:] != ids[order][:-1]]].tolist()
 
 
 class _Base:
