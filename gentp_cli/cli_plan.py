@@ -37,6 +37,11 @@ def _search_options(f):
                      help="The unpruned variant of the appendix: every masked pixel is a node (no stride, no grouping)."),
         click.option("--no-merge", is_flag=True,
                      help="Expand nodes whose predicted symbolic state was already reached (the paper's plain BFS)."),
+        click.option("--no-narrow", is_flag=True,
+                     help="Evaluate every (skill, target) at every level, as the paper does. By default a pair is "
+                          "skipped when none of its candidates could reach the goal in the steps left: it copies "
+                          "(frame axioms, effects) a goal atom that is false at its node and that too few later "
+                          "targets could change. The same goal plans and partial plans, fewer model calls."),
         click.option("--time-limit", type=float, default=1000.0, show_default=True,
                      help="Seconds after which the search stops and reports that the limit was hit."),
         click.option("--beam", type=int, default=0, show_default=True,
@@ -106,7 +111,7 @@ def _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no
 @click.option("--out", type=click.Path(path_type=Path), default=None, help="Output folder (default: runs/plan/...).")
 @_search_options
 def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, partial, record, out,
-         max_pixels, threshold, pixelwise, no_merge, time_limit, beam, pixel_choice, predicted_masks,
+         max_pixels, threshold, pixelwise, no_merge, no_narrow, time_limit, beam, pixel_choice, predicted_masks,
          no_static_fixtures, no_invariants, no_preconditions, effects, no_frame) -> None:
     """Search a plan for GOAL with a learned transition model (Alg. 1 + 2), print it as a table,
     write plan.json; --execute runs it in the simulator."""
@@ -116,7 +121,7 @@ def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, p
     run_plan(PlanConfig(task, goal, model, objects, layout, seed, max_depth, execute or replan or partial, replan,
                         record, out, _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks,
                                               no_static_fixtures, no_invariants, no_preconditions, effects, no_frame),
-                        not no_merge, time_limit, beam, partial))
+                        not no_merge, time_limit, beam, partial, not no_narrow))
 
 
 @click.group("eval", invoke_without_command=True)
@@ -136,7 +141,7 @@ def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, p
 @_search_options
 @click.pass_context
 def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, partial, backend, ray_address, max_pixels,
-          threshold, pixelwise, no_merge, time_limit, beam, pixel_choice, predicted_masks,
+          threshold, pixelwise, no_merge, no_narrow, time_limit, beam, pixel_choice, predicted_masks,
          no_static_fixtures, no_invariants, no_preconditions, effects, no_frame) -> None:
     """Success of methods x seeds x trials x object sets on a task's goal; per-trial JSON lines
     (success, plan, planning time, nodes, model evaluations) and summary.json in --out."""
@@ -152,7 +157,7 @@ def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, partia
     run_eval(EvalConfig(task, tuple(models), tuple(s.strip() for s in objects.split(",") if s.strip()), trials,
                         seed, out, workers, replan, _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no_static_fixtures,
                                  no_invariants, no_preconditions, effects, no_frame),
-                        not no_merge, time_limit, Backend(backend, ray_address), beam, partial))
+                        not no_merge, time_limit, Backend(backend, ray_address), beam, partial, not no_narrow))
 
 
 @eval_.command("search-time")

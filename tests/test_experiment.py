@@ -212,6 +212,7 @@ def test_trials_searched_with_other_settings_do_not_finish_the_eval_step(tmp_pat
     for trial, done in [({**settings}, True), ({**settings, "beam": 8}, False),
                         ({**settings, "sampler": {**settings["sampler"], "pixel_choice": "confidence"}}, False),
                         ({**settings, "partial": True}, False), ({**settings, "partial": False}, True),
+                        ({**settings, "narrow": False}, False), ({**settings, "narrow": True}, True),
                         ({}, False)]:                                  # {}: a trial from before settings were recorded
         (out / "trials.jsonl").write_text(json.dumps({"id": "a", "model": str(tmp_path / "m"), **trial}) + "\n")
         assert is_done(step) == done, trial

@@ -673,10 +673,12 @@ def test_plan_execute_end_to_end(untrained, tmp_path, built_assets):
     ckpt = _write_untrained(tmp_path / "ours", untrained)
     out = tmp_path / "plan"
     r = CliRunner().invoke(_cli(), ["plan", "--task", "rearrangement", "--goal", "InHand(A)", "--model", str(ckpt),
-                                    "--max-depth", "1", "--execute", "--out", str(out), "--max-pixels", "4"])
+                                    "--max-depth", "1", "--execute", "--out", str(out), "--max-pixels", "4",
+                                    "--no-narrow"])
     assert r.exit_code == 0, r.output
     rep = json.loads((out / "plan.json").read_text())
     assert rep["nodes_expanded"] == 1 and rep["model_evaluations"] > 0
+    assert rep["config"]["narrow"] is False and rep["config"]["merge"] is True
     assert ("no plan found" in r.output) or ("execution" in rep and "goal" in r.output)
 
 

@@ -6,7 +6,7 @@ training seed, objects, episode seed, success, plan, planning time, nodes expand
 evaluations, the executed steps and the true atoms after them, the search settings, the model's
 weights checksum; resumable: finished ids are skipped, unless the model
 has been retrained in its folder since or the trial searched with other settings (sampler,
-merge, beam, time limit, replan, partial): those trials move to ``trials.stale.jsonl`` and rerun),
+merge, beam, time limit, replan, partial, narrow): those trials move to ``trials.stale.jsonl`` and rerun),
 ``summary.json`` (success mean/std over the training seeds, per (task, method, objects)) and
 ``config.json``.
 """
@@ -55,6 +55,8 @@ class EvalConfig:
     """Nodes kept per search level (0: all)."""
     partial: bool = False
     """When no plan reaches the goal, execute the best partial plan and search again (closed_loop.py)."""
+    narrow: bool = True
+    """Skip the (skill, target) pairs that cannot reach the goal in the steps left (SearchConfig.narrow, .lookahead)."""
 
 
 _CACHE: dict[str, Any] = {}
@@ -81,13 +83,14 @@ def run_trial(job: dict) -> dict[str, Any]:
     lm, env = _CACHE[mkey], _env(job["task"], job["objects"])
     env.reset(seed=job["episode"])
     frame = env.observe()
+    narrow = bool(job.get("narrow", True))
     scfg, search = SamplerConfig(**job["sampler"]), SearchConfig(spec.max_plan_depth, job["merge"], job["time_limit"],
-                                                             job.get("beam", 0))
+                                                             job.get("beam", 0), narrow=narrow, lookahead=narrow)
     res, _ = plan_from_frame(lm, frame, names, goal, scfg, search, job["episode"], n_roles=len(spec.roles))
     rows = step_rows(res, names, frame, lm.model.param_kind)
     rec = {k: job.get(k) for k in ("id", "task", "preset", "method", "train_seed", "objects", "episode", "model",
                                     "model_sha256", "sampler", "merge", "beam", "time_limit", "replan",
-                                    "partial")}
+                                    "partial", "narrow")}
     rec.update({"found": res.found, "plan": rows, "planning_s": res.seconds, "nodes_expanded": res.nodes_expanded,
                 "nodes_bounded": res.bounded, "model_evaluations": res.evaluations, "timed_out": res.timed_out,
                 "success": False})
@@ -175,19 +178,21 @@ def current_trials(trials: Iterable[dict]) -> list[dict]:
 
 
 #: What a trial records of how it searched; a trial run with other settings is not this eval's.
-SETTINGS = ("sampler", "merge", "beam", "time_limit", "replan", "partial")
+SETTINGS = ("sampler", "merge", "beam", "time_limit", "replan", "partial", "narrow")
 
 
 def search_settings(cfg: EvalConfig) -> dict[str, Any]:
     """The search settings an eval's trials run with (as recorded in each trial)."""
     return {"sampler": asdict(cfg.sampler), "merge": cfg.merge, "beam": cfg.beam, "time_limit": cfg.time_limit,
-            "replan": cfg.replan, "partial": cfg.partial}
+            "replan": cfg.replan, "partial": cfg.partial, "narrow": cfg.narrow}
 
 
 #: Sampler settings added after trials were first recorded, with the value every earlier trial ran with.
 ADDED_SAMPLER_SETTINGS = {"effects": False, "frame": False}
-#: Search settings added after trials were first recorded, likewise.
-ADDED_SETTINGS = {"partial": False}
+#: Search settings added after trials were first recorded, likewise; except ``narrow``: trials from
+#: before the narrowing searched every pair, but narrowing returns the same plans (plan/search.py), so
+#: they count as narrowed.
+ADDED_SETTINGS = {"partial": False, "narrow": True}
 
 
 def same_settings(trial: dict, settings: dict[str, Any]) -> bool:

@@ -52,6 +52,8 @@ class PlanConfig:
     beam: int = 0
     partial: bool = False
     """With ``execute``: when no plan reaches the goal, execute the best partial plan and search again."""
+    narrow: bool = True
+    """Skip the (skill, target) pairs that cannot reach the goal in the steps left (SearchConfig.narrow, .lookahead)."""
 
 
 def warn_coverage(spec: TaskSpec) -> None:
@@ -74,7 +76,7 @@ def run_plan(cfg: PlanConfig) -> dict[str, Any]:
     env = make_env(cfg.task, cfg.objects, cfg.layout)
     env.reset(seed=cfg.seed)
     out = cfg.out or Path("runs") / "plan" / f"{cfg.task}-{time.strftime('%Y%m%d-%H%M%S')}"
-    search = SearchConfig(depth, cfg.merge, cfg.time_limit, cfg.beam)
+    search = SearchConfig(depth, cfg.merge, cfg.time_limit, cfg.beam, narrow=cfg.narrow, lookahead=cfg.narrow)
     frame = env.observe()
     res, info = plan_from_frame(lm, frame, names, goal, cfg.sampler, search, cfg.seed, keep_tree=cfg.record,
                                 n_roles=len(spec.roles))
