@@ -200,18 +200,24 @@ def _toy_frames(n=4, N=4, H=64, seed=0):
     return frames_from_arrays(rgb, np.ones((n, H, H), np.float32), masks, unary, binary, 16, 6)
 
 
-def test_overfit_tiny_set_reaches_full_accuracy():
-    torch.manual_seed(0)
-    frames = _toy_frames()
+def _fit_toy(b: dict[str, torch.Tensor], seed: int, steps: int) -> Representation:
+    """A debug representation (seeded) after ``steps`` Adam steps of symbol + mask loss on batch b."""
+    torch.manual_seed(seed)
     rep = Representation(MODEL_PRESETS["debug"].with_overrides(input_size=16, max_objects=6))
     opt = torch.optim.Adam(rep.parameters(), lr=3e-3)
-    b = frames.batch(torch.arange(len(frames)))
-    for _ in range(120):
+    for _ in range(steps):
         x = rep.encode(b)
         loss = symbol_loss(*rep.decode_symbols(x), b) + seg_loss(rep.decode_mask(x), b["masks"], b["valid"])
         opt.zero_grad()
         loss.backward()
         opt.step()
+    return rep
+
+
+def test_overfit_tiny_set_reaches_full_accuracy():
+    frames = _toy_frames()
+    b = frames.batch(torch.arange(len(frames)))
+    rep = _fit_toy(b, 0, 120)
     with torch.no_grad():
         x = rep.encode(b)
         c = PredicateCounter()
@@ -228,20 +234,7 @@ def test_training_steps_are_bitwise_deterministic_for_a_seed():
     decoders included): a rerun of a training command reproduces its checkpoint."""
     frames = _toy_frames()
     b = frames.batch(torch.arange(len(frames)))
-
-    def train(seed: int) -> dict[str, torch.Tensor]:
-        torch.manual_seed(seed)
-        rep = Representation(MODEL_PRESETS["debug"].with_overrides(input_size=16, max_objects=6))
-        opt = torch.optim.Adam(rep.parameters(), lr=3e-3)
-        for _ in range(4):
-            x = rep.encode(b)
-            loss = symbol_loss(*rep.decode_symbols(x), b) + seg_loss(rep.decode_mask(x), b["masks"], b["valid"])
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-        return rep.state_dict()
-
-    a, again, other = train(0), train(0), train(1)
+    a, again, other = (_fit_toy(b, seed, 4).state_dict() for seed in (0, 0, 1))
     assert all(torch.equal(a[k], again[k]) for k in a)
     assert not all(torch.equal(a[k], other[k]) for k in a)
 
