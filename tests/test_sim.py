@@ -21,7 +21,10 @@ from gentp_cli import symbols
 from gentp_cli.sim import camera
 from gentp_cli.sim.effects import COOKED_RGB
 from gentp_cli.sim.oracle import drop_pixel, oracle_pixel, pour_pixel
-from gentp_cli.sim.skills import FAILURES, SkillResult, execute
+from gentp_cli.sim.clearance import travel_height
+from gentp_cli.sim.geometry import held_offset
+from gentp_cli.sim.motion import reachable, tcp
+from gentp_cli.sim.skills import FAILURES, RELEASE_GAP, SkillResult, execute
 from gentp_cli.sim.spec import list_specs, load_spec
 
 pytestmark = pytest.mark.sim
@@ -347,6 +350,33 @@ def test_place_releases_the_object_on_the_target(envs):
     _check_result(r)
     assert r.success and r.target == "sink", r
     assert env.held is None
+    truth = _truth(env)
+    assert truth["OnTop(B,sink)"] and not truth["InHand(B)"], symbols.format_state(truth)
+
+
+FAR_SINK_XY = (-0.07, -0.36)   # m: the sink's far half, where the straight route's height is out of reach
+
+
+def test_a_place_in_the_sinks_far_half_goes_around_the_microwave(envs):
+    """The straight route from the home pose to the sink's far half passes near the tall
+    microwave, so its travel height lifts the held object over it -- a height the arm cannot
+    reach out there; the place takes the lower L-shaped route instead of failing unreachable
+    (Unseen 1 episode 6: an evaluation episode whose place there used to fail)."""
+    env = envs.get("rearrangement", objects="unseen1")
+    env.reset(seed=6)
+    _pick(env, "B")
+    frame = env.observe()
+    pix, pts = camera.depth_points(frame, frame.masks["sink"])
+    floor = (pts[:, 2] > 0.015) & (pts[:, 2] < 0.03)            # the basin's bottom
+    i = int(np.argmin(np.linalg.norm(pts[floor, :2] - np.array(FAR_SINK_XY), axis=1)))
+    pixel, point = tuple(int(v) for v in pix[floor][i]), pts[floor][i]
+    p0, R = tcp(env)
+    release = point + np.array([0.0, 0.0, RELEASE_GAP]) - R @ held_offset(env)
+    straight = np.array([release[0], release[1], travel_height(env, p0[:2], release[:2])])
+    assert not reachable(env, straight, R), "the straight route is reachable here: the test checks nothing"
+    r = execute(env, frame, "place", pixel)
+    _check_result(r)
+    assert r.success and r.target == "sink", r
     truth = _truth(env)
     assert truth["OnTop(B,sink)"] and not truth["InHand(B)"], symbols.format_state(truth)
 

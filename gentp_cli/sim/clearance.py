@@ -1,11 +1,16 @@
 """Approach paths that keep the arm out of the fixtures: straight down from the travel height
-when the column above the target is free, else in from the side (e.g. into the microwave)."""
+when the column above the target is free, else in from the side (e.g. into the microwave).
+
+The travel height clears every fixture near the straight segment to the target, so a segment
+that passes near the tall microwave lifts the hand over it; at a far target (the sink's or the
+stove's far half) the arm cannot reach that height. :func:`lower_route` then goes around: the
+L-shaped route whose legs need lower heights."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from .motion import down, nearest_yaw
+from .motion import down, nearest_yaw, reachable
 
 HAND_MARGIN = 0.11        # m: half length of the hand plus clearance
 ENTRY_STEP = 0.02
@@ -87,9 +92,12 @@ def approach_waypoints(env, point: np.ndarray, offset: np.ndarray, R: np.ndarray
     safe_z = travel_height(env, p0[:2], release[:2])
     up0 = np.array([p0[0], p0[1], max(safe_z, p0[2])])
     if column_free(boxes, release[:2], release[2] + 0.04, safe_z, margin=0.0):
-        above = np.array([release[0], release[1], safe_z])
-        pre = np.array([release[0], release[1], min(safe_z, release[2] + 0.08)])
-        return [(up0, R), (above, R), (pre, R), (release, R)], [(above, R)]
+        route = [up0, np.array([release[0], release[1], safe_z])]
+        if not all(reachable(env, p, R) for p in route):
+            route = lower_route(env, p0, release[:2], R, safe_z) or route
+        above = route[-1]
+        pre = np.array([release[0], release[1], min(above[2], release[2] + 0.08)])
+        return [(p, R) for p in route] + [(pre, R), (release, R)], [(above, R)]
     base = env.agent.robot.pose.p[0, :2].cpu().numpy().astype(float)
     d = base - release[:2]
     d /= np.linalg.norm(d)
@@ -104,3 +112,25 @@ def approach_waypoints(env, point: np.ndarray, offset: np.ndarray, R: np.ndarray
             top = np.array([entry_xy[0], entry_xy[1], safe_z])
             return [(up0, R), (top, Rs), (entry, Rs), (release, Rs)], [(entry, Rs), (top, Rs)]
     return [(up0, R), (release, R)], []
+
+
+def lower_route(env, start: np.ndarray, xy: np.ndarray, R: np.ndarray, height: float) -> list[np.ndarray] | None:
+    """TCP positions from ``start`` (3,) to straight above ``xy`` (2,) along an L-shaped route (x
+    first or y first) whose legs' travel heights stay below ``height`` (the straight segment's) and
+    whose every point the arm reaches with rotation ``R``: of the two, the lower; None when neither.
+    The route lifts at ``start`` to the first leg's height, changes height at the corner (where the
+    second leg's height clears every fixture near it) and ends above ``xy`` at the second's."""
+    start, xy = np.asarray(start, dtype=float), np.asarray(xy[:2], dtype=float)
+    best: tuple[float, list[np.ndarray]] | None = None
+    for corner in (np.array([start[0], xy[1]]), np.array([xy[0], start[1]])):
+        h1 = max(travel_height(env, start[:2], corner), float(start[2]))
+        h2 = travel_height(env, corner, xy)
+        top = max(h1, h2)
+        if top >= height or (best is not None and top >= best[0]):
+            continue
+        route = [np.array([start[0], start[1], h1]), np.array([*corner, h1]), np.array([*corner, h2]),
+                 np.array([xy[0], xy[1], h2])]
+        route = [p for i, p in enumerate(route) if i == 0 or not np.allclose(p, route[i - 1])]
+        if all(reachable(env, p, R) for p in route):
+            best = (top, route)
+    return None if best is None else best[1]

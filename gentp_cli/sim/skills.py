@@ -12,7 +12,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from .camera import Frame
-from .clearance import approach_waypoints, travel_height
+from .clearance import approach_waypoints, lower_route, travel_height
 from .effects import apply_effects
 from .geometry import grasp_candidates, held_offset, pour_plans
 from .grasp import attach, detach
@@ -65,20 +65,24 @@ def execute(env, frame: Frame, skill: str, pixel: tuple[int, int]) -> SkillResul
     return SkillResult(skill, (r, c), tuple(float(v) for v in point), target, ok, reason, mover.steps, effects)
 
 
-def _travel(env, xy: np.ndarray) -> tuple[np.ndarray, float]:
-    """Waypoint straight above the TCP at the travel height toward ``xy``, and that height."""
+def _route(env, xy: np.ndarray, R: np.ndarray) -> list[np.ndarray]:
+    """TCP positions from the TCP to straight above ``xy`` at the travel height: straight up, then
+    across; when the arm cannot reach one of them with rotation ``R``, the lower L-shaped route
+    around the fixtures (clearance.lower_route) if there is one."""
     p, _ = tcp(env)
     h = max(travel_height(env, p[:2], np.asarray(xy[:2])), p[2])
-    return np.array([p[0], p[1], h]), h
+    route = [np.array([p[0], p[1], h]), np.array([xy[0], xy[1], h])]
+    if all(reachable(env, q, R) for q in route):
+        return route
+    return lower_route(env, p, xy, R, h) or route
 
 
 def _go_home(env, mover: Mover) -> None:
     """Lift, travel to the home pose, then settle the joints into the canonical home posture
     (so that IK starts every skill from the same arm configuration)."""
     _, R = tcp(env)
-    up, h = _travel(env, env.home_tcp)
-    mover.move(up, R, tol=0.03)
-    mover.move([env.home_tcp[0], env.home_tcp[1], h], R, tol=0.03)
+    for p in _route(env, env.home_tcp, R):
+        mover.move(p, R, tol=0.03)
     mover.move(env.home_tcp, R, tol=0.03)
     rehome(env)
 
@@ -102,12 +106,12 @@ def _pick(env, mover: Mover, point: np.ndarray, target: str | None) -> tuple[boo
 
 def _try_grasp(env, mover: Mover, grasp_p: np.ndarray, R: np.ndarray) -> tuple[bool, str]:
     """Descend to ``grasp_p`` and close; attaches what the fingers hold. Ends above the grasp."""
-    up, h = _travel(env, grasp_p)
-    above = np.array([grasp_p[0], grasp_p[1], h])
-    pre = np.array([grasp_p[0], grasp_p[1], min(h, grasp_p[2] + PRE_GRASP)])
+    route = _route(env, grasp_p, R)
+    above = route[-1]
+    pre = np.array([grasp_p[0], grasp_p[1], min(above[2], grasp_p[2] + PRE_GRASP)])
     if not all(reachable(env, p, R) for p in (above, pre, grasp_p)):
         return False, "unreachable"
-    if not (mover.path([(up, R), (above, R), (pre, R)], tol=0.008) and mover.path([(grasp_p, R)])):
+    if not (mover.path([(p, R) for p in route] + [(pre, R)], tol=0.008) and mover.path([(grasp_p, R)])):
         mover.move(pre, R, tol=0.03)
         return False, "blocked"
     mover.gripper(CLOSED, steps=10)
@@ -147,8 +151,9 @@ def _pour(env, mover: Mover, point: np.ndarray, target: str | None) -> tuple[boo
     if plans is None:
         return False, "not a container"
     for over, R_level, R_tilt in plans:
-        up, h = _travel(env, over)
-        waypoints = [(up, R_level), (np.array([over[0], over[1], max(h, over[2])]), R_level), (over, R_level)]
+        route = _route(env, over, R_level)
+        above = np.array([over[0], over[1], max(route[-1][2], over[2])])
+        waypoints = [(p, R_level) for p in route[:-1]] + [(above, R_level), (over, R_level)]
         if all(reachable(env, p, R) for p, R in waypoints) and reachable(env, over, R_tilt):
             break
     else:
