@@ -201,6 +201,18 @@ def test_trials_of_an_edited_task_spec_are_not_current(tmp_path):
     assert [t["id"] for t in current_trials([mine, edited, legacy, foreign])] == ["a", "c", "d"]
 
 
+def test_trials_of_an_edited_simulator_are_not_current(tmp_path):
+    """A trial executed by other skill code (sim_sha256) is stale; one from before the checksum is kept."""
+    from gentp_cli.sim.code_digest import sim_digest
+    files = _model(tmp_path / "m", {"seed": 0})
+    base = {"task": "cleaning", "model": str(tmp_path / "m"), "model_sha256": files["model.safetensors"]}
+    mine = {**base, "id": "a", "sim_sha256": sim_digest()}
+    edited = {**base, "id": "b", "sim_sha256": "0" * 64}           # e.g. the skills' routes changed since
+    legacy = {**base, "id": "c"}
+    assert [t["id"] for t in current_trials([mine, edited, legacy])] == ["a", "c"]
+    assert len(sim_digest()) == 64 and sim_digest() == sim_digest()
+
+
 def test_trials_searched_with_other_settings_do_not_finish_the_eval_step(tmp_path):
     from dataclasses import asdict
     from gentp_cli.plan.sampler_config import SamplerConfig
@@ -268,6 +280,15 @@ def test_quickstart_end_to_end_and_its_outputs_count_as_done(quickstart):
     assert {s["status"] for s in steps} <= {"ran", "done"} and any(s["status"] == "ran" for s in steps), steps
     pending = [s.name for s in plan_chain(quickstart_config(root)) if s.kind != "report" and not is_done(s)]
     assert not pending, f"a second quickstart would redo {pending}"
+    # every trial records what it ran with: the goal, the spec's, the simulator's and the model's checksums
+    from gentp_cli.sim.code_digest import sim_digest
+    from gentp_cli.sim.spec import spec_digest
+    (ev,) = [s for s in plan_chain(quickstart_config(root)) if s.kind == "eval"]
+    goal = json.loads((ev.out / "config.json").read_text())["goal"]
+    trials = [json.loads(ln) for ln in (ev.out / "trials.jsonl").read_text().splitlines()]
+    assert trials and all(t["goal"] == goal and t["spec_sha256"] == spec_digest("cooking")
+                          and t["sim_sha256"] == sim_digest() and t["revision"] and t["model_sha256"]
+                          for t in trials), trials[0]
     # one model folder named relatively or absolutely is one model: `gentp eval` resumes its trials
     ids = [[j["id"] for j in trial_jobs(EvalConfig("cooking", (m,), trials=2), "Cooked(food)")]
            for m in (Path(os.path.relpath(ck)), ck.resolve())]

@@ -88,9 +88,7 @@ def run_trial(job: dict) -> dict[str, Any]:
                                                              job.get("beam", 0), narrow=narrow, lookahead=narrow)
     res, _ = plan_from_frame(lm, frame, names, goal, scfg, search, job["episode"], n_roles=len(spec.roles))
     rows = step_rows(res, names, frame, lm.model.param_kind)
-    rec = {k: job.get(k) for k in ("id", "task", "preset", "method", "train_seed", "objects", "episode", "model",
-                                    "model_sha256", "sampler", "merge", "beam", "time_limit", "replan",
-                                    "partial", "narrow")}
+    rec = dict(job)                        # what was run: ids, checksums, revision, goal, settings
     rec.update({"found": res.found, "plan": rows, "planning_s": res.seconds, "nodes_expanded": res.nodes_expanded,
                 "nodes_bounded": res.bounded, "model_evaluations": res.evaluations, "timed_out": res.timed_out,
                 "success": False})
@@ -114,9 +112,11 @@ def trial_id(method: str, model: Path, objects: str, episode: int) -> str:
 
 def trial_jobs(cfg: EvalConfig, goal: str) -> list[dict]:
     """One job per (model, object set, episode), named by :func:`trial_id`."""
+    from ..provenance import git_revision
+    from ..sim.code_digest import sim_digest
     from ..sim.spec import load_spec, spec_digest
     n = len(load_spec(cfg.task).names)
-    spec_sha = spec_digest(cfg.task)
+    spec_sha, sim_sha, revision = spec_digest(cfg.task), sim_digest(), git_revision()
     jobs = []
     for m in (Path(given).resolve() for given in cfg.models):
         lm = load_planner_model(m, cfg.task, n)          # fail early on a foreign checkpoint
@@ -126,6 +126,7 @@ def trial_jobs(cfg: EvalConfig, goal: str) -> list[dict]:
             for t in range(cfg.trials):
                 ep = cfg.seed + t
                 jobs.append({"id": trial_id(lm.method, m, objs, ep), "task": cfg.task, "spec_sha256": spec_sha,
+                             "sim_sha256": sim_sha, "revision": revision,
                              "preset": lm.config.get("preset", "unknown"), "goal": goal, "model": str(m),
                              "model_sha256": digest, "method": lm.method, "train_seed": tseed, "objects": objs,
                              "episode": ep, **search_settings(cfg)})
@@ -148,17 +149,22 @@ def _spec_digest(task: str) -> str | None:
 
 
 def current_trials(trials: Iterable[dict]) -> list[dict]:
-    """The trials whose model folder still holds the weights they ran with (``model_sha256``) and
-    whose task spec is still the one they ran in (``spec_sha256``).
+    """The trials whose model folder still holds the weights they ran with (``model_sha256``), whose
+    task spec is still the one they ran in (``spec_sha256``) and whose simulator code is this one
+    (``sim_sha256``, sim/code_digest.py).
 
-    A model retrained in the same folder, or a task spec edited since (other placements, another
-    goal), makes the old trials stale: they are neither counted as done nor summarized. Trials
-    written before a checksum was recorded, and trials whose model folder or spec is not here
-    (results copied without their checkpoints), are kept: nothing contradicts them."""
+    A model retrained in the same folder, a task spec edited since (other placements, another
+    goal) or an edited simulator (the skills' routes, physics) makes the old trials stale: they are
+    neither counted as done nor summarized. Trials written before a checksum was recorded, and
+    trials whose model folder or spec is not here (results copied without their checkpoints), are
+    kept: nothing contradicts them."""
+    from ..sim.code_digest import sim_digest
     models: dict[str, str | None] = {}
     specs: dict[str, str | None] = {}
     out = []
     for t in trials:
+        if t.get("sim_sha256") not in (None, sim_digest()):
+            continue
         want = t.get("model_sha256")
         if want is not None:
             m = t.get("model", "")
@@ -251,8 +257,8 @@ def run_eval(cfg: EvalConfig) -> dict[str, Any]:
         with (out / "trials.stale.jsonl").open("a") as fh:
             fh.writelines(json.dumps(t) + "\n" for t in stale)
         atomic_write_text(path, "".join(json.dumps(t) + "\n" for t in kept))
-        click.echo(f"{len(stale)} trial(s) of models since retrained in their folders, of a task spec since "
-                   f"edited, or run with other search settings, moved to trials.stale.jsonl")
+        click.echo(f"{len(stale)} trial(s) of models since retrained in their folders, of a task spec or "
+                   f"simulator since edited, or run with other search settings, moved to trials.stale.jsonl")
     done = {t["id"] for t in kept}
     jobs = [j for j in all_jobs if j["id"] not in done]
     write_json(out / "config.json", {"task": cfg.task, "goal": str(goal), "models": [str(m) for m in cfg.models],
