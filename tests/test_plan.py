@@ -679,6 +679,9 @@ def test_plan_execute_end_to_end(untrained, tmp_path, built_assets):
     rep = json.loads((out / "plan.json").read_text())
     assert rep["nodes_expanded"] == 1 and rep["model_evaluations"] > 0
     assert rep["config"]["narrow"] is False and rep["config"]["merge"] is True
+    from gentp_cli.sim.code_digest import sim_digest
+    from gentp_cli.train.checkpoint import model_digest
+    assert rep["model_sha256"] == model_digest(ckpt) and rep["sim_sha256"] == sim_digest() and rep["spec_sha256"]
     assert ("no plan found" in r.output) or ("execution" in rep and "goal" in r.output)
 
 

@@ -88,6 +88,7 @@ def run_plan(cfg: PlanConfig) -> dict[str, Any]:
               "model_evaluations": res.evaluations,
               "timed_out": res.timed_out, "depth_reached": res.depth_reached, "max_depth": depth,
               "initial_predicted": info["root_atoms"], "revision": git_revision(), "written_at": now_iso(),
+              **_provenance(cfg),
               "config": {k: (str(v) if isinstance(v, Path) else v) for k, v in asdict(cfg).items()}}
     click.echo(format_plan(report))
     episode = []
@@ -108,6 +109,15 @@ def run_plan(cfg: PlanConfig) -> dict[str, Any]:
     click.echo(f"wrote {Path(out) / 'plan.json'}")
     env.close()
     return report
+
+
+def _provenance(cfg) -> dict[str, str | None]:
+    """Checksums of what a plan ran on: the model's weights, the task spec, the simulator's code."""
+    from ..sim.code_digest import sim_digest
+    from ..sim.spec import spec_digest
+    from ..train.checkpoint import model_digest
+    return {"model_sha256": model_digest(Path(cfg.model)), "spec_sha256": spec_digest(cfg.task),
+            "sim_sha256": sim_digest()}
 
 
 def format_plan(r: dict[str, Any]) -> str:
