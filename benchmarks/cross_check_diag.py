@@ -14,7 +14,6 @@ verified/rejected against the trial's real success. Prints only (no results.json
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from collections import Counter
 from pathlib import Path
@@ -54,7 +53,8 @@ def main() -> None:
     ap.add_argument("--of", required=True, help="the trials' model folder name (end of their 'model' field)")
     ap.add_argument("--checker", type=Path, required=True, help="the transition checkpoint that verifies")
     args = ap.parse_args()
-    trials = [json.loads(ln) for ln in (args.eval_dir / "trials.jsonl").read_text().splitlines() if ln.strip()]
+    from gentp_cli.plan.evaluate import read_trials
+    trials = read_trials(args.eval_dir / "trials.jsonl")
     trials = [t for t in trials if t["model"].rstrip("/").endswith(args.of) and t["found"] and t["plan"]]
     if not trials:
         ap.error(f"no trial of {args.of!r} with a found plan in {args.eval_dir}")
