@@ -92,9 +92,7 @@ def approach_waypoints(env, point: np.ndarray, offset: np.ndarray, R: np.ndarray
     safe_z = travel_height(env, p0[:2], release[:2])
     up0 = np.array([p0[0], p0[1], max(safe_z, p0[2])])
     if column_free(boxes, release[:2], release[2] + 0.04, safe_z, margin=0.0):
-        route = [up0, np.array([release[0], release[1], safe_z])]
-        if not all(reachable(env, p, R) for p in route):
-            route = lower_route(env, p0, release[:2], R, safe_z) or route
+        route = reachable_route(env, [up0, np.array([release[0], release[1], safe_z])], p0, release[:2], R, safe_z)
         above = route[-1]
         pre = np.array([release[0], release[1], min(above[2], release[2] + 0.08)])
         return [(p, R) for p in route] + [(pre, R), (release, R)], [(above, R)]
@@ -112,6 +110,15 @@ def approach_waypoints(env, point: np.ndarray, offset: np.ndarray, R: np.ndarray
             top = np.array([entry_xy[0], entry_xy[1], safe_z])
             return [(up0, R), (top, Rs), (entry, Rs), (release, Rs)], [(entry, Rs), (top, Rs)]
     return [(up0, R), (release, R)], []
+
+
+def reachable_route(env, route: list[np.ndarray], start: np.ndarray, xy: np.ndarray, R: np.ndarray,
+                    height: float) -> list[np.ndarray]:
+    """``route`` (the straight one, at ``height``) when the arm reaches its every point with ``R``,
+    else the :func:`lower_route` from ``start`` to above ``xy`` if there is one, else ``route``."""
+    if all(reachable(env, p, R) for p in route):
+        return route
+    return lower_route(env, start, xy, R, height) or route
 
 
 def lower_route(env, start: np.ndarray, xy: np.ndarray, R: np.ndarray, height: float) -> list[np.ndarray] | None:

@@ -12,7 +12,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from .camera import Frame
-from .clearance import approach_waypoints, lower_route, travel_height
+from .clearance import approach_waypoints, reachable_route, travel_height
 from .effects import apply_effects
 from .geometry import grasp_candidates, held_offset, pour_plans
 from .grasp import attach, detach
@@ -71,10 +71,7 @@ def _route(env, xy: np.ndarray, R: np.ndarray) -> list[np.ndarray]:
     around the fixtures (clearance.lower_route) if there is one."""
     p, _ = tcp(env)
     h = max(travel_height(env, p[:2], np.asarray(xy[:2])), p[2])
-    route = [np.array([p[0], p[1], h]), np.array([xy[0], xy[1], h])]
-    if all(reachable(env, q, R) for q in route):
-        return route
-    return lower_route(env, p, xy, R, h) or route
+    return reachable_route(env, [np.array([p[0], p[1], h]), np.array([xy[0], xy[1], h])], p, xy, R, h)
 
 
 def _go_home(env, mover: Mover) -> None:
