@@ -866,7 +866,7 @@ def test_lookahead_skips_only_pairs_whose_children_cannot_reach_the_goal_next(un
     assert not any(goal(d.symbols) for c in skipped for d in full_s.expand(c.state))  # nor can their children
 
 
-def test_kept_pairs_are_not_decoded_and_the_logits_are_those_of_the_full_decoding(untrained):
+def test_kept_slots_and_pairs_are_not_decoded_and_the_logits_are_those_of_the_full_decoding(untrained):
     names = ["A", "B", "sink", "counter"]
     s = GroundedSampler(untrained, 4, ("pick", "place"), SamplerConfig())
     root = torch.randn(len(atom_keys(names)), generator=torch.manual_seed(2))
@@ -875,6 +875,7 @@ def test_kept_pairs_are_not_decoded_and_the_logits_are_those_of_the_full_decodin
     x = torch.randn(6, 4, untrained.rep.dim)
     keep = torch.rand(6, len(atom_keys(names))) < 0.5
     keep[:3, 4 * len(UNARY):] = True                         # rows 0-2: every binary atom kept
+    keep[3:5, :4 * len(UNARY)] = True                        # rows 3-4: every unary atom kept
     parent = torch.randn(6, len(atom_keys(names)))
     with torch.no_grad():
         full = torch.where(keep, parent, s.logits(x))

@@ -48,6 +48,12 @@ class SymbolHeads(nn.Module):
         xs = x[:, slots]
         return torch.cat([h(xs) for h in self.unary], dim=-1)
 
+    def unary_rows(self, x: torch.Tensor, rows: torch.Tensor, slots: torch.Tensor) -> torch.Tensor:
+        """x (B, K, D) and R (row, slot) pairs, (R,) each -> the unary logits (R, U) of those slots
+        only, as :meth:`forward` gives them at [rows[r], slots[r]]."""
+        xs = x[rows, slots]
+        return torch.cat([h(xs) for h in self.unary], dim=-1)
+
     def pairs_at(self, x: torch.Tensor, rows: torch.Tensor, left: torch.Tensor, right: torch.Tensor) -> torch.Tensor:
         """x (B, K, D) and R (row, left slot, right slot) triples, (R,) each -> the binary logits (R, Bn)
         of those pairs only, as :meth:`forward` gives them at [rows[r], left[r], right[r]]."""

@@ -60,7 +60,7 @@ from .preconditions import Preconditions
 from .reach import coverable
 from .sampler_config import SamplerConfig
 from .search import Candidate
-from .symbolic import GoalMask, atom_arguments, flatten, held_names_index, state_key, truth_and_confidence
+from .symbolic import GoalMask, atom_arguments, flatten, held_names_index, state_keys, truth_and_confidence
 
 
 def held_names(truth: np.ndarray, n: int) -> np.ndarray:
@@ -293,8 +293,9 @@ class _Base:
     def logits(self, x_next: torch.Tensor, keep: torch.Tensor | None = None) -> torch.Tensor:
         """x_next (P, n, D) -> (P, A) atom logits, the static atoms held (see :meth:`hold_static`).
 
-        With ``keep`` (P, A) bool -- atoms the caller overwrites (:meth:`next_logits`) -- a binary
-        pair all of whose atoms are kept in a row is not computed there (its logits are left 0)."""
+        With ``keep`` (P, A) bool -- atoms the caller overwrites (:meth:`next_logits`) -- a slot all of
+        whose unary atoms, or a binary pair all of whose atoms, are kept in a row is not computed there
+        (its logits are left 0)."""
         if self.static is None:
             return flatten(*self.model.decode_symbols(x_next), self.n)
         cols, root = self.static
@@ -303,7 +304,10 @@ class _Base:
         if keep is None:
             unary, binary = heads.at(x_next, slots, left, right)               # (P, T, U), (P, Q, Bn)
         else:
-            unary = heads.unary_at(x_next, slots)
+            need = ~keep[:, unary_cols].reshape(P, len(slots), -1).all(dim=2)  # (P, T) slots to compute
+            r, t = torch.nonzero(need, as_tuple=True)
+            unary = x_next.new_zeros(P, len(slots), len(UNARY))
+            unary[r, t] = heads.unary_rows(x_next, r, slots[t])
             need = ~keep[:, binary_cols].reshape(P, len(left), -1).all(dim=2)  # (P, Q) pairs to compute
             r, q = torch.nonzero(need, as_tuple=True)
             binary = unary.new_zeros(P, len(left), len(BINARY))
@@ -314,16 +318,17 @@ class _Base:
         logits[:, cols] = root[cols]
         return logits
 
-    def _finish(self, x_next: torch.Tensor, groups: np.ndarray, params: list, extra_score: np.ndarray | None,
+    def _finish(self, x_next: torch.Tensor, groups: np.ndarray, params: np.ndarray, extra_score: np.ndarray | None,
                 pixels: np.ndarray, carry: tuple[torch.Tensor, torch.Tensor] | None, node_of: np.ndarray,
                 n_nodes: int) -> list[list[Candidate]]:
-        """The (P,) rows of a batch of ``n_nodes`` nodes -> each node's candidates. ``carry`` says
+        """The (P,) rows of a batch of ``n_nodes`` nodes -> each node's candidates. ``params`` (P, k):
+        each row's skill parameter (a candidate's ``param`` is its row as a tuple). ``carry`` says
         what each row copies from its node (:meth:`carry`), ``node_of`` (P,) its node's index, sorted
         (a node's rows are contiguous)."""
         logits = self.next_logits(x_next, carry)
         truth, conf = self.decode_logits(logits)
         score = conf * extra_score if extra_score is not None else conf
-        keys = [state_key(t) for t in truth]
+        keys = state_keys(truth)
         if self.record_maps and self.maps is None:
             first = node_of == node_of[0]
             self.maps = {"groups": groups[first], "pixels": pixels[first], "keys": keys[:int(first.sum())],
@@ -348,7 +353,7 @@ class _Base:
         state = x_next[i:i + 1]
         if self.keeps_logits:                            # the state is held too, so its id stays its own
             self.kept_logits[id(state)] = (state, logits[i:i + 1])
-        return Candidate(self.skills[s], t, params[i], state, keys[i], truth[i], float(score[i]),
+        return Candidate(self.skills[s], t, tuple(params[i].tolist()), state, keys[i], truth[i], float(score[i]),
                          {"pixel": [int(v) for v in pixels[i]], "state_confidence": float(conf[i])})
 
     def _count(self, rows: int) -> None:
@@ -452,7 +457,7 @@ class GroundedSampler(_Base):
                             for j in torch.arange(len(g)).split(self.cfg.chunk)])
         self._count(len(g))
         pixels = map_to_pixel(c, m.cfg.map_size).numpy()
-        return self._finish(x_next, g.numpy(), [tuple(int(v) for v in p) for p in pixels], None, pixels,
+        return self._finish(x_next, g.numpy(), pixels, None, pixels,
                             self.carry(parents, truth, node_of, g), node_of.numpy(), len(nodes))
 
     def _target_masks(self, X: torch.Tensor, targets: list[list[int]]) -> torch.Tensor:
@@ -525,7 +530,6 @@ class DAFSampler(_Base):
             outs.append(self.model.transition(xs, sk[j], tg[j], prm[j]))
             feas.append(torch.sigmoid(self.model.feasibility(xs, sk[j], tg[j], prm[j])))
         self._count(len(g))
-        params = [tuple(float(v) for v in p) for p in pts]
         carry = self.carry(parent, truth, torch.zeros(len(g), dtype=torch.long), gt)
-        return self._finish(torch.cat(outs), g, params, torch.cat(feas).numpy().astype(np.float64), pix,
+        return self._finish(torch.cat(outs), g, pts, torch.cat(feas).numpy().astype(np.float64), pix,
                             carry, np.zeros(len(g), dtype=np.int64), 1)[0]

@@ -104,6 +104,11 @@ def state_key(truth: np.ndarray) -> bytes:
     return np.packbits(truth).tobytes()
 
 
+def state_keys(truth: np.ndarray) -> list[bytes]:
+    """Truth (P, A) bool -> the :func:`state_key` of every row."""
+    return [row.tobytes() for row in np.packbits(truth, axis=1)]
+
+
 def true_atoms(truth: np.ndarray, names: Sequence[str]) -> list[str]:
     """The keys of the atoms predicted true."""
     return [k for k, t in zip(atom_keys(names), truth) if t]
