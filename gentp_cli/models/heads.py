@@ -31,9 +31,11 @@ class SymbolHeads(nn.Module):
 
     def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """x (B, K, D) -> unary logits (B, K, U), binary logits (B, K, K, Bn) ([b, i, j] = P(x_i, x_j))."""
-        unary = torch.cat([h(x) for h in self.unary], dim=-1)
-        binary = torch.cat([pair_head(h, x) for h in self.binary], dim=-1)
-        return unary, binary
+        return self._unary(x), torch.cat([pair_head(h, x) for h in self.binary], dim=-1)
+
+    def _unary(self, xs: torch.Tensor) -> torch.Tensor:
+        """xs (..., D) -> the unary logits (..., U)."""
+        return torch.cat([h(xs) for h in self.unary], dim=-1)
 
     def at(self, x: torch.Tensor, slots: torch.Tensor, left: torch.Tensor,
            right: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -45,14 +47,12 @@ class SymbolHeads(nn.Module):
 
     def unary_at(self, x: torch.Tensor, slots: torch.Tensor) -> torch.Tensor:
         """x (B, K, D) and T slots (T,) -> the unary logits (B, T, U) of those slots."""
-        xs = x[:, slots]
-        return torch.cat([h(xs) for h in self.unary], dim=-1)
+        return self._unary(x[:, slots])
 
     def unary_rows(self, x: torch.Tensor, rows: torch.Tensor, slots: torch.Tensor) -> torch.Tensor:
         """x (B, K, D) and R (row, slot) pairs, (R,) each -> the unary logits (R, U) of those slots
         only, as :meth:`forward` gives them at [rows[r], slots[r]]."""
-        xs = x[rows, slots]
-        return torch.cat([h(xs) for h in self.unary], dim=-1)
+        return self._unary(x[rows, slots])
 
     def pairs_at(self, x: torch.Tensor, rows: torch.Tensor, left: torch.Tensor, right: torch.Tensor) -> torch.Tensor:
         """x (B, K, D) and R (row, left slot, right slot) triples, (R,) each -> the binary logits (R, Bn)
