@@ -151,3 +151,27 @@ def test_bad_input_is_one_line_exit_2(data, reps, tmp_path):
                           "--rep", str(bad)]), "Dirty")
     _one_line_error(_cli(["train", "pretrain", "--data", str(data["seen"]), "--out", str(reps["hybrid"])]),
                     "--resume")
+
+
+def test_a_bar_written_to_a_log_redraws_rarely_and_on_a_terminal_each_second(monkeypatch):
+    """A chain's log gets a bar line every LOG_INTERVAL_S, not one per batch with its loss."""
+    import io
+    import time
+
+    from gentp_cli import progress
+
+    log = io.StringIO()
+    bar = progress.bar(range(400), desc="epoch", file=log)
+    for i in bar:                                    # 2 s: a plain tqdm redraws ~20 times
+        time.sleep(0.005)
+        bar.set_postfix(loss=f"{1.0 / (i + 1):.4f}", refresh=False)
+    bar.close()
+    assert log.getvalue().count("\r") <= 3          # start, end, maybe one more
+    assert "400/400" in log.getvalue()
+
+    class Tty(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+
+    assert progress.bar(range(3), file=Tty()).mininterval == 1.0
+    assert progress.bar(range(3), file=io.StringIO()).mininterval == progress.LOG_INTERVAL_S

@@ -209,14 +209,14 @@ def _run_pool(kind: str, cfg: Any, todo: list[ShardJob], opts: RunOptions, man: 
 
 def run_plan(kind: str, cfg: Any, preset: str, opts: RunOptions) -> tuple[Manifest, dict]:
     """Make every unfinished shard of the plan; returns the manifest and timing."""
-    from tqdm import tqdm
+    from ..progress import bar as progress_bar
     check_options(opts)
     man = prepare(kind, cfg, preset, opts)
     todo = [j for j in man.assigned() if j.file not in man.shards]
     total = sum(units(kind, cfg, j) for j in man.assigned())
     left = sum(units(kind, cfg, j) for j in todo)
     t0 = time.perf_counter()
-    with tqdm(total=total, initial=total - left, unit=UNITS[kind], desc=f"gen-data {kind}", file=sys.stderr,
+    with progress_bar(total=total, initial=total - left, unit=UNITS[kind], desc=f"gen-data {kind}",
               disable=not opts.progress or not todo, dynamic_ncols=True, smoothing=0.1) as bar:
         if opts.backend.name == "ray":
             _run_ray(kind, cfg, todo, opts, man, bar)

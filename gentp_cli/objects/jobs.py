@@ -42,13 +42,13 @@ def run_jobs(jobs: list[CoacdJob], cache_root: Path, progress: bool = True, work
     """Compute every job into the cache, showing a tqdm bar when ``progress`` and there is work."""
     if not jobs:
         return
-    from tqdm import tqdm
+    from ..progress import bar as progress_bar
     workers = workers or default_workers(len(jobs))
-    bar = tqdm(total=len(jobs), desc="CoACD convex decomposition", unit="mesh", disable=not progress)
+    bar = progress_bar(total=len(jobs), desc="CoACD convex decomposition", unit="mesh", disable=not progress)
     try:
         if workers <= 1:
             for job in jobs:
-                bar.set_postfix_str(job.label)
+                bar.set_postfix_str(job.label, refresh=False)
                 _run_one(np.asarray(job.mesh.vertices), np.asarray(job.mesh.faces), job.params, str(cache_root))
                 bar.update(1)
             return
@@ -58,7 +58,7 @@ def run_jobs(jobs: list[CoacdJob], cache_root: Path, progress: bool = True, work
                                    str(cache_root)): j.label for j in jobs}
             for fut in as_completed(futures):
                 fut.result()
-                bar.set_postfix_str(futures[fut])
+                bar.set_postfix_str(futures[fut], refresh=False)
                 bar.update(1)
     finally:
         bar.close()

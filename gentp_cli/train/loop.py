@@ -18,6 +18,7 @@ import torch
 from tqdm import tqdm
 
 from ..errors import UserError
+from ..progress import bar as progress_bar
 from ..provenance import ensure_dir, write_json
 from .checkpoint import METRICS, MODEL, load_last, save_last, save_model, write_final
 from .distributed import barrier, is_main, local_items, world, wrap_step
@@ -100,8 +101,8 @@ def _train_epoch(f: Fit, epoch: int, stepper: Callable[[torch.Tensor], dict[str,
     order = epoch_order(f.n_items, f.seed, epoch)
     sums: dict[str, float] = {}
     n = 0
-    bar = tqdm(range(0, f.n_items, f.batch_size), desc=f"{f.desc} {epoch + 1}/{f.epochs}", unit="batch",
-               leave=False, mininterval=1.0, dynamic_ncols=True, disable=not is_main())
+    bar = progress_bar(range(0, f.n_items, f.batch_size), desc=f"{f.desc} {epoch + 1}/{f.epochs}", unit="batch",
+                       leave=False, dynamic_ncols=True, disable=not is_main())
     for i in bar:
         idx = order[i:i + f.batch_size]
         if len(idx) < world()[1]:
@@ -113,7 +114,7 @@ def _train_epoch(f: Fit, epoch: int, stepper: Callable[[torch.Tensor], dict[str,
         n += 1
         for k, v in losses.items():
             sums[k] = sums.get(k, 0.0) + float(v.detach())
-        bar.set_postfix(loss=f"{sums['loss'] / n:.4f}")
+        bar.set_postfix(loss=f"{sums['loss'] / n:.4f}", refresh=False)
         if f.recorder is not None:
             f.recorder.losses(epoch * 100_000 + i // f.batch_size, {k: float(v.detach()) for k, v in losses.items()})
     return {f"train/{k}": v / max(n, 1) for k, v in sums.items()}
