@@ -79,17 +79,18 @@ def _search_options(f):
                           "paper). By default an atom none of whose names is the skill's target or held keeps "
                           "its parent's value where the model's exploration data says the skill leaves such "
                           "atoms alone (e.g. B stays in the sink while A is placed on the stove)."),
+        click.option("--occlusion", is_flag=True, help=_doc(SamplerConfig, "occlusion")),
     ]):
         f = o(f)
     return f
 
 
 def _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no_static_fixtures,
-             no_invariants, no_preconditions, effects, no_frame) -> SamplerConfig:
+             no_invariants, no_preconditions, effects, no_frame, occlusion=False) -> SamplerConfig:
     return SamplerConfig(max_pixels=max_pixels, threshold=threshold, pixelwise=pixelwise, pixel_choice=pixel_choice,
                          observed_masks=not predicted_masks, static_fixtures=not no_static_fixtures,
                          invariants=not no_invariants, preconditions=not no_preconditions, effects=effects,
-                         frame=not no_frame)
+                         frame=not no_frame, occlusion=occlusion)
 
 
 @click.command("plan")
@@ -112,7 +113,7 @@ def _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no
 @_search_options
 def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, partial, record, out,
          max_pixels, threshold, pixelwise, no_merge, no_narrow, time_limit, beam, pixel_choice, predicted_masks,
-         no_static_fixtures, no_invariants, no_preconditions, effects, no_frame) -> None:
+         no_static_fixtures, no_invariants, no_preconditions, effects, no_frame, occlusion) -> None:
     """Search a plan for GOAL with a learned transition model (Alg. 1 + 2), print it as a table,
     write plan.json; --execute runs it in the simulator."""
     from .sim.spec import check_goal
@@ -120,7 +121,8 @@ def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, p
     from .plan.run import PlanConfig, run_plan
     run_plan(PlanConfig(task, goal, model, objects, layout, seed, max_depth, execute or replan or partial, replan,
                         record, out, _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks,
-                                              no_static_fixtures, no_invariants, no_preconditions, effects, no_frame),
+                                              no_static_fixtures, no_invariants, no_preconditions, effects, no_frame,
+                                              occlusion),
                         not no_merge, time_limit, beam, partial, not no_narrow))
 
 
@@ -142,7 +144,7 @@ def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, p
 @click.pass_context
 def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, partial, backend, ray_address, max_pixels,
           threshold, pixelwise, no_merge, no_narrow, time_limit, beam, pixel_choice, predicted_masks,
-         no_static_fixtures, no_invariants, no_preconditions, effects, no_frame) -> None:
+         no_static_fixtures, no_invariants, no_preconditions, effects, no_frame, occlusion) -> None:
     """Success of methods x seeds x trials x object sets on a task's goal; per-trial JSON lines
     (success, plan, planning time, nodes, model evaluations) and summary.json in --out."""
     if ctx.invoked_subcommand is not None:
@@ -156,7 +158,7 @@ def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, partia
     from .plan.evaluate import EvalConfig, run_eval
     run_eval(EvalConfig(task, tuple(models), tuple(s.strip() for s in objects.split(",") if s.strip()), trials,
                         seed, out, workers, replan, _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no_static_fixtures,
-                                 no_invariants, no_preconditions, effects, no_frame),
+                                 no_invariants, no_preconditions, effects, no_frame, occlusion),
                         not no_merge, time_limit, Backend(backend, ray_address), beam, partial, not no_narrow))
 
 

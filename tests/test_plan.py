@@ -632,6 +632,43 @@ def test_an_object_predicted_where_it_was_observed_snaps_to_its_observed_cells(u
     assert sorted(s._cells([0, 1], predicted_at(20), at_root=False)[1].tolist()) == sorted(s.seen_cells[1].tolist())
 
 
+def test_occlusion_leaves_out_the_cells_of_an_unmoved_object_that_a_moved_one_now_covers(untrained):
+    from types import SimpleNamespace
+    names = ["A", "B", "sink"]
+    masks = {nm: np.zeros((128, 128), dtype=bool) for nm in names}
+    masks["A"][40:48, 40:56] = True                               # map cells rows 10-11, cols 10-13
+    masks["B"][100:108, 40:48] = True                             # rows 25-26, cols 10-11
+    masks["sink"][20:60, 20:80] = True
+    frame = SimpleNamespace(masks=masks, depth=np.ones((128, 128), np.float32))
+    cells = lambda rows, cols: [r * 32 + c for r in rows for c in cols]   # noqa: E731
+
+    def sampler(occlusion: bool) -> GroundedSampler:
+        s = GroundedSampler(untrained, 3, ("pick",), SamplerConfig(threshold=0.5, occlusion=occlusion))
+        s.observe(torch.zeros(1, 16, untrained.rep.dim), frame, names, n_roles=2)
+        return s
+
+    def predicted(b_cols) -> torch.Tensor:                        # A where it was; B moved onto A's cols
+        p = torch.zeros(3, 32 * 32)
+        p[0, cells((10, 11), range(10, 14))] = 1.0
+        p[1, cells((10, 11), b_cols)] = 1.0
+        p[2, cells(range(5, 15), range(5, 20))] = 1.0
+        return p
+
+    on, off = sampler(True), sampler(False)
+    assert sorted(on.seen_cells[0].tolist()) == cells((10, 11), range(10, 14))
+    assert sorted(on._cells([0], predicted((10, 11)), False)[0].tolist()) == cells((10, 11), (12, 13))
+    assert sorted(off._cells([0], predicted((10, 11)), False)[0].tolist()) == cells((10, 11), range(10, 14))
+    covered = on._cells([0], predicted(range(10, 14)), False)[0].tolist()     # all covered: all kept
+    assert sorted(covered) == cells((10, 11), range(10, 14))
+    held = on._cells([0], predicted((10, 11)), False, held=np.array([False, True, False]))[0].tolist()
+    assert sorted(held) == cells((10, 11), range(10, 14))                     # a held B covers nothing
+    assert sorted(on._cells([0], predicted((10, 11)), True)[0].tolist()) == cells((10, 11), range(10, 14))
+    torch.manual_seed(5)
+    x = torch.randn(1, 16, untrained.rep.dim)
+    x[:, 3:] = 0
+    assert {c.target for c in on.expand(x)} == {0, 1, 2}          # the batched path: masks of every object
+
+
 # ------------------------------------------------------------------------------- the CLI
 def _cli():
     from gentp_cli.cli import main

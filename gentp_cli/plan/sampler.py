@@ -406,22 +406,48 @@ class GroundedSampler(_Base):
         return c is not None and len(idx) > 0 and self.model.rep.seg is not None and \
             float(np.hypot(*(_centre(idx, self.model.cfg.map_size) - c))) <= self.cfg.snap
 
-    def _cells(self, targets: Sequence[int], prob: torch.Tensor, at_root: bool) -> list[torch.Tensor]:
-        """Target slots (T,) and their mask probabilities (T, h*w) -> per target the flat cell
-        indices to evaluate."""
+    def _cells(self, targets: Sequence[int], prob: torch.Tensor, at_root: bool,
+               held: np.ndarray | None = None) -> list[torch.Tensor]:
+        """Target slots (T,), the node's mask probabilities (n, h*w) (rows of the targets, and with
+        ``SamplerConfig.occlusion`` of every object; others zero) and the names it holds (n,) -> per
+        target the flat cell indices to evaluate."""
         out = []
-        for t, p in zip(targets, prob):
+        for t in targets:
+            p = prob[t]
             idx = self.seen_cells[t] if at_root or self.fixed[t] else None
             if idx is None:
                 idx = torch.nonzero(p > self.cfg.threshold, as_tuple=True)[0]
                 if self.seen_cells[t] is not None and self._unmoved(t, idx):
-                    idx = self.seen_cells[t]
+                    idx = self._uncovered(t, self.seen_cells[t], prob, held)
             if len(idx) == 0:
                 idx = p.argmax().reshape(1)
             if not self.cfg.pixelwise and len(idx) > self.cfg.max_pixels:
                 idx = idx[torch.linspace(0, len(idx) - 1, self.cfg.max_pixels).round().long()]
             out.append(idx)
         return out
+
+    def _uncovered(self, t: int, cells: torch.Tensor, prob: torch.Tensor, held: np.ndarray | None) -> torch.Tensor:
+        """The observed cells (P,) of unmoved name t without those where the predicted mask (n, h*w)
+        of an object the node has moved and does not hold (``held`` (n,) bool) passes the threshold
+        (``SamplerConfig.occlusion``); all of them when every one is covered or the option is off."""
+        if not self.cfg.occlusion:
+            return cells
+        covered = torch.zeros(len(cells), dtype=torch.bool)
+        for u in range(self.n):
+            if u == t or self.fixed[u] or self.seen_cells[u] is None or (held is not None and held[u]):
+                continue
+            on = prob[u] > self.cfg.threshold
+            if on.any() and not self._unmoved(u, torch.nonzero(on, as_tuple=True)[0]):
+                covered |= on[cells]
+        return cells if covered.all() else cells[~covered]
+
+    def _mask_names(self, nodes: Sequence[torch.Tensor], targets: list[list[int]]) -> list[list[int]]:
+        """Per node the names f_seg runs on: its targets, and with ``SamplerConfig.occlusion`` every
+        object below the root too (their masks may cover an unmoved target, :meth:`_uncovered`)."""
+        if not self.cfg.occlusion:
+            return targets
+        objects = set(np.flatnonzero(~self.fixed).tolist())
+        return [sorted(set(ts) | objects) if ts and x is not self.root else ts for x, ts in zip(nodes, targets)]
 
     @torch.no_grad()
     def expand_many(self, nodes: Sequence[torch.Tensor], toward: GoalMask | None = None,
@@ -445,8 +471,10 @@ class GroundedSampler(_Base):
             return [[] for _ in nodes]
         X = torch.cat([x[:, :n] for x in nodes])                                # (N, n, D)
         targets = [sorted({t for _, t in p}) for p in pairs]                    # per node, f_seg's targets
-        prob = self._target_masks(X, targets)                                   # (N, n, h*w)
-        pn, ps, pt, cells = self._pair_cells(nodes, pairs, targets, prob)
+        prob = self._target_masks(X, self._mask_names(nodes, targets))          # (N, n, h*w)
+        held = held_names(truth if truth is not None else self.decode_logits(parents)[0], n) \
+            if self.cfg.occlusion else None
+        pn, ps, pt, cells = self._pair_cells(nodes, pairs, targets, prob, held)
         row = torch.repeat_interleave(torch.arange(len(cells)), torch.tensor([len(c) for c in cells]))  # (P,) pair
         c = torch.cat(cells)                                                    # (P,) map cell
         node_of, tgt = pn[row], pt[row]
@@ -470,12 +498,13 @@ class GroundedSampler(_Base):
         return prob
 
     def _pair_cells(self, nodes: Sequence[torch.Tensor], pairs: list[list[tuple[int, int]]],
-                    targets: list[list[int]], prob: torch.Tensor
+                    targets: list[list[int]], prob: torch.Tensor, held: np.ndarray | None = None
                     ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, list[torch.Tensor]]:
-        """Every (node, skill, target) to evaluate -> its node (Q,), skill (Q,), target (Q,) and cells."""
+        """Every (node, skill, target) to evaluate -> its node (Q,), skill (Q,), target (Q,) and cells
+        (``held`` (N, n): the names each node holds, for :meth:`_uncovered`)."""
         rows: list[tuple[int, int, int, torch.Tensor]] = []
         for i, (x, ts) in enumerate(zip(nodes, targets)):
-            cells = dict(zip(ts, self._cells(ts, prob[i, ts], x is self.root)))
+            cells = dict(zip(ts, self._cells(ts, prob[i], x is self.root, None if held is None else held[i])))
             rows += [(i, s, t, cells[t]) for s, t in pairs[i]]
         pn, ps, pt = (torch.tensor([r[k] for r in rows]) for k in range(3))
         return pn, ps, pt, [r[3] for r in rows]

@@ -24,6 +24,10 @@ class SamplerConfig:
     observed (the model says it has not moved) -- instead of the predicted mask f_seg; cells wholly
     inside the mask first, so that a pixel does not land on the neighbour of a small object or on a
     container's rim."""
+    occlusion: bool = False
+    """Ours, with the observed masks: leave out of an unmoved object's observed cells those under the
+    predicted mask of an object the node has moved and does not hold (B placed on A: a pick at A's
+    observed pixel, now under B, grasps B). When every cell is covered all are kept. Off by default."""
     snap: float = 2.0
     """Map cells (see ``observed_masks``) within which a predicted mask's centre counts as unmoved."""
     pixel_choice: str = "central"
