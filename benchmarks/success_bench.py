@@ -1,12 +1,19 @@
 """Success tables of a reproduction run, recorded beside the paper's numbers.
 
 Reads the eval summaries of a ``gentp experiment reproduce`` root (default
-runs/reproduce-small), records ``success.<preset>.<task>.<method>.<objects>.{mean,std}`` with the
-paper's value in the note, and writes ``benchmarks/RESULTS.reproduce.md``: Tables I-IV as
-``gentp report tables --vs-paper`` renders them with the revision, the chain's wall time and trial counts
-(appended to RESULTS.md by results.py). Runs nothing in the simulator.
+runs/reproduce-small) and merges their cells into the committed archive
+``benchmarks/reproduce/summary.json`` (one ``<preset>.<task>.<method>.<objects>`` entry per cell, as
+``gentp eval`` writes summary.json, with the revision and date it was measured at): a cell on disk
+replaces the archived one when it has at least as many trials. The archive outlives ``runs/`` (the
+workplace has been reset with every model and trial gone), so a session that reruns one method
+does not lose the others' cells (likewise Table IV's ``search_time.json``, the later one kept). Records ``success.<preset>.<task>.<method>.<objects>.{mean,std}``
+for the cells it changed, with the paper's value in the note, and writes
+``benchmarks/RESULTS.reproduce.md``: Tables I-IV as ``gentp report tables --vs-paper`` renders
+them from the archive and the root (appended to RESULTS.md by results.py). Runs nothing in the
+simulator.
 
     python benchmarks/success_bench.py [--root runs/reproduce-small]
+    gentp report tables --results benchmarks/reproduce --results runs/reproduce-small/eval --vs-paper
 """
 
 from __future__ import annotations
@@ -26,6 +33,7 @@ from gentp_cli.report.results import load_results  # noqa: E402
 from gentp_cli.report.tables import all_tables  # noqa: E402
 
 OUT = HERE / "RESULTS.reproduce.md"
+ARCHIVE = HERE / "reproduce" / "summary.json"
 
 
 def model_settings(trials: list[dict]) -> dict[str, str]:
@@ -49,17 +57,39 @@ def current_folders(eval_root: Path) -> dict[str, list[dict]]:
     return {f.parent.name: current_trials(read_trials(f)) for f in sorted(eval_root.glob("*/trials.jsonl"))}
 
 
-def drop_unbacked(summaries: dict[str, dict]) -> None:
-    """Remove ``success.*`` keys of these tasks that no current trial backs any more."""
-    from benchmarks.results import RESULTS
-    data = load()
-    keep = {f"success.{k}.{s}" for summary in summaries.values() for k in summary for s in ("mean", "std")}
-    gone = [k for k in data if k.startswith("success.") and k.split(".")[2] in summaries and k not in keep]
-    for k in gone:
-        del data[k]
-    if gone:
-        atomic_write_text(RESULTS, json.dumps(data, indent=2, sort_keys=True) + "\n")
-        print(f"dropped {len(gone)} success key(s) no current trial backs (models retrained since)")
+def merge_archive(archive: dict[str, dict], summaries: dict[str, dict], stamp: dict[str, str]) -> list[str]:
+    """Put each summary cell (key -> {mean, std, trials, seeds, ...}) into ``archive`` where it has at
+    least as many trials as the archived one (``stamp``: revision and date added to it); the keys it
+    changed, in order."""
+    changed = []
+    for summary in summaries.values():
+        for key, v in summary.items():
+            old = archive.get(key)
+            if old is None or int(v.get("trials", 0)) >= int(old.get("trials", 0)):
+                if old is None or any(old.get(f) != v.get(f) for f in ("mean", "std", "trials", "seeds")):
+                    changed.append(key)
+                archive[key] = {**{f: v[f] for f in ("mean", "std", "trials", "seeds") if f in v},
+                                **({"pooled": v["pooled"]} if v.get("pooled") else {}), **stamp}
+    return changed
+
+
+def archive_search_time(root: Path, into: Path = ARCHIVE.parent / "search_time.json") -> bool:
+    """Copy ``root/search_time/search_time.json`` into the archive when it was written later than the
+    archived one (Table IV; its model then is the chain's seed-0 Ours); True when copied."""
+    src = root / "search_time" / "search_time.json"
+    if not src.is_file():
+        return False
+    new = json.loads(src.read_text())
+    old = json.loads(into.read_text()) if into.is_file() else {}
+    if str(new.get("written_at", "")) < str(old.get("written_at", "")):
+        return False
+    atomic_write_text(into, json.dumps(new, indent=2, sort_keys=True) + "\n")
+    return True
+
+
+def read_archive(path: Path = ARCHIVE) -> dict[str, dict]:
+    """The archived cells (empty when there is no archive yet)."""
+    return json.loads(path.read_text()) if path.is_file() else {}
 
 
 def main() -> None:
@@ -70,24 +100,33 @@ def main() -> None:
     from gentp_cli.plan.evaluate import summarize
     folders = current_folders(a.root / "eval")
     summaries = {task: summarize(trials) for task, trials in folders.items()}
-    drop_unbacked(summaries)
-    for task, summary in summaries.items():
+    archive = read_archive()
+    changed = merge_archive(archive, summaries, {"revision": git_revision(), "measured_at": now_iso()})
+    ARCHIVE.parent.mkdir(exist_ok=True)
+    atomic_write_text(ARCHIVE, json.dumps(archive, indent=2, sort_keys=True) + "\n")
+    for task in folders:
         settings = model_settings(folders[task])
-        for key, v in summary.items():
-            preset, task, method, objs = key.split(".")
-            paper = paper_success(task, objs, method)
+        for key, v in summaries[task].items():
+            if key not in changed:
+                continue
+            preset, task_, method, objs = key.split(".")
+            paper = paper_success(task_, objs, method)
             note = f"{v['trials']} trials, {v['seeds']} training seed(s); paper: " + \
                    ("none" if paper is None else f"{paper:.2f}") + f"; models: {settings.get(key, '?')}"
             record(f"success.{key}.mean", round(v["mean"], 4), "fraction", cmd, note)
             record(f"success.{key}.std", round(v["std"], 4), "fraction", cmd)
-    roots = [a.root / "eval"] + ([a.root / "search_time"] if (a.root / "search_time").is_dir() else [])
+    print(f"{len(changed)} cell(s) new or changed in {ARCHIVE.relative_to(REPO_ROOT)}")
+    if archive_search_time(a.root):
+        print(f"archived {a.root / 'search_time' / 'search_time.json'}")
+    roots = [ARCHIVE.parent] + [r for r in (a.root / "eval",) if r.is_dir()]
     tables = render(all_tables(load_results(roots), vs_paper=True), "markdown")
     chain = json.loads((a.root / "chain.json").read_text()) if (a.root / "chain.json").is_file() else {}
     walls = sum(s.get("wall_s", 0.0) for s in chain.get("steps", []))
     head = [f"## Reproduction tables ({a.root.name})", "",
-            f"Written {now_iso()[:16]} at revision {git_revision()} from `{a.root}` "
-            f"(steps run by the last chain invocation: {walls / 60:.0f} min; see the issue notes for the "
-            f"whole run's wall time). `[paper x]` is the paper's value for the cell.", ""]
+            f"Written {now_iso()[:16]} at revision {git_revision()} from `{ARCHIVE.relative_to(REPO_ROOT)}` "
+            f"(each cell's revision and date are there) and `{a.root}` (steps run by the last chain "
+            f"invocation: {walls / 60:.0f} min; see the issue notes for the whole run's wall time). "
+            f"`[paper x]` is the paper's value for the cell.", ""]
     atomic_write_text(OUT, "\n".join(head) + tables + "\n")
     write_markdown(load())
     print(f"wrote {OUT}")

@@ -106,6 +106,31 @@ def test_success_table_layout(results):
     assert not any("-ours " in c or "-ours-seed" in c for c in t.commands)
 
 
+def test_the_success_archive_keeps_cells_no_run_on_disk_backs_and_takes_larger_ones(results, tmp_path):
+    """benchmarks/success_bench.py: a cell lost with runs/ stays in the committed archive; a cell on disk
+    with at least as many trials replaces it; the tables read both."""
+    import sys
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+    from benchmarks.success_bench import merge_archive
+    old = {"debug.rearrangement.daf-no-pre.seen": {"mean": 0.3, "std": 0.0, "trials": 10, "seeds": 1},
+           "debug.rearrangement.ours.seen": {"mean": 0.1, "std": 0.0, "trials": 30, "seeds": 3},
+           "debug.rearrangement.daf.seen": {"mean": 0.2, "std": 0.0, "trials": 2, "seeds": 1}}
+    archive = json.loads(json.dumps(old))
+    disk = {"rearr": _summary([_trial("rearrangement", "ours", "seen", 0, ep, True) for ep in range(4)]
+                              + [_trial("rearrangement", "daf", "seen", 0, ep, True) for ep in range(2)])}
+    changed = merge_archive(archive, disk, {"revision": "abc"})
+    assert changed == ["debug.rearrangement.daf.seen"]           # ours: 4 trials < the archived 30
+    assert archive["debug.rearrangement.ours.seen"] == old["debug.rearrangement.ours.seen"]
+    assert archive["debug.rearrangement.daf.seen"]["mean"] == 1.0 and archive["debug.rearrangement.daf.seen"]["revision"] == "abc"
+    assert archive["debug.rearrangement.daf-no-pre.seen"]["mean"] == 0.3
+    (tmp_path / "archive").mkdir()
+    (tmp_path / "archive" / "summary.json").write_text(json.dumps(archive))
+    res = load_results([tmp_path / "archive", results / "eval"])
+    assert res.cells[("rearrangement", "daf-no-pre", "seen")].mean == 0.3       # from the archive only
+    assert res.cells[("rearrangement", "ours", "seen")].trials == 30            # the archive's, more trials
+    assert res.cells[("rearrangement", "ours", "unseen1")].trials == 4          # on disk only
+
+
 def test_cell_pooling_two_models_of_one_seed_is_marked(tmp_path):
     """One method and seed trained twice (other data) and evaluated into one folder: the cell says so."""
     folder = write_eval(tmp_path / "mixed", [_trial("cleaning", "ours", "seen", 0, 0, True, model="runs/a"),
