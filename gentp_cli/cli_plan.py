@@ -80,17 +80,23 @@ def _search_options(f):
                           "its parent's value where the model's exploration data says the skill leaves such "
                           "atoms alone (e.g. B stays in the sink while A is placed on the stove)."),
         click.option("--occlusion", is_flag=True, help=_doc(SamplerConfig, "occlusion")),
+        click.option("--no-goal-central", is_flag=True,
+                     help="Keep one goal-satisfying candidate per predicted state, as for any other state. By "
+                          "default a (skill, target)'s goal-satisfying candidates are one, at the pixel nearest "
+                          "the middle of them all: atoms beyond the goal (e.g. Cooked(A) predicted at a stove's "
+                          "rim) only split them into regions whose middle can lie at an edge."),
     ]):
         f = o(f)
     return f
 
 
 def _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no_static_fixtures,
-             no_invariants, no_preconditions, effects, no_frame, occlusion=False) -> SamplerConfig:
+             no_invariants, no_preconditions, effects, no_frame, occlusion=False,
+             no_goal_central=False) -> SamplerConfig:
     return SamplerConfig(max_pixels=max_pixels, threshold=threshold, pixelwise=pixelwise, pixel_choice=pixel_choice,
                          observed_masks=not predicted_masks, static_fixtures=not no_static_fixtures,
                          invariants=not no_invariants, preconditions=not no_preconditions, effects=effects,
-                         frame=not no_frame, occlusion=occlusion)
+                         frame=not no_frame, occlusion=occlusion, goal_central=not no_goal_central)
 
 
 @click.command("plan")
@@ -113,7 +119,8 @@ def _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no
 @_search_options
 def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, partial, record, out,
          max_pixels, threshold, pixelwise, no_merge, no_narrow, time_limit, beam, pixel_choice, predicted_masks,
-         no_static_fixtures, no_invariants, no_preconditions, effects, no_frame, occlusion) -> None:
+         no_static_fixtures, no_invariants, no_preconditions, effects, no_frame, occlusion,
+         no_goal_central) -> None:
     """Search a plan for GOAL with a learned transition model (Alg. 1 + 2), print it as a table,
     write plan.json; --execute runs it in the simulator."""
     from .sim.spec import check_goal
@@ -122,7 +129,7 @@ def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, p
     run_plan(PlanConfig(task, goal, model, objects, layout, seed, max_depth, execute or replan or partial, replan,
                         record, out, _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks,
                                               no_static_fixtures, no_invariants, no_preconditions, effects, no_frame,
-                                              occlusion),
+                                              occlusion, no_goal_central),
                         not no_merge, time_limit, beam, partial, not no_narrow))
 
 
@@ -144,7 +151,8 @@ def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, p
 @click.pass_context
 def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, partial, backend, ray_address, max_pixels,
           threshold, pixelwise, no_merge, no_narrow, time_limit, beam, pixel_choice, predicted_masks,
-         no_static_fixtures, no_invariants, no_preconditions, effects, no_frame, occlusion) -> None:
+         no_static_fixtures, no_invariants, no_preconditions, effects, no_frame, occlusion,
+         no_goal_central) -> None:
     """Success of methods x seeds x trials x object sets on a task's goal; per-trial JSON lines
     (success, plan, planning time, nodes, model evaluations) and summary.json in --out."""
     if ctx.invoked_subcommand is not None:
@@ -158,7 +166,8 @@ def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, partia
     from .plan.evaluate import EvalConfig, run_eval
     run_eval(EvalConfig(task, tuple(models), tuple(s.strip() for s in objects.split(",") if s.strip()), trials,
                         seed, out, workers, replan, _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no_static_fixtures,
-                                 no_invariants, no_preconditions, effects, no_frame, occlusion),
+                                 no_invariants, no_preconditions, effects, no_frame, occlusion,
+                                 no_goal_central),
                         not no_merge, time_limit, Backend(backend, ray_address), beam, partial, not no_narrow))
 
 

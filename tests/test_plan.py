@@ -434,6 +434,32 @@ def test_grounded_sampler_one_pixel_per_state_and_pixelwise_keeps_all(untrained)
     assert torch.allclose(xn[row:row + 1, :4], c.state, atol=1e-4)
 
 
+def test_goal_states_of_a_skill_and_target_become_one_candidate_at_their_central_pixel(untrained):
+    from gentp_cli.plan.symbolic import GoalMask
+    torch.manual_seed(1)
+    x = torch.randn(1, 16, untrained.rep.dim)
+    x[:, 4:] = 0
+    cfg = SamplerConfig(max_pixels=32 * 32, threshold=0.0)                     # every cell, no stride
+    rows = GroundedSampler(untrained, 4, ("pick", "place"), SamplerConfig(threshold=0.0, pixelwise=True)).expand(x)
+    first = rows[0].symbols
+    k = int(np.flatnonzero(first)[0]) if first.any() else 0
+    goal = GoalMask(np.array([k]), np.array([bool(first[k])]))                  # an atom of one row's state
+    reach = [c for c in rows if bool(c.symbols[k]) == bool(first[k])]
+    plain = GroundedSampler(untrained, 4, ("pick", "place"), cfg)
+    aimed = GroundedSampler(untrained, 4, ("pick", "place"), cfg)
+    aimed.require_goal(goal)
+    p, a = plain.expand(x), aimed.expand(x)
+    goal_of = lambda cs: [c for c in cs if bool(c.symbols[k]) == bool(first[k])]   # noqa: E731
+    groups = {(c.skill, c.target) for c in reach}
+    assert len(goal_of(a)) == len(groups) < len(goal_of(p))         # one goal candidate per (skill, target)
+    for c in goal_of(a):                                            # at the pixel nearest their mean
+        pix = np.array([r.param for r in reach if (r.skill, r.target) == (c.skill, c.target)], dtype=float)
+        d = ((pix - pix.mean(axis=0)) ** 2).sum(axis=1)
+        assert ((np.array(c.param) - pix.mean(axis=0)) ** 2).sum() == pytest.approx(d.min())
+    other = lambda cs: sorted((c.skill, c.target, c.param) for c in cs if bool(c.symbols[k]) != bool(first[k]))  # noqa: E731
+    assert other(a) == other(p)                                     # the other states are as before
+
+
 def test_fixture_atoms_are_held_at_their_observed_values(untrained):
     names = ["A", "B", "sink", "counter"]                         # 2 roles, 2 fixtures
     static = fixture_atoms(names, 2)

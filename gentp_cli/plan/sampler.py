@@ -108,6 +108,12 @@ class _Base:
         self.frame: tuple[torch.Tensor, torch.Tensor] | None = None
         self.kept_logits: dict[int, tuple[torch.Tensor, torch.Tensor]] = {}
         self.repaired = 0
+        self.goal: GoalMask | None = None
+
+    def require_goal(self, goal: GoalMask) -> None:
+        """Keep one candidate per (skill, target) for all the rows whose state satisfies ``goal``, at
+        their central pixel (``SamplerConfig.goal_central``; with ``pixel_choice="central"`` only)."""
+        self.goal = goal
 
     def require(self, invariants: Invariants) -> None:
         """Decode every predicted state as the most likely one that satisfies ``invariants``."""
@@ -340,12 +346,21 @@ class _Base:
             if self.cfg.pixelwise:
                 rows = range(a, b)
             elif self.cfg.pixel_choice == "central":
-                rows = [a + i for i in central_per_key(groups[a:b], keys[a:b], pixels[a:b])]
+                rows = [a + i for i in central_per_key(groups[a:b], self._goal_keys(truth[a:b], keys[a:b]),
+                                                       pixels[a:b])]
             else:
                 rows = [a + i for i in best_per_key(groups[a:b], keys[a:b], score[a:b])]
             out[int(node_of[a])] = [self._candidate(x_next, logits, groups, params, keys, truth, score, conf,
                                                     pixels, i) for i in rows]
         return [out.get(k, []) for k in range(n_nodes)]
+
+    def _goal_keys(self, truth: np.ndarray, keys: list[bytes]) -> list[bytes]:
+        """Rows' truth (P, A) and state keys -> the keys to group them by for the pixel choice: one
+        shared key (empty, unlike any state's) for the rows satisfying :meth:`require_goal`'s goal."""
+        if self.goal is None:
+            return keys
+        reach = np.all(truth[:, self.goal.index] == self.goal.value, axis=1)
+        return [b"" if r else k for k, r in zip(keys, reach.tolist())]
 
     def _candidate(self, x_next, logits, groups, params, keys, truth, score, conf, pixels, i: int) -> Candidate:
         """Row i of a batch as a candidate (its state and, with effects or frame axioms, its logits kept)."""

@@ -33,6 +33,12 @@ class SamplerConfig:
     pixel_choice: str = "central"
     """Which parameter stands for a predicted state: "confidence" (the paper: the most confident) or
     "central" (the one nearest the middle of those predicting that state, see plan/sampler.py)."""
+    goal_central: bool = True
+    """With ``pixel_choice="central"``: of a (skill, target)'s candidates whose predicted state satisfies
+    the goal, keep one, at the pixel nearest the middle of all of them, instead of one per predicted
+    state. A goal state is terminal, so atoms beyond the goal only split its pixels into regions
+    (e.g. ``Cooked(A)`` predicted at a stove's rim), and the most confident region's middle can lie
+    at an edge where the object falls off."""
     static_fixtures: bool = True
     """Hold every atom between two fixtures (e.g. OnTop(sink, counter)) at its value in the observed
     state: no skill moves a fixture, so a predicted change there is model noise that would only split
