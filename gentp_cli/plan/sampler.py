@@ -9,7 +9,8 @@ predicted symbolic state (``pixelwise=True``: keep every parameter).
   or with ``pixel_choice="central"`` the one nearest the middle of the parameters that predict
   that state: the farthest from where the predicted outcome changes, so the most robust to the
   map's coarseness and to execution error (a place at a sink's far rim is unreachable, one at a
-  stove's edge drops the object off it).
+  stove's edge drops the object off it). After :meth:`_Base.require_goal` (``SamplerConfig.goal_central``)
+  the rows of a (skill, target) whose state satisfies the goal count as one state for that choice.
 * :class:`GroundedSampler` (Ours): the parameters are the cells of the skill-effect map where the
   predicted target mask f_seg(x_target) > ``threshold`` (every cell without f_seg). To bound the
   cost, at most ``max_pixels`` cells per (skill, target) are kept, evenly spaced in raster order
