@@ -34,6 +34,7 @@ from gentp_cli.report.tables import all_tables  # noqa: E402
 
 OUT = HERE / "RESULTS.reproduce.md"
 ARCHIVE = HERE / "reproduce" / "summary.json"
+CELL_FIELDS = ("mean", "std", "trials", "seeds")
 
 
 def model_settings(trials: list[dict]) -> dict[str, str]:
@@ -66,9 +67,9 @@ def merge_archive(archive: dict[str, dict], summaries: dict[str, dict], stamp: d
         for key, v in summary.items():
             old = archive.get(key)
             if old is None or int(v.get("trials", 0)) >= int(old.get("trials", 0)):
-                if old is None or any(old.get(f) != v.get(f) for f in ("mean", "std", "trials", "seeds")):
+                if old is None or any(old.get(f) != v.get(f) for f in CELL_FIELDS):
                     changed.append(key)
-                archive[key] = {**{f: v[f] for f in ("mean", "std", "trials", "seeds") if f in v},
+                archive[key] = {**{f: v[f] for f in CELL_FIELDS if f in v},
                                 **({"pooled": v["pooled"]} if v.get("pooled") else {}), **stamp}
     return changed
 

@@ -187,7 +187,7 @@ def plan_from_frame(lm: LoadedModel, frame, names: Sequence[str], goal: Goal, sc
     x, truth, conf, sampler = encode_root(lm, frame, names, scfg, seed, n_roles)
     sampler.record_maps = keep_tree
     gm = GoalMask.build(goal, names)
-    if scfg.goal_central and scfg.pixel_choice == "central" and not scfg.pixelwise:
+    if scfg.goal_central:
         sampler.require_goal(gm)
     res = bfs(x, state_key(truth[0]), truth[0], gm, sampler, search.max_depth, merge=search.merge,
               time_limit=search.time_limit, keep_tree=keep_tree, beam=search.beam, progress=gm.progress,

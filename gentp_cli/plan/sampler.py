@@ -427,14 +427,17 @@ class GroundedSampler(_Base):
         """Target slots (T,), the node's mask probabilities (n, h*w) (rows of the targets, and with
         ``SamplerConfig.occlusion`` of every object; others zero) and the names it holds (n,) -> per
         target the flat cell indices to evaluate."""
-        out = []
+        out, covered = [], None
         for t in targets:
             p = prob[t]
             idx = self.seen_cells[t] if at_root or self.fixed[t] else None
             if idx is None:
                 idx = torch.nonzero(p > self.cfg.threshold, as_tuple=True)[0]
                 if self.seen_cells[t] is not None and self._unmoved(t, idx):
-                    idx = self._uncovered(t, self.seen_cells[t], prob, held)
+                    idx = self.seen_cells[t]
+                    if self.cfg.occlusion:
+                        covered = self._moved_cover(prob, held) if covered is None else covered
+                        idx = idx if covered[idx].all() else idx[~covered[idx]]
             if len(idx) == 0:
                 idx = p.argmax().reshape(1)
             if not self.cfg.pixelwise and len(idx) > self.cfg.max_pixels:
@@ -442,24 +445,22 @@ class GroundedSampler(_Base):
             out.append(idx)
         return out
 
-    def _uncovered(self, t: int, cells: torch.Tensor, prob: torch.Tensor, held: np.ndarray | None) -> torch.Tensor:
-        """The observed cells (P,) of unmoved name t without those where the predicted mask (n, h*w)
-        of an object the node has moved and does not hold (``held`` (n,) bool) passes the threshold
-        (``SamplerConfig.occlusion``); all of them when every one is covered or the option is off."""
-        if not self.cfg.occlusion:
-            return cells
-        covered = torch.zeros(len(cells), dtype=torch.bool)
+    def _moved_cover(self, prob: torch.Tensor, held: np.ndarray | None) -> torch.Tensor:
+        """(h*w,) bool: the cells where the predicted mask (n, h*w) of an object the node has moved
+        and does not hold (``held`` (n,) bool) passes the threshold (``SamplerConfig.occlusion``: an
+        unmoved target's observed cells there are under it; when all of them are, all are kept)."""
+        covered = torch.zeros(prob.shape[1], dtype=torch.bool)
         for u in range(self.n):
-            if u == t or self.fixed[u] or self.seen_cells[u] is None or (held is not None and held[u]):
+            if self.fixed[u] or self.seen_cells[u] is None or (held is not None and held[u]):
                 continue
             on = prob[u] > self.cfg.threshold
             if on.any() and not self._unmoved(u, torch.nonzero(on, as_tuple=True)[0]):
-                covered |= on[cells]
-        return cells if covered.all() else cells[~covered]
+                covered |= on
+        return covered
 
     def _mask_names(self, nodes: Sequence[torch.Tensor], targets: list[list[int]]) -> list[list[int]]:
         """Per node the names f_seg runs on: its targets, and with ``SamplerConfig.occlusion`` every
-        object below the root too (their masks may cover an unmoved target, :meth:`_uncovered`)."""
+        object below the root too (their masks may cover an unmoved target, :meth:`_moved_cover`)."""
         if not self.cfg.occlusion:
             return targets
         objects = set(np.flatnonzero(~self.fixed).tolist())
@@ -517,7 +518,7 @@ class GroundedSampler(_Base):
                     targets: list[list[int]], prob: torch.Tensor, held: np.ndarray | None = None
                     ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, list[torch.Tensor]]:
         """Every (node, skill, target) to evaluate -> its node (Q,), skill (Q,), target (Q,) and cells
-        (``held`` (N, n): the names each node holds, for :meth:`_uncovered`)."""
+        (``held`` (N, n): the names each node holds, for :meth:`_moved_cover`)."""
         rows: list[tuple[int, int, int, torch.Tensor]] = []
         for i, (x, ts) in enumerate(zip(nodes, targets)):
             cells = dict(zip(ts, self._cells(ts, prob[i], x is self.root, None if held is None else held[i])))
