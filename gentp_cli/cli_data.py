@@ -132,11 +132,16 @@ def data() -> None:
               help="Exploration data: also count the states (and trajectories) whose ground truth satisfies "
                    "each literal of GOAL and the whole GOAL, e.g. 'Inside(towel, microwave) & Soaked(towel)'; "
                    "names are those of the dataset's task (Cleaning's goals read Rearrangement data).")
-def data_inspect(path, samples, png, rrd, by_category, goal) -> None:
+@click.option("--plan", default=None, metavar="STEPS",
+              help="Exploration data: also count, for each prefix of STEPS ('<skill> <name>, ...', e.g. "
+                   "'pick food, place pan, pick pan, pour bowl', or 'oracle' for the task's oracle plan), how "
+                   "often those steps follow one another in a trajectory, attempted and all succeeding; "
+                   "with --goal also how often the whole plan ended with the goal holding.")
+def data_inspect(path, samples, png, rrd, by_category, goal, plan) -> None:
     """Counts, the predicate balance table (positives / negatives per predicate), failure reasons
     of exploration data, and a few samples. Every shard's sha256 is checked first."""
     from .data.inspection import run_inspect
-    run_inspect(path, samples=samples, png=png, rrd=rrd, by_category=by_category, goal=goal)
+    run_inspect(path, samples=samples, png=png, rrd=rrd, by_category=by_category, goal=goal, plan=plan)
 
 
 @data.command("merge")

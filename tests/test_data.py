@@ -368,6 +368,43 @@ def test_goal_coverage_counts_the_states_whose_labels_satisfy_each_literal(explo
 
 
 @pytest.mark.sim
+def test_plan_coverage_counts_each_prefix_of_consecutive_steps(explore_ref):
+    from gentp_cli.data.plan_coverage import parse_plan, plan_coverage
+    from gentp_cli.data.reader import open_dataset
+    from gentp_cli.sim.spec import load_spec
+    from gentp_cli.symbols import parse_goal
+    names = list(load_spec("rearrangement").names)
+    trajs = list(open_dataset(explore_ref).trajectories())
+    steps = list(zip(trajs[0]["skills"], trajs[0]["targets"]))[:2]        # the first two steps of trajectory 0
+    text = ", ".join(f"{s} {t}" for s, t in steps)
+    assert parse_plan(text, names) == steps
+    oracle = [(st.skill, st.target) for st in load_spec("rearrangement").oracle]
+    assert parse_plan(" oracle ", names, oracle) == oracle and len(oracle) >= 2
+
+    def by_hand(k: int, need_success: bool, then_not_held: bool = False) -> int:   # from the reader's names
+        n = 0
+        for tr in trajs:
+            rows = list(zip(tr["skills"], tr["targets"], tr["success"]))
+            held = tr["predicates"][:, tr["atoms"].index("InHand(A)")]
+            n += sum(all(rows[t + j][:2] == steps[j] and (rows[t + j][2] or not need_success) for j in range(k))
+                     and (not then_not_held or not held[t + k]) for t in range(len(rows) - k + 1))
+        return n
+    cov = plan_coverage(explore_ref, steps, names, parse_goal("!InHand(A)", names))
+    assert cov.trajectories == len(trajs) == 2
+    assert cov.attempted == (by_hand(1, False), by_hand(2, False)) and cov.attempted[1] >= 1
+    assert cov.succeeded == (by_hand(1, True), by_hand(2, True))
+    assert cov.succeeded[1] <= cov.attempted[1] <= cov.attempted[0]
+    assert cov.goal_reached == by_hand(2, True, then_not_held=True) <= cov.succeeded[1]
+    proc = cli(["data", "inspect", str(explore_ref), "--samples", "0", "--plan", text])
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "plan coverage (consecutive steps in 2 trajectories)" in proc.stdout
+    assert f"{text}  {cov.attempted[1]:>9d}  {cov.succeeded[1]:>9d}" in proc.stdout
+    assert_user_error(cli(["data", "inspect", str(explore_ref), "--plan", "pick food"]),
+                      "--plan step 'pick food' is not '<skill> <name>'")
+    assert_user_error(cli(["data", "inspect", str(explore_ref), "--plan", "stir A"]), "skill in pick, place, pour")
+
+
+@pytest.mark.sim
 def test_shard_parts_merge_into_the_whole_dataset(explore_ref, tmp_path):
     parts = []
     for i in range(2):

@@ -136,17 +136,30 @@ def _task_names(ds: Dataset) -> list[str]:
     return list(load_spec(ds.config["task"]).names)
 
 
+def _task_oracle(ds: Dataset) -> list[tuple[str, str]]:
+    """The oracle plan of the task an exploration dataset was made for, as (skill, target) steps."""
+    from ..sim.spec import load_spec
+    return [(st.skill, st.target) for st in load_spec(ds.config["task"]).oracle]
+
+
 def run_inspect(path: Path, samples: int = 4, png: Path | None = None, rrd: Path | None = None,
-                by_category: bool = False, goal: str | None = None) -> dict[str, list[int]]:
+                by_category: bool = False, goal: str | None = None, plan: str | None = None) -> dict[str, list[int]]:
     """Print the report of the dataset at ``path``; returns the per-predicate balance. With ``goal``
-    (an exploration dataset only) also how many states satisfy each of its literals and all of them."""
+    (an exploration dataset only) also how many states satisfy each of its literals and all of them;
+    with ``plan`` how often each prefix of the plan's steps follows one another in the data."""
     ds = open_dataset(path)
     names: list[str] = []
-    if goal is not None:                              # a bad goal fails before the long part
-        if ds.kind != "explore":
-            raise UserError(f"--goal needs an exploration dataset; {path} is a {ds.kind} dataset")
+    parsed = steps = None
+    for flag, value in (("--goal", goal), ("--plan", plan)):    # bad input fails before the long part
+        if value is not None and ds.kind != "explore":
+            raise UserError(f"{flag} needs an exploration dataset; {path} is a {ds.kind} dataset")
+    if goal is not None or plan is not None:
         names = _task_names(ds)
+    if goal is not None:
         parsed = parse_goal(goal, names)
+    if plan is not None:
+        from .plan_coverage import parse_plan
+        steps = parse_plan(plan, names, _task_oracle(ds))
     man, c = ds.manifest, ds.manifest.counts()
     size = sum(r["bytes"] for r in man.records())
     click.echo(f"dataset: {ds.root}")
@@ -171,6 +184,9 @@ def run_inspect(path: Path, samples: int = 4, png: Path | None = None, rrd: Path
     if goal is not None:
         from .goal_coverage import coverage_table, goal_coverage
         click.echo(coverage_table(*goal_coverage(ds.root, parsed, names)))
+    if steps is not None:
+        from .plan_coverage import plan_coverage, plan_coverage_table
+        click.echo(plan_coverage_table(plan_coverage(ds.root, steps, names, parsed)))
     if samples > 0:
         folder = png or ds.root / "inspect"
         files = write_samples(ds, Path(folder), samples)
