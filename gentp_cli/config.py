@@ -24,6 +24,8 @@ from .errors import UserError
 PRESETS = ("debug", "small", "paper")
 #: How exploration draws the skill of each step (ExploreDataConfig.skill_choice).
 SKILL_CHOICES = ("uniform", "thompson")
+#: How exploration draws the target of each step (ExploreDataConfig.target_choice).
+TARGET_CHOICES = ("uniform", "success")
 
 
 # ------------------------------------------------------------------------------------- helpers
@@ -213,14 +215,20 @@ class ExploreDataConfig(ConfigMixin):
     thompson (Thompson sampling of each skill's success so far in the current symbolic context --
     the set of predicates that hold -- counted over the trajectories of one shard: place and pour
     follow a pick and seldom an empty hand, a failed pick is retried)."""
+    target_choice: str = "uniform"
+    """How the target of each step is drawn: uniform among the task's names (the paper) or success
+    (in proportion to the drawn skill's success rate at each target so far in the current symbolic
+    context, counted over the trajectories of one shard: a pick seldom aims at a fixture)."""
 
     def validate(self) -> "ExploreDataConfig":
-        """UserError for counts below one, a share outside [0, 1] or an unknown skill choice."""
+        """UserError for counts below one, a share outside [0, 1] or an unknown skill or target choice."""
         check_positive(self, ("trajectories", "steps", "shard_size", "image_size"))
         if not 0.0 <= self.floor_share <= 1.0:
             raise UserError(f"floor_share must lie in [0, 1] (got {self.floor_share})")
         if self.skill_choice not in SKILL_CHOICES:
             raise UserError(f"unknown --skill-choice '{self.skill_choice}'; valid: {', '.join(SKILL_CHOICES)}")
+        if self.target_choice not in TARGET_CHOICES:
+            raise UserError(f"unknown --target-choice '{self.target_choice}'; valid: {', '.join(TARGET_CHOICES)}")
         return self
 
 

@@ -149,6 +149,31 @@ def test_thompson_skill_choice_learns_which_skills_fail_in_a_context():
     assert explore(0) == steps and explore(1) != steps              # seeded
 
 
+def test_success_weighted_targets_keep_every_working_target_and_seldom_aim_at_a_fixture():
+    from gentp_cli.data.target_odds import TargetOdds
+    names = ["food", "bowl", "pan", "counter", "stove", "table"]
+    works = {"food", "bowl", "pan"}                                  # a pick of a fixture never grasps
+
+    def explore(seed: int) -> list[str]:
+        rng, odds, out = np.random.default_rng(seed), TargetOdds(), []
+        for _ in range(300):
+            t = odds.draw(rng, "pick", names, ("OnTop",))
+            odds.update(("OnTop",), "pick", t, t in works and rng.random() < 0.8)
+            out.append(t)
+        return out
+
+    late = explore(0)[150:]
+    share = {t: late.count(t) / len(late) for t in names}
+    assert sum(share[t] for t in names if t not in works) < 0.15         # uniform: 0.5
+    assert all(share[t] > 0.2 for t in works)                           # probability matching, not argmax
+    assert any(t not in works for t in late)                            # a failing target is still tried
+    odds = TargetOdds()
+    assert np.allclose(odds.weights("pick", names, ()), 1 / 6)          # untried: uniform
+    odds.update(("InHand",), "pick", "food", False)
+    assert np.allclose(odds.weights("pick", names, ()), 1 / 6)          # counts are per context
+    assert explore(0)[150:] == late and explore(1)[150:] != late        # seeded
+
+
 def test_dense_labels_round_trip():
     from gentp_cli import symbols
     from gentp_cli.data.labels import dense_labels, truth_from_dense
@@ -184,12 +209,16 @@ def test_two_workers_give_the_same_bytes_as_one(kind, pretrain_ref, explore_ref,
 @pytest.mark.sim
 def test_thompson_exploration_is_seeded_recorded_and_changes_the_data(tmp_path):
     args = ["--task", "rearrangement", "--trajectories", "2", "--steps", "4", "--shard-size", "2"]
-    for name, extra in (("a", ["--skill-choice", "thompson"]), ("b", ["--skill-choice", "thompson"]), ("u", [])):
+    for name, extra in (("a", ["--skill-choice", "thompson"]), ("b", ["--skill-choice", "thompson"]), ("u", []),
+                        ("t", ["--skill-choice", "thompson", "--target-choice", "success"])):
         _generate("explore", tmp_path / name, args + extra)
     assert _shas(tmp_path / "a") == _shas(tmp_path / "b")               # the odds are seeded with the shard
     assert _shas(tmp_path / "a") != _shas(tmp_path / "u")
+    assert _shas(tmp_path / "t") != _shas(tmp_path / "a")
     config = json.loads((tmp_path / "a" / "manifest.json").read_text())["config"]
-    assert config["skill_choice"] == "thompson"
+    assert config["skill_choice"] == "thompson" and config["target_choice"] == "uniform"
+    config = json.loads((tmp_path / "t" / "manifest.json").read_text())["config"]
+    assert config["target_choice"] == "success"
 
 
 @pytest.mark.sim
@@ -198,7 +227,7 @@ def test_a_dataset_written_before_skill_choice_existed_is_still_the_same_dataset
     old = tmp_path / "old"
     shutil.copytree(explore_ref, old)
     man = json.loads((old / "manifest.json").read_text())
-    del man["config"]["skill_choice"]
+    del man["config"]["skill_choice"], man["config"]["target_choice"]
     (old / "manifest.json").write_text(json.dumps(man))
     _generate("explore", old, TINY_EXPLORE, resume=True)                # nothing to do, no "different dataset"
     assert _shas(old) == _shas(explore_ref)

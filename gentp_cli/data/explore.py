@@ -14,7 +14,8 @@ put the towel inside the microwave in none of 6300 states.
 Beyond the paper (off by default), ``skill_choice`` thompson draws the skill from its success so
 far in the current symbolic context (:mod:`.skill_odds`; a skill may then follow itself); the
 counts carry over the trajectories of one shard and restart with the next, so a shard still
-depends only on its range and the config.
+depends only on its range and the config. Likewise ``target_choice`` success draws the target in
+proportion to the skill's success rate at it in that context (:mod:`.target_odds`).
 
 Trajectory ``i`` explores layout ``layouts[i % len(layouts)]`` with the seed (dataset seed, i),
 so any prefix of the dataset is balanced over layouts and shard ``k`` depends only on its range.
@@ -35,6 +36,7 @@ from .labels import truth_from_dense
 from .schema import NOT_VISIBLE, SKILLS
 from .skill_odds import SkillOdds, context
 from .snapshot import object_table, snapshot, stack
+from .target_odds import TargetOdds
 
 #: The paper's small Seen subset (1 food, 2 household objects, 1 bowl) plus the towel and the pan
 #: the kitchen and cooking tasks need, handed to the task's roles by category in order.
@@ -95,14 +97,16 @@ def floor_pixels(frame, mask: np.ndarray) -> np.ndarray:
     return rc[z <= z.min() + FLOOR_BAND]
 
 
-def _choose(rng: np.random.Generator, frame, names, prev: str | None,
-            floor_share: float = 0.0, skill: str | None = None) -> tuple[str, str, tuple[int, int] | None]:
-    """Skill (not ``prev``; ``skill`` when given), target name and a pixel uniform in its true mask,
-    or with probability ``floor_share`` for a release skill in its floor (None if invisible)."""
+def _choose(rng: np.random.Generator, frame, names, prev: str | None, floor_share: float = 0.0,
+            skill: str | None = None, targets: TargetOdds | None = None,
+            ctx: tuple[str, ...] = ()) -> tuple[str, str, tuple[int, int] | None]:
+    """Skill (not ``prev``; ``skill`` when given), target name (uniform, or drawn from ``targets``
+    in context ``ctx``) and a pixel uniform in its true mask, or with probability ``floor_share``
+    for a release skill in its floor (None if invisible)."""
     if skill is None:
         skills = [s for s in SKILLS if s != prev]
         skill = skills[int(rng.integers(len(skills)))]
-    target = names[int(rng.integers(len(names)))]
+    target = targets.draw(rng, skill, names, ctx) if targets is not None else names[int(rng.integers(len(names)))]
     rc = np.argwhere(frame.masks[target])
     if len(rc) == 0:
         return skill, target, None
@@ -113,9 +117,10 @@ def _choose(rng: np.random.Generator, frame, names, prev: str | None,
 
 
 def run_trajectory(env, cfg: ExploreDataConfig, i: int, rebuild: bool, tick: Callable[[int], None],
-                   odds: SkillOdds | None = None) -> dict:
+                   odds: SkillOdds | None = None, targets: TargetOdds | None = None) -> dict:
     """Reset for trajectory ``i`` and explore ``cfg.steps`` skills; arrays and attributes. With
-    ``odds`` (``skill_choice`` thompson) the skill is drawn from its success counts, updated here."""
+    ``odds`` (``skill_choice`` thompson) the skill is drawn from its success counts, with ``targets``
+    (``target_choice`` success) the target from its own; both are updated here."""
     from ..sim.skills import execute
     ss = np.random.SeedSequence([cfg.seed, i])
     seed = int(ss.generate_state(1)[0] % (2**31 - 1))
@@ -126,9 +131,10 @@ def run_trajectory(env, cfg: ExploreDataConfig, i: int, rebuild: bool, tick: Cal
     frame = env.observe()
     points, acts, prev = [snapshot(env, frame, names, len(names))], [], None
     for _ in range(cfg.steps):
-        ctx = context(points[-1]["labels/unary"], points[-1]["labels/binary"]) if odds is not None else ()
+        adaptive = odds is not None or targets is not None
+        ctx = context(points[-1]["labels/unary"], points[-1]["labels/binary"]) if adaptive else ()
         drawn = odds.draw(rng, ctx) if odds is not None else None
-        skill, target, pixel = _choose(rng, frame, names, prev, cfg.floor_share, drawn)
+        skill, target, pixel = _choose(rng, frame, names, prev, cfg.floor_share, drawn, targets, ctx)
         prev = skill
         if pixel is None:
             acts.append((skill, target, (-1, -1), (np.nan,) * 3, False, NOT_VISIBLE, 0, ""))
@@ -139,6 +145,8 @@ def run_trajectory(env, cfg: ExploreDataConfig, i: int, rebuild: bool, tick: Cal
             point = r.point if r.point is not None else (np.nan,) * 3
             acts.append((skill, target, r.pixel, point, r.success, r.reason, r.steps,
                          ",".join(f"{a}:{b}" for a, b in r.effects)))
+        if targets is not None:                       # an invisible target counts as a failure
+            targets.update(ctx, skill, target, bool(acts[-1][4]))
         frame = env.observe()
         points.append(snapshot(env, frame, names, len(names)))
         tick(1)
@@ -170,7 +178,9 @@ def generate_shard(cfg: ExploreDataConfig, split: str, start: int, stop: int, pa
     """Trajectories ``start:stop`` into the HDF5 file ``path`` as ``traj_<i>`` groups; the stats."""
     env = _env(cfg)
     odds = SkillOdds(SKILLS) if cfg.skill_choice == "thompson" else None
-    trajs = [run_trajectory(env, cfg, i, rebuild=(i == start), tick=tick, odds=odds) for i in range(start, stop)]
+    targets = TargetOdds() if cfg.target_choice == "success" else None
+    trajs = [run_trajectory(env, cfg, i, rebuild=(i == start), tick=tick, odds=odds, targets=targets)
+             for i in range(start, stop)]
 
     def fill(h5):
         h5.attrs.update({"kind": "explore", "split": split, "start": start, "stop": stop, "task": cfg.task})

@@ -62,9 +62,10 @@ def _run_length(skill: np.ndarray, target: np.ndarray, ok: np.ndarray, want: lis
 
 
 def plan_coverage(root: Path, steps: Sequence[tuple[str, str]], names: Sequence[str],
-                  goal: Goal | None = None) -> PlanCoverage:
+                  goal: Goal | None = None, episodes: int | None = None) -> PlanCoverage:
     """Count every prefix of ``steps`` over the exploration dataset at ``root`` (trajectories that
-    have all ``names``, the task's roles and fixtures)."""
+    have all ``names``, the task's roles and fixtures; with ``episodes`` only trajectories 0 to
+    ``episodes - 1``, a prefix balanced over the layouts)."""
     from ..plan.effects import trajectory_atoms
     from ..plan.symbolic import GoalMask
     mask = GoalMask.build(goal, names) if goal is not None else None
@@ -72,6 +73,8 @@ def plan_coverage(root: Path, steps: Sequence[tuple[str, str]], names: Sequence[
     attempted, succeeded = np.zeros(K, dtype=np.int64), np.zeros(K, dtype=np.int64)
     reached = n_trajs = 0
     for g, order, atoms in trajectory_atoms(root, names):
+        if episodes is not None and int(g.attrs["episode_id"]) >= episodes:
+            continue
         want = [(SKILLS.index(s), order[list(names).index(t)]) for s, t in steps]
         skill, target, ok = g["actions/skill"][()], g["actions/target"][()], g["success"][()].astype(bool)
         for t0 in range(len(skill)):
