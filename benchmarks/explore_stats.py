@@ -1,13 +1,15 @@
 """What an exploration dataset holds for its task's goal: successful steps, and the steps that made
 each goal literal hold.
 
-For every dataset (``gentp gen-data explore`` output) counts the steps, the successful ones, and
-for every literal of the task's goal the steps after which it holds and before which it did not
-(from the ground-truth labels). Records ``diag.explore.<task>.<label>.{steps, ok_steps,
-goal.<literal>}`` where the label names the dataset's trajectories per layout and its
-``skill_choice`` (e.g. ``300traj-uniform``).
+For every dataset (``gentp gen-data explore`` output) counts the steps, the successful ones, the
+picks aimed at a fixture, for every literal of the task's goal the steps after which it holds and
+before which it did not (from the ground-truth labels), and for every prefix of the task's oracle
+plan how often its steps succeeded one after another (``gentp data inspect --plan``). Records
+``diag.explore.<task>.<label>.{steps, ok_steps, fixture_picks, goal.<literal>, oracle.<k>}`` where
+the label names the dataset's trajectories per layout (or ``--episodes``), its ``skill_choice`` and
+a ``target_choice`` other than uniform (e.g. ``300traj-uniform``, ``30traj-thompson-success``).
 
-    python benchmarks/explore_stats.py runs/exp200/data/explore-rearrangement [more datasets]
+    python benchmarks/explore_stats.py runs/exp200/data/explore-rearrangement [more datasets] [--episodes 90]
 """
 
 from __future__ import annotations
@@ -21,6 +23,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from benchmarks.results import record  # noqa: E402
+from gentp_cli.data.plan_coverage import plan_coverage  # noqa: E402
+from gentp_cli.data.schema import FIXTURES, SKILLS  # noqa: E402
 from gentp_cli.plan.effects import trajectory_atoms  # noqa: E402
 from gentp_cli.plan.symbolic import GoalMask  # noqa: E402
 from gentp_cli.sim.spec import load_spec  # noqa: E402
@@ -32,36 +36,53 @@ def _key(literal) -> str:
     return "goal." + str(literal).replace(" ", "")
 
 
-def goal_events(root: Path) -> tuple[dict, dict]:
-    """A dataset -> (its manifest config, counts: steps, ok_steps and goal literal -> steps making it hold)."""
+def goal_events(root: Path, episodes: int | None = None) -> tuple[dict, dict]:
+    """A dataset (its first ``episodes`` trajectories) -> (its manifest config, counts: steps,
+    ok_steps, fixture_picks, goal literal -> steps making it hold, oracle prefix -> successful runs)."""
     config = json.loads((root / "manifest.json").read_text())["config"]
     spec = load_spec(config["task"])
     names = list(spec.names)
     goal = parse_goal(spec.goal, names)
     gm = GoalMask.build(goal, names)
-    counts = {"steps": 0, "ok_steps": 0, **{_key(lit): 0 for lit in goal.literals}}
-    for g, _, atoms in trajectory_atoms(root, names):
+    fixtures = [k for k, nm in enumerate(names) if nm in FIXTURES]
+    counts = {"steps": 0, "ok_steps": 0, "fixture_picks": 0, **{_key(lit): 0 for lit in goal.literals}}
+    for g, order, atoms in trajectory_atoms(root, names):
+        if episodes is not None and int(g.attrs["episode_id"]) >= episodes:
+            continue
         holds = atoms[:, gm.index] == gm.value                                # (T + 1, literals)
         counts["steps"] += len(atoms) - 1
         counts["ok_steps"] += int(np.sum(g["success"][()]))
+        picks = g["actions/skill"][()] == SKILLS.index("pick")
+        counts["fixture_picks"] += int(np.sum(picks & np.isin(g["actions/target"][()], [order[k] for k in fixtures])))
         for k, lit in enumerate(goal.literals):
             counts[_key(lit)] += int(np.sum(holds[1:, k] & ~holds[:-1, k]))
+    oracle = [(st.skill, st.target) for st in spec.oracle]
+    if oracle:
+        cov = plan_coverage(root, oracle, names, episodes=episodes)
+        counts.update({f"oracle.{k + 1}": v for k, v in enumerate(cov.succeeded)})
     return config, counts
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("datasets", type=Path, nargs="+")
+    ap.add_argument("--episodes", type=int, default=None,
+                    help="count only trajectories 0..N-1 (N / layouts per layout; every layout alike)")
     a = ap.parse_args()
     for root in a.datasets:
-        config, counts = goal_events(root)
-        label = f"{config['trajectories']}traj-{config.get('skill_choice', 'uniform')}"
+        config, counts = goal_events(root, a.episodes)
+        per_layout = config["trajectories"] if a.episodes is None else a.episodes // max(1, len(config["layouts"]))
+        label = f"{per_layout}traj-{config.get('skill_choice', 'uniform')}"
+        if config.get("target_choice", "uniform") != "uniform":
+            label += f"-{config['target_choice']}"
         print(f"{root} ({config['task']}, {label}): " + ", ".join(f"{k} {v}" for k, v in counts.items()))
+        extra = f" --episodes {a.episodes}" if a.episodes is not None else ""
         for k, v in counts.items():
+            note = ("steps after which the goal literal holds and before which it did not" if k.startswith("goal.")
+                    else f"runs of the oracle plan's first {k.split('.')[1]} steps, all succeeding"
+                    if k.startswith("oracle.") else None)
             record(f"diag.explore.{config['task']}.{label}.{k}", v, "steps",
-                   f"python benchmarks/explore_stats.py {root}",
-                   "steps after which the goal literal holds and before which it did not" if k.startswith("goal.")
-                   else None)
+                   f"python benchmarks/explore_stats.py {root}{extra}", note)
 
 
 if __name__ == "__main__":
