@@ -10,7 +10,7 @@ per group ``<task>.<objects>.<method>-<label>``:
 succeeded, and ``planning_s`` the median search time. The label names the model's exploration
 trajectories per layout (``mask-stats`` for a representation built with it, ``fullres`` for one
 whose mask statistics are taken at full resolution (``--full-res-colour``), ``floor0.5`` for
-exploration data with that ``floor_share``, ``thompson`` for data explored with that ``skill_choice``, ``e40`` for a model trained for 40 epochs where its preset
+exploration data with that ``floor_share``, ``thompson`` for data explored with that ``skill_choice``, ``targets-success`` for its ``target_choice``, ``e40`` for a model trained for 40 epochs where its preset
 says otherwise, ``f4`` for DAF with 4 Fourier frequencies of its parameter, ``cw0`` for a changed-atom weight other than its preset's, ``hand0.35`` / ``held-containers``
 for a representation pretrained on data with that pick chance / with bowls and pans picked too)
 and the settings that differ from the defaults (``pred-masks``,
@@ -58,6 +58,11 @@ def trajectories_per_layout(model: str) -> str:
 def floor_share(model: str) -> float:
     """The ``floor_share`` of the exploration data a checkpoint was trained on (0 when unknown)."""
     return float(_configs(model)[1].get("floor_share", 0.0))
+
+
+def target_choice(model: str) -> str:
+    """The ``target_choice`` of the exploration data a checkpoint was trained on (uniform when unknown)."""
+    return str(_configs(model)[1].get("target_choice", "uniform"))
 
 
 def skill_choice(model: str) -> str:
@@ -130,6 +135,8 @@ def label(trial: dict) -> str:
         parts.append(f"floor{floor_share(trial['model']):g}")
     if skill_choice(trial["model"]) != "uniform":
         parts.append(skill_choice(trial["model"]))
+    if target_choice(trial["model"]) != "uniform":
+        parts.append(f"targets-{target_choice(trial['model'])}")
     if not s.get("observed_masks", False):
         parts.append("pred-masks")
     elif "snap" not in s:                          # trials from before objects snapped to their masks
