@@ -79,6 +79,11 @@ def _search_options(f):
                           "paper). By default an atom none of whose names is the skill's target or held keeps "
                           "its parent's value where the model's exploration data says the skill leaves such "
                           "atoms alone (e.g. B stays in the sink while A is placed on the stove)."),
+        click.option("--target-frame", is_flag=True,
+                     help="Also keep the skill's target's own unary atoms (Cooked, Soaked, ...) at the parent's "
+                          "value where the model's exploration data says the skill never changes them on its "
+                          "target (at most 1% of steps), e.g. picking the cooked food leaves it cooked; off "
+                          "by default, and off with --no-frame."),
         click.option("--occlusion", is_flag=True, help=_doc(SamplerConfig, "occlusion")),
         click.option("--no-goal-central", is_flag=True,
                      help="Keep one goal-satisfying candidate per predicted state, as for any other state. By "
@@ -92,11 +97,12 @@ def _search_options(f):
 
 def _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no_static_fixtures,
              no_invariants, no_preconditions, effects, no_frame, occlusion=False,
-             no_goal_central=False) -> SamplerConfig:
+             no_goal_central=False, target_frame=False) -> SamplerConfig:
     return SamplerConfig(max_pixels=max_pixels, threshold=threshold, pixelwise=pixelwise, pixel_choice=pixel_choice,
                          observed_masks=not predicted_masks, static_fixtures=not no_static_fixtures,
                          invariants=not no_invariants, preconditions=not no_preconditions, effects=effects,
-                         frame=not no_frame, occlusion=occlusion, goal_central=not no_goal_central)
+                         frame=not no_frame, occlusion=occlusion, goal_central=not no_goal_central,
+                         target_frame=target_frame and not no_frame)
 
 
 @click.command("plan")
@@ -119,7 +125,7 @@ def _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no
 @_search_options
 def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, partial, record, out,
          max_pixels, threshold, pixelwise, no_merge, no_narrow, time_limit, beam, pixel_choice, predicted_masks,
-         no_static_fixtures, no_invariants, no_preconditions, effects, no_frame, occlusion,
+         no_static_fixtures, no_invariants, no_preconditions, effects, no_frame, target_frame, occlusion,
          no_goal_central) -> None:
     """Search a plan for GOAL with a learned transition model (Alg. 1 + 2), print it as a table,
     write plan.json; --execute runs it in the simulator."""
@@ -129,7 +135,7 @@ def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, p
     run_plan(PlanConfig(task, goal, model, objects, layout, seed, max_depth, execute or replan or partial, replan,
                         record, out, _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks,
                                               no_static_fixtures, no_invariants, no_preconditions, effects, no_frame,
-                                              occlusion, no_goal_central),
+                                              occlusion, no_goal_central, target_frame),
                         not no_merge, time_limit, beam, partial, not no_narrow))
 
 
@@ -151,7 +157,7 @@ def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, p
 @click.pass_context
 def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, partial, backend, ray_address, max_pixels,
           threshold, pixelwise, no_merge, no_narrow, time_limit, beam, pixel_choice, predicted_masks,
-         no_static_fixtures, no_invariants, no_preconditions, effects, no_frame, occlusion,
+         no_static_fixtures, no_invariants, no_preconditions, effects, no_frame, target_frame, occlusion,
          no_goal_central) -> None:
     """Success of methods x seeds x trials x object sets on a task's goal; per-trial JSON lines
     (success, plan, planning time, nodes, model evaluations) and summary.json in --out."""
@@ -167,7 +173,7 @@ def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, partia
     run_eval(EvalConfig(task, tuple(models), tuple(s.strip() for s in objects.split(",") if s.strip()), trials,
                         seed, out, workers, replan, _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no_static_fixtures,
                                  no_invariants, no_preconditions, effects, no_frame, occlusion,
-                                 no_goal_central),
+                                 no_goal_central, target_frame),
                         not no_merge, time_limit, Backend(backend, ray_address), beam, partial, not no_narrow))
 
 

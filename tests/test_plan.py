@@ -866,6 +866,53 @@ def test_frame_keeps_the_bystander_atoms_of_the_parent(untrained):
                                          root[bystanders(d) & bystanders(cands[0])]) for d in deeper)
 
 
+def test_target_frame_counts_the_targets_own_atoms_when_it_is_not_held():
+    from gentp_cli.plan.frame import own_counts
+    N, U = 3, len(UNARY)
+    unary = np.zeros((3, N, U), dtype=np.int8)
+    unary[1:, 0, UNARY.index("InHand")] = 1                           # step 0 picks name 0 ...
+    unary[2, 1, UNARY.index("Soaked")] = 1                            # step 1 targets name 1 and soaks it
+    unary[2, 0, UNARY.index("Cooked")] = 1                            # the held name 0 cooks: not its target
+    changed, seen = own_counts(unary, np.array([0, 1]))
+    assert changed.tolist() == [[0, 0, 1], [0, 1, 0]] and seen.tolist() == [[1] * U, [1] * U]
+    unary[1, 1, UNARY.index("InHand")] = 1                            # a target held at the step's start
+    changed, seen = own_counts(unary, np.array([0, 1]))
+    assert seen[1].tolist() == [0] * U and changed[1].sum() == 0
+
+
+def test_target_frame_keeps_the_picked_targets_own_atoms_of_the_parent(untrained):
+    from gentp_cli.data.schema import SKILLS
+    from gentp_cli.plan.frame import PREDICATES
+    from gentp_cli.plan.symbolic import atom_arguments, held_names_index
+    args, pred = atom_arguments(4)
+    x = _random_node(untrained, 5)
+    cfg = SamplerConfig(max_pixels=8, threshold=0.0)
+    hold = np.zeros((len(SKILLS), len(PREDICATES)), dtype=bool)        # no bystander kept
+    own = np.zeros((len(SKILLS), len(UNARY)), dtype=bool)
+    own[SKILLS.index("pick"), UNARY.index("Cooked")] = True            # a pick never cooks its target
+    s, free = (GroundedSampler(untrained, 4, ("place", "pick"), cfg) for _ in range(2))
+    s.require_frame(hold, own)
+    free.require_frame(hold)
+    with torch.no_grad():
+        root = s.decode(x)[0][0]
+    held = root[held_names_index(4)]
+
+    def cooked_of_target(c) -> np.ndarray:
+        return args[:, c.target] & (pred == UNARY.index("Cooked"))
+
+    picks = [c for c in s.expand(x) if c.skill == "pick" and not held[c.target]]
+    assert picks and all(np.array_equal(c.symbols[cooked_of_target(c)], root[cooked_of_target(c)]) for c in picks)
+    truth = root[None]                                                 # which atoms each (skill, target) copies
+    groups = torch.arange(2 * 4)                                       # skill-major: place 0-3, pick 4-7
+    kept, kept_free = (t.kept(truth, torch.zeros(8, dtype=torch.long), groups).numpy() for t in (s, free))
+    for g in range(8):
+        skill, target = ("place", "pick")[g // 4], g % 4
+        mine = args[:, target] & (pred == UNARY.index("Cooked"))
+        assert kept[g][mine].all() == (skill == "pick" and not held[target]) and not kept_free[g][mine].any()
+        assert not kept[g][args[:, target] & (pred == UNARY.index("InHand"))].any()   # InHand stays the model's
+    assert not held.all()
+
+
 def _framed_sampler(model) -> GroundedSampler:
     """A sampler over 4 names (2 fixtures) with the invariants and every (skill, predicate) framed."""
     from gentp_cli.data.schema import SKILLS

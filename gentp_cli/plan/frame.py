@@ -17,6 +17,14 @@ that changed in at most ``MAX_RATE`` of at least ``MIN_SEEN`` bystander instance
 the parent node (its logit is copied) when the model expands a node; the held names come from the
 node's predicted ``InHand`` atoms. Nothing here names a task, an object, a predicate or a skill: a
 new task spec gets its own table from its own data.
+
+The same count over the skill's *own target* (its unary atoms, when it is not held at the start)
+gives the target frame (``SamplerConfig.target_frame``): in the 900-trajectory Cooking data a pick
+changed its target's Cooked in 0 of 7,523 steps and a place its target's in 3 of 4,974, while the
+held food the pick hides under the hand is read raw from the next frame, so the model predicts
+"pick the cooked food" to uncook it (twenty-sixth session). Such an atom (at most ``MAX_RATE`` of
+at least ``MIN_SEEN``) keeps its parent's value too; InHand of a picked target changes and stays
+the model's.
 """
 
 from __future__ import annotations
@@ -43,11 +51,22 @@ class Bystanders:
 
     changed: np.ndarray
     seen: np.ndarray
+    own_changed: np.ndarray | None = None
+    """(S, len(UNARY)) int: the unary atoms of a step's target (not held at its start) that changed."""
+    own_seen: np.ndarray | None = None
+    """(S, len(UNARY)) int: ... and those seen."""
 
     def hold(self) -> np.ndarray:
         """(S, len(PREDICATES)) bool: are a skill's bystander atoms of the predicate kept from the
         parent (see the module docstring)."""
         return (self.seen >= MIN_SEEN) & (self.changed <= MAX_RATE * self.seen)
+
+    def hold_own(self) -> np.ndarray | None:
+        """(S, len(UNARY)) bool: are a skill's target's own atoms of the unary predicate kept from the
+        parent (the target frame; None when not counted)."""
+        if self.own_changed is None or self.own_seen is None:
+            return None
+        return (self.own_seen >= MIN_SEEN) & (self.own_changed <= MAX_RATE * self.own_seen)
 
     def table(self) -> dict[str, dict[str, list[int]]]:
         """skill -> predicate -> [changed, seen] (for logs and notes)."""
@@ -72,6 +91,16 @@ def step_counts(unary: np.ndarray, binary: np.ndarray, targets: np.ndarray) -> t
     return changed, seen
 
 
+def own_counts(unary: np.ndarray, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A trajectory's unary labels (T + 1, N, U) (1 true) and its steps' target slots (T,) -> per
+    step the target's own unary atoms that changed and those seen (0 when the target is held at the
+    step's start), (T, U) int each."""
+    T = len(targets)
+    before, after = unary[:-1][np.arange(T), targets], unary[1:][np.arange(T), targets]     # (T, U)
+    free = (before[:, _IN_HAND] != 1)[:, None]
+    return ((after != before) & free).astype(np.int64), np.repeat(free, unary.shape[2], axis=1).astype(np.int64)
+
+
 def fit(root: Path) -> Bystanders:
     """Count, over an exploration dataset's ground-truth labels, the bystander atoms each skill
     changed, per predicate (every name of every trajectory: the counts are over predicates, not names)."""
@@ -79,6 +108,8 @@ def fit(root: Path) -> Bystanders:
     ds = open_dataset(Path(root), "explore", verify=False)
     changed = np.zeros((len(SKILLS), len(PREDICATES)), dtype=np.int64)
     seen = np.zeros_like(changed)
+    own_changed = np.zeros((len(SKILLS), len(UNARY)), dtype=np.int64)
+    own_seen = np.zeros_like(own_changed)
     for rec in ds.records():
         with ds.open(rec) as h5:
             for i in range(rec["start"], rec["stop"]):
@@ -88,6 +119,9 @@ def fit(root: Path) -> Bystanders:
                 visible = np.array([r != NOT_VISIBLE for r in decode(g["reason"][()])], dtype=bool)
                 np.add.at(changed, skills[visible], c[visible])
                 np.add.at(seen, skills[visible], n[visible])
+                c, n = own_counts(g["labels/unary"][()], targets)
+                np.add.at(own_changed, skills[visible], c[visible])
+                np.add.at(own_seen, skills[visible], n[visible])
     if seen.sum() == 0:
         raise UserError(f"exploration dataset {root} has no attempted skill to read frame axioms from")
-    return Bystanders(changed, seen)
+    return Bystanders(changed, seen, own_changed, own_seen)

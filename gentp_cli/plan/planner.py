@@ -44,6 +44,9 @@ class LoadedModel:
     """(len(SKILLS), len(PREDICATES)) bool: the (skill, predicate) whose bystander atoms keep their
     parent's value, read off the model's exploration data at load (plan/frame.py; None when that data
     is not on disk)."""
+    frame_own: np.ndarray | None = None
+    """(len(SKILLS), len(UNARY)) bool: the (skill, unary predicate) whose atoms of the skill's own
+    target keep their parent's value (the target frame, plan/frame.py; None when not read)."""
     _effects: dict = field(default_factory=dict, repr=False)
 
     def effects(self, names: Sequence[str]) -> np.ndarray | None:
@@ -108,7 +111,9 @@ def load_planner_model(path: Path, task: str, n_names: int) -> LoadedModel:
     root = verified_data_root(cfg, Path(path))
     if root is None:
         return LoadedModel(model, cfg["method"], cfg, Path(path))
-    return LoadedModel(model, cfg["method"], cfg, Path(path), fit_preconditions(root), root, fit_frame(root).hold())
+    frame = fit_frame(root)
+    return LoadedModel(model, cfg["method"], cfg, Path(path), fit_preconditions(root), root, frame.hold(),
+                       frame_own=frame.hold_own())
 
 
 def make_sampler(lm: LoadedModel, n: int, cfg: SamplerConfig, frame, names: Sequence[str], seed: int):
@@ -174,7 +179,7 @@ def encode_root(lm: LoadedModel, frame, names: Sequence[str], scfg: SamplerConfi
     if scfg.effects and (may_change := lm.effects(names[:n])) is not None:
         sampler.require_effects(may_change)
     if scfg.frame and lm.frame is not None:
-        sampler.require_frame(lm.frame)
+        sampler.require_frame(lm.frame, lm.frame_own if scfg.target_frame else None)
     return x, truth, conf, sampler
 
 

@@ -107,6 +107,7 @@ class _Base:
         self.preconditions: tuple[Preconditions, np.ndarray] | None = None
         self.effects: torch.Tensor | None = None
         self.frame: tuple[torch.Tensor, torch.Tensor] | None = None
+        self.frame_own: torch.Tensor | None = None
         self.kept_logits: dict[int, tuple[torch.Tensor, torch.Tensor]] = {}
         self.repaired = 0
         self.goal: GoalMask | None = None
@@ -129,13 +130,21 @@ class _Base:
         rows = [SKILLS.index(k) for k in self.skills]                   # this sampler's skill order
         self.effects = torch.from_numpy(m[rows].reshape(len(rows) * self.n, -1))
 
-    def require_frame(self, hold: np.ndarray) -> None:
+    def require_frame(self, hold: np.ndarray, hold_own: np.ndarray | None = None) -> None:
         """``hold`` (len(SKILLS), len(PREDICATES)) bool, skills in :data:`SKILLS` order (plan/frame.py):
         the bystander atoms of a held (skill, predicate) are decoded as in the parent node; the decoded
-        logits of every returned candidate are kept with its state, as with :meth:`require_effects`."""
+        logits of every returned candidate are kept with its state, as with :meth:`require_effects`.
+        ``hold_own`` (len(SKILLS), len(UNARY)) bool: likewise the target's own atoms of a held (skill,
+        unary predicate), when the target is not held at the node (the target frame)."""
         args, pred = atom_arguments(self.n)
         rows = [SKILLS.index(k) for k in self.skills]
         self.frame = (torch.from_numpy(args).float(), torch.from_numpy(np.asarray(hold, dtype=bool)[rows][:, pred]))
+        if hold_own is not None:
+            own = np.asarray(hold_own, dtype=bool)[rows]                                  # (S', U)
+            unary = pred < own.shape[1]
+            mask = [args[:, t] & unary & own[r][np.minimum(pred, own.shape[1] - 1)]
+                    for r in range(len(rows)) for t in range(self.n)]
+            self.frame_own = torch.from_numpy(np.stack(mask))                             # (S' * n, A)
 
     @property
     def keeps_logits(self) -> bool:
@@ -181,9 +190,13 @@ class _Base:
         if self.frame is not None:
             args, hold = self.frame
             held = torch.from_numpy(held_names(truth, self.n))[node_of]
-            held[torch.arange(len(groups)), groups % self.n] = True                 # (P, n) names touched
+            rows = torch.arange(len(groups))
+            target_free = ~held[rows, groups % self.n]                              # (P,) target not held
+            held[rows, groups % self.n] = True                                      # (P, n) names touched
             bystander = hold[groups // self.n] & ~((held.float() @ args.T) > 0)    # (P, A)
             keep = bystander if keep is None else keep | bystander
+            if self.frame_own is not None:
+                keep = keep | (self.frame_own[groups] & target_free[:, None])
         return keep
 
     def carry(self, parents: torch.Tensor, truth: np.ndarray | None, node_of: torch.Tensor,

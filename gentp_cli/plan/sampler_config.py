@@ -62,3 +62,9 @@ class SamplerConfig:
     exploration data saw change in at most 1% of steps (plan/frame.py; off when that data is not on
     disk), e.g. B stays in the sink while A is placed on the stove (the model alone often predicts B
     back on the stove, and the search then finds its plans through that noise)."""
+    target_frame: bool = False
+    """Target frame (with ``frame``): decode the expanded target's own unary atoms (Cooked, Soaked, ...)
+    as in the parent node, when the target is not held there, for the skills and predicates whose
+    such atoms the model's exploration data saw change in at most 1% of steps (plan/frame.py), e.g.
+    a pick does not uncook the food it picks (the model alone predicts it does: the held food hides
+    under the hand and the next frame is read raw)."""
