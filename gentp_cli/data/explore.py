@@ -130,8 +130,8 @@ def run_trajectory(env, cfg: ExploreDataConfig, i: int, rebuild: bool, tick: Cal
     names = list(env.task.names)
     frame = env.observe()
     points, acts, prev = [snapshot(env, frame, names, len(names))], [], None
+    adaptive = odds is not None or targets is not None
     for _ in range(cfg.steps):
-        adaptive = odds is not None or targets is not None
         ctx = context(points[-1]["labels/unary"], points[-1]["labels/binary"]) if adaptive else ()
         drawn = odds.draw(rng, ctx) if odds is not None else None
         skill, target, pixel = _choose(rng, frame, names, prev, cfg.floor_share, drawn, targets, ctx)

@@ -20,7 +20,7 @@ new task spec gets its own table from its own data.
 
 The same count over the skill's *own target* (its unary atoms, when it is not held at the start)
 gives the target frame (``SamplerConfig.target_frame``): in the 900-trajectory Cooking data a pick
-changed its target's Cooked in 0 of 7,523 steps and a place its target's in 3 of 4,974, while the
+changed its target's Cooked in 0 of 7,359 steps and a place its target's in 3 of 4,402, while the
 held food the pick hides under the hand is read raw from the next frame, so the model predicts
 "pick the cooked food" to uncook it (twenty-sixth session). Such an atom (at most ``MAX_RATE`` of
 at least ``MIN_SEEN``) keeps its parent's value too; InHand of a picked target changes and stays
@@ -51,9 +51,9 @@ class Bystanders:
 
     changed: np.ndarray
     seen: np.ndarray
-    own_changed: np.ndarray | None = None
+    own_changed: np.ndarray
     """(S, len(UNARY)) int: the unary atoms of a step's target (not held at its start) that changed."""
-    own_seen: np.ndarray | None = None
+    own_seen: np.ndarray
     """(S, len(UNARY)) int: ... and those seen."""
 
     def hold(self) -> np.ndarray:
@@ -61,11 +61,9 @@ class Bystanders:
         parent (see the module docstring)."""
         return (self.seen >= MIN_SEEN) & (self.changed <= MAX_RATE * self.seen)
 
-    def hold_own(self) -> np.ndarray | None:
+    def hold_own(self) -> np.ndarray:
         """(S, len(UNARY)) bool: are a skill's target's own atoms of the unary predicate kept from the
-        parent (the target frame; None when not counted)."""
-        if self.own_changed is None or self.own_seen is None:
-            return None
+        parent (the target frame)."""
         return (self.own_seen >= MIN_SEEN) & (self.own_changed <= MAX_RATE * self.own_seen)
 
     def table(self) -> dict[str, dict[str, list[int]]]:
@@ -115,11 +113,12 @@ def fit(root: Path) -> Bystanders:
             for i in range(rec["start"], rec["stop"]):
                 g = h5[f"traj_{i}"]
                 skills, targets = g["actions/skill"][()].astype(np.int64), g["actions/target"][()].astype(np.int64)
-                c, n = step_counts(g["labels/unary"][()], g["labels/binary"][()], targets)
+                unary = g["labels/unary"][()]
+                c, n = step_counts(unary, g["labels/binary"][()], targets)
                 visible = np.array([r != NOT_VISIBLE for r in decode(g["reason"][()])], dtype=bool)
                 np.add.at(changed, skills[visible], c[visible])
                 np.add.at(seen, skills[visible], n[visible])
-                c, n = own_counts(g["labels/unary"][()], targets)
+                c, n = own_counts(unary, targets)
                 np.add.at(own_changed, skills[visible], c[visible])
                 np.add.at(own_seen, skills[visible], n[visible])
     if seen.sum() == 0:

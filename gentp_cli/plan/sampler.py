@@ -140,11 +140,10 @@ class _Base:
         rows = [SKILLS.index(k) for k in self.skills]
         self.frame = (torch.from_numpy(args).float(), torch.from_numpy(np.asarray(hold, dtype=bool)[rows][:, pred]))
         if hold_own is not None:
-            own = np.asarray(hold_own, dtype=bool)[rows]                                  # (S', U)
-            unary = pred < own.shape[1]
-            mask = [args[:, t] & unary & own[r][np.minimum(pred, own.shape[1] - 1)]
-                    for r in range(len(rows)) for t in range(self.n)]
-            self.frame_own = torch.from_numpy(np.stack(mask))                             # (S' * n, A)
+            own = np.zeros((len(rows), len(UNARY) + len(BINARY)), dtype=bool)          # (S', predicates)
+            own[:, :len(UNARY)] = np.asarray(hold_own, dtype=bool)[rows]                # binary: never kept
+            mask = own[:, None, pred] & args.T[None]                                    # (S', n, A)
+            self.frame_own = torch.from_numpy(mask.reshape(len(rows) * self.n, -1))
 
     @property
     def keeps_logits(self) -> bool:
