@@ -97,12 +97,15 @@ def bench() -> None:
 @click.option("--seed", default=0, show_default=True, type=int, help="Seed of the first episode (then +1 each).")
 @click.option("--record", is_flag=True, help="Write a rerun recording (RGB, depth, segmentation, targets, predicates).")
 @click.option("--out", type=click.Path(path_type=Path), default=None, help="Output folder (default: runs/oracle/<tag>).")
-def bench_oracle(task, layout, objects, episodes, seed, record, out) -> None:
+@click.option("--held-tilt", default=0.0, show_default=True, type=float,
+              help="Radians the hand turns at the home pose to show a held object that hides under it "
+                   "(0: always pointing down; see gen-data --held-tilt).")
+def bench_oracle(task, layout, objects, episodes, seed, record, out, held_tilt) -> None:
     """Execute the task's ground-truth plan with pixels from the true masks; the last line is
     `oracle success: K/N`."""
     from .sim.oracle_bench import run_bench_oracle
     objs = objects if "," not in objects else [s.strip() for s in objects.split(",") if s.strip()]
-    run_bench_oracle(task, layout, objs, episodes, seed, record, out)
+    run_bench_oracle(task, layout, objs, episodes, seed, record, out, held_tilt)
 
 
 # ------------------------------------------------------------------------------------------ sim

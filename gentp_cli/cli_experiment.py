@@ -7,6 +7,7 @@ from pathlib import Path
 import click
 
 from .cli_data import with_backend_options
+from .config import check_held_tilt
 from .paths import runs_dir
 
 PRESET_HELP = "debug (minutes, for checks), small (this 2-core machine), paper (a GPU machine)."
@@ -52,11 +53,14 @@ def experiment() -> None:
 @click.option("--partial/--no-partial", default=None,
               help="Eval with --partial: execute the best partial plan when no plan reaches the goal, then search "
                    "again (beyond the paper; default: on for debug/small, off for paper).")
+@click.option("--held-tilt", type=float, default=0.0, show_default=True,
+              help="gen-data --held-tilt of every dataset: radians the hand turns at the home pose to show a "
+                   "held object that would hide under it (0: pointing down, as before).")
 @with_backend_options
 @click.option("--no-search-time", is_flag=True, help="Skip the search-time protocol (Table IV).")
 @click.option("--dry-run", is_flag=True, help="List the steps and which are done; run nothing.")
 def reproduce(preset, root, tasks, methods, seeds, objects, trials, workers, plan_time_limit, search_rollouts,
-              search_time_limit, partial, backend, ray_address, no_search_time, dry_run) -> None:
+              search_time_limit, partial, held_tilt, backend, ray_address, no_search_time, dry_run) -> None:
     """Assets, datasets, pretraining, every method x seed, eval, search time and the report, in order.
 
     Rerunning skips the steps whose outputs' manifests say they are finished (and match this
@@ -67,8 +71,10 @@ def reproduce(preset, root, tasks, methods, seeds, objects, trials, workers, pla
                             ("objects", _names(objects)), ("trials", trials), ("plan_time_limit", plan_time_limit),
                             ("search_rollouts", search_rollouts),
                             ("search_time_limit", search_time_limit), ("partial", partial)) if v is not None}
+    check_held_tilt(held_tilt)
     cfg = ExperimentConfig(preset, Path(root or runs_dir() / f"reproduce-{preset}"), workers=workers,
                            search_time=not no_search_time, backend=backend, ray_address=ray_address,
+                           held_tilt=held_tilt,
                            **{**{k: d[k] for k in PRESET_FIELDS}, **kw})
     run_chain(plan_chain(cfg), cfg.root, dry_run)
     if not dry_run:

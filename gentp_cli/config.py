@@ -114,6 +114,16 @@ def check_positive(cfg: Any, names: tuple[str, ...]) -> None:
             raise UserError(f"--{n.replace('_', '-')} must be at least 1 (got {v})")
 
 
+MAX_HELD_TILT = 1.5     # rad: past this the hand would point sideways-up at the home pose
+
+
+def check_held_tilt(value: float) -> None:
+    """UserError for a --held-tilt the hand cannot take at the home pose."""
+    if not abs(value) <= MAX_HELD_TILT:
+        raise UserError(f"--held-tilt must lie in [-{MAX_HELD_TILT}, {MAX_HELD_TILT}] radians (got {value}); "
+                        f"0 keeps the hand pointing down")
+
+
 def check_fraction(cfg: Any, names: tuple[str, ...]) -> None:
     """UserError unless every named field lies in [0, 1]."""
     for n in names:
@@ -152,8 +162,14 @@ class PretrainDataConfig(ConfigMixin):
     p_in_hand: float = 0.15
     """Chance that the robot picks one object (the real pick skill) before the frame is rendered."""
     pick_categories: tuple[str, ...] = ("food", "household", "towel", "bowl", "pan")
-    """Categories that pick may take (the held object hides under the hand at the home pose, but a
-    held bowl or pan shows: exploration picks both, so pretraining must show them held)."""
+    """Categories that pick may take (a held food, household object or towel hides under a hand
+    pointing down unless --held-tilt turns it; a held bowl or pan shows: exploration picks both, so
+    pretraining must show them held)."""
+    held_tilt: float = 0.0
+    """Radians the hand turns about the world x axis at the home pose while it holds an object that
+    would hide under it (not a bowl or pan, carrying nothing), so that the frame shows it (0: the hand
+    always points down, as before; 1.2 shows about 94% of a held food). Exploration data, the
+    representation and planning must use the same value: training and planning read it off the data."""
 
     def validate(self) -> "PretrainDataConfig":
         """UserError for counts below zero, an empty dataset or inconsistent sizes."""
@@ -171,6 +187,7 @@ class PretrainDataConfig(ConfigMixin):
                             f"({self.frames_per_scene})")
         check_fraction(self, ("p_container", "p_stack", "p_state", "p_in_hand"))
         _check_pick_categories(self.pick_categories)
+        check_held_tilt(self.held_tilt)
         if self.p_container + self.p_stack > 1.0:
             raise UserError(f"--p-container + --p-stack must be at most 1 (got {self.p_container + self.p_stack})")
         return self
@@ -219,6 +236,9 @@ class ExploreDataConfig(ConfigMixin):
     """How the target of each step is drawn: uniform among the task's names (the paper) or success
     (in proportion to the drawn skill's success rate at each target so far in the current symbolic
     context, counted over the trajectories of one shard: a pick seldom aims at a fixture)."""
+    held_tilt: float = 0.0
+    """Radians the hand turns about the world x axis at the home pose while it holds an object that
+    would hide under it (gen-data pretrain --held-tilt; 0: always pointing down, as before)."""
 
     def validate(self) -> "ExploreDataConfig":
         """UserError for counts below one, a share outside [0, 1] or an unknown skill or target choice."""
@@ -229,6 +249,7 @@ class ExploreDataConfig(ConfigMixin):
             raise UserError(f"unknown --skill-choice '{self.skill_choice}'; valid: {', '.join(SKILL_CHOICES)}")
         if self.target_choice not in TARGET_CHOICES:
             raise UserError(f"unknown --target-choice '{self.target_choice}'; valid: {', '.join(TARGET_CHOICES)}")
+        check_held_tilt(self.held_tilt)
         return self
 
 

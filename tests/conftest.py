@@ -42,11 +42,11 @@ class EnvPool:
     def __init__(self):
         self.envs: dict[tuple, object] = {}
 
-    def get(self, task: str, layout: str | None = None, objects="seen"):
+    def get(self, task: str, layout: str | None = None, objects="seen", held_tilt: float = 0.0):
         from gentp_cli.sim.oracle_bench import make_env
-        key = (task, layout, objects if isinstance(objects, str) else tuple(objects))
+        key = (task, layout, objects if isinstance(objects, str) else tuple(objects), held_tilt)
         if key not in self.envs:
-            self.envs[key] = make_env(task, objects, layout=layout)
+            self.envs[key] = make_env(task, objects, layout=layout, held_tilt=held_tilt)
         return self.envs[key]
 
     def close(self) -> None:
@@ -57,7 +57,7 @@ class EnvPool:
 
 @pytest.fixture(scope="session")
 def envs(built_assets):
-    """``envs.get(task, layout=None, objects="seen")``: a shared, session-wide env."""
+    """``envs.get(task, layout=None, objects="seen", held_tilt=0.0)``: a shared, session-wide env."""
     pool = EnvPool()
     yield pool
     pool.close()

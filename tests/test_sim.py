@@ -528,6 +528,25 @@ def test_towel_in_the_sink_is_soaked_and_turns_darker_and_bluer(oracle_episodes)
     assert _chroma(after)[2] > _chroma(before)[2] + 0.1, f"towel not bluer: {before} -> {after} (linear)"
 
 
+def test_held_tilt_shows_the_held_food_but_never_turns_a_pan_that_carries_it(envs, oracle_episodes):
+    """--held-tilt: pointing down (the default) the hand hides the held food from the camera; turned
+    1.2 rad at the home pose it shows it. The pan the food was cooked in is held level (turning it
+    would spill the food), and the oracle plan still serves the food."""
+    down = oracle_episodes("cooking", "l2")
+    assert down.steps[1].frame.masks["food"].sum() == 0, "the food showed under a hand pointing down"
+    env = envs.get("cooking", layout="l2", held_tilt=1.2)
+    env.reset(seed=0)
+    shown = {}
+    for step in env.task.oracle:
+        frame = env.observe()
+        r = execute(env, frame, step.skill, oracle_pixel(env, frame, step.skill, step.target))
+        assert r.success, f"{step.skill} {step.target}: {r.reason}"
+        shown[(step.skill, step.target)] = (env.showing, int(env.observe().masks["food"].sum()))
+    assert shown[("pick", "food")][0] and shown[("pick", "food")][1] >= 20, shown
+    assert not shown[("pick", "pan")][0], "the hand turned the pan holding the food"
+    assert env.evaluate()["success"], symbols.format_state(symbols.evaluate(env.symbolic_state(), env.task.names))
+
+
 # ------------------------------------------------------------------------------------- oracle
 @pytest.mark.parametrize("task, layout", ORACLE_CASES, ids=[f"{t}-{l or 'default'}" for t, l in ORACLE_CASES])
 def test_oracle_episode_succeeds(oracle_episodes, task, layout):

@@ -149,6 +149,15 @@ def test_bad_input_is_one_line_exit_2(data, reps, tmp_path):
     (bad / "model.safetensors").write_bytes((reps["hybrid"] / "model.safetensors").read_bytes())
     _one_line_error(_cli(["train", "transition", "--data", str(data["explore"]), "--out", str(tmp_path / "y"),
                           "--rep", str(bad)]), "Dirty")
+    tilted = tmp_path / "tilted"                   # pretrained on frames that show the held object
+    tilted.mkdir()
+    cfg = json.loads((reps["hybrid"] / "config.json").read_text())
+    assert cfg["data"]["held_tilt"] == 0.0, cfg["data"]
+    cfg["data"]["held_tilt"] = 1.2
+    (tilted / "config.json").write_text(json.dumps(cfg))
+    (tilted / "model.safetensors").write_bytes((reps["hybrid"] / "model.safetensors").read_bytes())
+    _one_line_error(_cli(["train", "transition", "--data", str(data["explore"]), "--out", str(tmp_path / "y"),
+                          "--rep", str(tilted)]), "--held-tilt 1.2", "--held-tilt 0.0")
     _one_line_error(_cli(["train", "pretrain", "--data", str(data["seen"]), "--out", str(reps["hybrid"])]),
                     "--resume")
 

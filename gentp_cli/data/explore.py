@@ -76,10 +76,10 @@ def n_trajectories(cfg: ExploreDataConfig) -> int:
 
 
 def _env(cfg: ExploreDataConfig):
-    key = (cfg.task, cfg.objects, cfg.image_size)
+    key = (cfg.task, cfg.objects, cfg.image_size, cfg.held_tilt)
     if key not in _ENV:
         from ..sim.oracle_bench import make_env
-        _ENV[key] = make_env(cfg.task, list(cfg.objects), image_size=cfg.image_size)
+        _ENV[key] = make_env(cfg.task, list(cfg.objects), image_size=cfg.image_size, held_tilt=cfg.held_tilt)
     return _ENV[key]
 
 

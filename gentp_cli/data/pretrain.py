@@ -34,11 +34,11 @@ def n_slots(cfg: PretrainDataConfig) -> int:
 
 def _env(cfg: PretrainDataConfig, scene):
     """The process's pretraining env (built once per process and image size)."""
-    key = ("pretrain", cfg.image_size)
+    key = ("pretrain", cfg.image_size, cfg.held_tilt)
     if key not in _ENV:
         from ..sim.kitchen_env import KitchenEnv
         _ENV[key] = KitchenEnv(spec=scene.spec(), objects=[i.name for i in scene.instances.values()],
-                               image_size=cfg.image_size)
+                               image_size=cfg.image_size, held_tilt=cfg.held_tilt)
     return _ENV[key]
 
 

@@ -56,6 +56,9 @@ class ExperimentConfig:
     """Eval with ``--partial`` (beyond the paper): with no goal plan, execute the best partial plan and
     search again from the real observation (on in the debug and small presets: Ours on
     Rearrangement 0.30 vs 0.09 Seen without it, RESULTS.extra.md)."""
+    held_tilt: float = 0.0
+    """gen-data --held-tilt of every dataset (0: the hand points down while holding, as in every
+    run before; training and eval read it off the data)."""
     backend: str = "local"
     """local or ray: passed to the gen-data and eval steps (the results do not depend on it)."""
     ray_address: str | None = None
@@ -103,20 +106,21 @@ def model_dir(cfg: ExperimentConfig, task: str, method: str, seed: int) -> Path:
 
 def _data_steps(cfg: ExperimentConfig, p: str, w: int) -> list[Step]:
     d = cfg.root / "data"
+    tilt = ("--held-tilt", cfg.held_tilt) if cfg.held_tilt else ()
     steps = [Step("data: pretraining frames (seen)", "data", _gentp("gen-data", "pretrain", "--preset", p, "--out",
-                  d / "pretrain", "--workers", w, "--no-preview", *cfg.backend_args()), d / "pretrain", {"kind": "pretrain", "preset": p},
-                  resume_flag=True),
+                  d / "pretrain", "--workers", w, "--no-preview", *tilt, *cfg.backend_args()), d / "pretrain",
+                  {"kind": "pretrain", "preset": p, "held_tilt": cfg.held_tilt}, resume_flag=True),
              Step("data: pretraining frames (unseen1, validation)", "data",
                   _gentp("gen-data", "pretrain", "--preset", p, "--objects", "unseen1", "--train-frames", 0, "--out",
-                         d / "pretrain-unseen1", "--workers", w, "--no-preview", *cfg.backend_args()),
+                         d / "pretrain-unseen1", "--workers", w, "--no-preview", *tilt, *cfg.backend_args()),
                   d / "pretrain-unseen1",
-                  {"kind": "pretrain", "preset": p, "objects": "unseen1"}, resume_flag=True)]
+                  {"kind": "pretrain", "preset": p, "objects": "unseen1", "held_tilt": cfg.held_tilt}, resume_flag=True)]
     for t in train_tasks(cfg):
         steps.append(Step(f"data: exploration ({t})", "data", _gentp("gen-data", "explore", "--preset", p, "--task", t,
-                          "--out", d / f"explore-{t}", "--workers", w, "--no-preview", *cfg.backend_args()),
+                          "--out", d / f"explore-{t}", "--workers", w, "--no-preview", *tilt, *cfg.backend_args()),
                           d / f"explore-{t}",
-                          {"kind": "explore", "preset": p, "task": t, "spec_sha256": spec_digest(t)},
-                          resume_flag=True))
+                          {"kind": "explore", "preset": p, "task": t, "spec_sha256": spec_digest(t),
+                           "held_tilt": cfg.held_tilt}, resume_flag=True))
     return steps
 
 

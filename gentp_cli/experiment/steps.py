@@ -62,8 +62,10 @@ def _data_done(step: Step) -> bool:
 
 
 def _manifest_matches(m: dict, expect: dict) -> bool:
-    """Does a dataset manifest have every expected field (top level or in its config)?"""
-    cfg = m.get("config") or {}
+    """Does a dataset manifest have every expected field (top level or in its config; a config field
+    added since the manifest was written counts with the value every dataset then had)?"""
+    from ..data.shards import ADDED_CONFIG
+    cfg = {**ADDED_CONFIG.get(m.get("kind"), {}), **(m.get("config") or {})}
     return all(m.get(k, cfg.get(k)) == v for k, v in expect.items())
 
 

@@ -62,11 +62,11 @@ class EvalConfig:
 _CACHE: dict[str, Any] = {}
 
 
-def _env(task: str, objects: str):
-    key = f"env/{task}/{objects}"
+def _env(task: str, objects: str, held_tilt: float):
+    key = f"env/{task}/{objects}/{held_tilt}"
     if key not in _CACHE:
         from ..sim.oracle_bench import make_env
-        _CACHE[key] = make_env(task, objects)
+        _CACHE[key] = make_env(task, objects, held_tilt=held_tilt)
     return _CACHE[key]
 
 
@@ -80,7 +80,8 @@ def run_trial(job: dict) -> dict[str, Any]:
     mkey = f"model/{job['model']}"
     if mkey not in _CACHE:
         _CACHE[mkey] = load_planner_model(Path(job["model"]), job["task"], len(names))
-    lm, env = _CACHE[mkey], _env(job["task"], job["objects"])
+    lm = _CACHE[mkey]
+    env = _env(job["task"], job["objects"], lm.held_tilt)
     env.reset(seed=job["episode"])
     frame = env.observe()
     narrow = bool(job.get("narrow", True))

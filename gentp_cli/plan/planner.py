@@ -17,7 +17,7 @@ from ..errors import UserError
 from ..models.daf import DAFModel
 from ..sim.camera import project
 from ..symbols import Goal
-from ..train.checkpoint import MODEL, data_content_sha256, load_model, read_config
+from ..train.checkpoint import MODEL, data_content_sha256, held_tilt_of, load_model, read_config
 from ..train.config import METHODS, ModelConfig, TransitionConfig
 from .effects import fit as fit_effects
 from .frame import fit as fit_frame
@@ -47,6 +47,9 @@ class LoadedModel:
     frame_own: np.ndarray | None = None
     """(len(SKILLS), len(UNARY)) bool: the (skill, unary predicate) whose atoms of the skill's own
     target keep their parent's value (the target frame, plan/frame.py; None when not read)."""
+    held_tilt: float = 0.0
+    """gen-data --held-tilt of the model's data: the env that executes its plans must turn the hand
+    the same way, or the frames it plans from are not the frames it learned."""
     _effects: dict = field(default_factory=dict, repr=False)
 
     def effects(self, names: Sequence[str]) -> np.ndarray | None:
@@ -108,12 +111,12 @@ def load_planner_model(path: Path, task: str, n_names: int) -> LoadedModel:
     model = build_model(cfg["method"], Representation(mc), tc)
     load_model(Path(path) / MODEL, model)
     model.eval()
-    root = verified_data_root(cfg, Path(path))
+    root, tilt = verified_data_root(cfg, Path(path)), held_tilt_of(cfg)
     if root is None:
-        return LoadedModel(model, cfg["method"], cfg, Path(path))
+        return LoadedModel(model, cfg["method"], cfg, Path(path), held_tilt=tilt)
     frame = fit_frame(root)
     return LoadedModel(model, cfg["method"], cfg, Path(path), fit_preconditions(root), root, frame.hold(),
-                       frame_own=frame.hold_own())
+                       frame_own=frame.hold_own(), held_tilt=tilt)
 
 
 def make_sampler(lm: LoadedModel, n: int, cfg: SamplerConfig, frame, names: Sequence[str], seed: int):

@@ -72,7 +72,7 @@ def rollout_frames(model: Path, rollouts: int):
     spec = load_spec("rearrangement")
     names = list(spec.names)
     lm = load_planner_model(model, "rearrangement", len(names))
-    env = make_env("rearrangement", "seen")
+    env = make_env("rearrangement", "seen", held_tilt=lm.held_tilt)
     frames = []
     for r in range(rollouts):
         env.reset(seed=r)

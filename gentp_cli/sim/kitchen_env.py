@@ -57,12 +57,18 @@ class KitchenEnv(BaseEnv):
     SUPPORTED_ROBOTS = ["panda"]
 
     def __init__(self, *args, spec: str | Path | TaskSpec = "cooking", objects: str | list[str] = "seen",
-                 layout: str | int | None = None, image_size: int = IMAGE_SIZE, robot_uids="panda", **kw):
+                 layout: str | int | None = None, image_size: int = IMAGE_SIZE, held_tilt: float = 0.0,
+                 robot_uids="panda", **kw):
         self.task: TaskSpec = spec if isinstance(spec, TaskSpec) else load_spec(spec)
         self.library = load_library()
         self.objects = objects
         self.fixed_layout = None if layout is None else self.task.layout(layout)
         self.image_size = image_size
+        self.held_tilt = float(held_tilt)
+        """Radians the hand turns about the world x axis at the home pose while it holds an object
+        that would hide under it (skills.show_held; 0: the hand always points down)."""
+        self.showing = False
+        """Whether the hand is turned to show the held object now."""
         self.assignment: dict = {}
         self.flags: dict[str, dict[str, bool]] = {}
         self.held: str | None = None
@@ -117,6 +123,7 @@ class KitchenEnv(BaseEnv):
         self.agent.robot.set_pose(sapien.Pose(p=list(ROBOT_BASE)))
         self.agent.reset(self._home_qpos())
         self._detach()
+        self.showing = False
         for name, actor in self.fixtures.items():
             xy = (0.0, 0.0) if name == "counter" else self.layout.fixtures.get(name, (0.0, 3.0))
             actor.set_pose(Pose.create_from_pq(torch.tensor([[xy[0], xy[1], 0.0]])))

@@ -10,6 +10,7 @@ import click
 import numpy as np
 
 from .. import symbols
+from ..config import check_held_tilt
 from ..errors import UserError
 from ..objects.manifest import load_library
 from ..paths import runs_dir
@@ -51,19 +52,20 @@ def _record(rec, i: int, ep: Episode, spec) -> None:
 
 
 def run_bench_oracle(task: str, layout: str | None, objects: str, episodes: int, seed: int,
-                     record: bool, out: Path | None) -> dict:
+                     record: bool, out: Path | None, held_tilt: float = 0.0) -> dict:
     """Run ``episodes`` oracle episodes; print one line each and ``oracle success: K/N`` last."""
     if episodes < 1:
         raise UserError(f"--episodes must be at least 1 (got {episodes})")
     if seed < 0:
         raise UserError(f"--seed must be a non-negative integer (got {seed})")
+    check_held_tilt(held_tilt)
     spec = load_spec(task)
     lay = spec.layout(layout) if layout is not None else (spec.layouts[0] if len(spec.layouts) == 1 else None)
     choose_instances(spec.roles, load_library(), objects, np.random.default_rng(0))   # bad --objects: before the sim
     tag = f"{spec.name}-{lay.name if lay else 'all'}-{objects}"
     out = ensure_dir(out or runs_dir() / "oracle" / tag)
     from .episode import run_oracle_episode                 # torch and ManiSkill: once the input is valid
-    env = make_env(task, objects, layout=lay.name if lay else None)
+    env = make_env(task, objects, layout=lay.name if lay else None, held_tilt=held_tilt)
     rec = None
     if record:
         from ..viz.recording import EpisodeRecorder

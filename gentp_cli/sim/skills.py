@@ -11,18 +11,23 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from .. import symbols
 from .camera import Frame
 from .clearance import approach_waypoints, reachable_route, travel_height
 from .effects import apply_effects
 from .geometry import grasp_candidates, held_offset, pour_plans
 from .grasp import attach, detach
-from .motion import CLOSED, OPEN, Mover, down, nearest_yaw, reachable, rehome, tcp
+from .motion import CLOSED, OPEN, Mover, down, nearest_yaw, reachable, rehome, rot_axis, tcp
+from .state import gather_state
 
 SKILLS = ("pick", "place", "pour")
 RELEASE_GAP = 0.02       # held object's bottom above the target point at release
 PRE_GRASP = 0.08         # m above the grasp pose where the final, slow descent starts
 PLACE_TOL = 0.02         # m: how close the release pose must be reached
 TILT_STEP = 0.07         # rad per control step while pouring (slow, so contents slide out gently)
+WORLD_X = np.array([1.0, 0.0, 0.0])
+SHOW_SETTLE = 10         # physics steps after turning the hand to show the held object
+LEVEL_STEPS = 80         # physics steps to turn it back into the home posture
 FAILURES = ("pixel outside image", "no surface", "unreachable", "blocked", "already holding",
             "nothing grasped", "not holding", "not a container")
 
@@ -60,9 +65,42 @@ def execute(env, frame: Frame, skill: str, pixel: tuple[int, int]) -> SkillResul
     point = frame.pixel_to_world((r, c))
     target = frame.name_at((r, c))
     mover = Mover(env)
+    level_hand(env)
     ok, reason = {"pick": _pick, "place": _place, "pour": _pour}[skill](env, mover, point, target)
     effects = tuple(apply_effects(env))
+    show_held(env, mover)
     return SkillResult(skill, (r, c), tuple(float(v) for v in point), target, ok, reason, mover.steps, effects)
+
+
+def hides_under_hand(env) -> bool:
+    """Whether the held object is one the camera cannot see at the home pose: not a vessel (a held
+    bowl or pan shows beside the hand) and carrying nothing (turning it would spill what rests on it)."""
+    state = gather_state(env)
+    body = state.bodies.get(env.held) if env.held is not None else None
+    if body is None or body.cavity is not None or body.support is not None:
+        return False
+    return not any(symbols.holds(state, p, (n, env.held)) for n in state.bodies if n != env.held
+                   for p in ("OnTop", "Inside"))
+
+
+def show_held(env, mover: Mover) -> None:
+    """At the home pose, turn the hand by ``env.held_tilt`` about the world x axis when the held
+    object would hide under it (``benchmarks/held_view_probe.py``: pointing down, a held food shows
+    none of its pixels; turned 1.2 rad, 94%), so that the next frame can show it Cooked or Soaked.
+    A no-op when ``held_tilt`` is 0 (the default) or nothing hides."""
+    if env.held_tilt == 0.0 or env.showing or not hides_under_hand(env):
+        return
+    p, R = tcp(env)
+    mover.move(p, rot_axis(WORLD_X, -env.held_tilt) @ R, tol=0.03)
+    env.settle(SHOW_SETTLE)
+    env.showing = True
+
+
+def level_hand(env) -> None:
+    """Undo :func:`show_held` before a skill moves: the arm back in its canonical home posture."""
+    if env.showing:
+        rehome(env, LEVEL_STEPS)
+        env.showing = False
 
 
 def _route(env, xy: np.ndarray, R: np.ndarray) -> list[np.ndarray]:

@@ -85,12 +85,27 @@ def read_config(folder: Path, kind: str | None = None, methods: tuple[str, ...] 
     return cfg
 
 
-def data_ref(root: Path) -> dict[str, str]:
+def data_ref(root: Path) -> dict[str, Any]:
     """The dataset's folder, its manifest's sha256 and its content checksum (the provenance of a
-    checkpoint; see :func:`data_content_sha256`)."""
+    checkpoint; see :func:`data_content_sha256`), and the hand tilt its frames were rendered with
+    (gen-data --held-tilt), which planning must execute with."""
     man = Path(root) / "manifest.json"
     return {"root": str(root), "manifest_sha256": sha256_file(man) if man.is_file() else "missing",
-            "content_sha256": data_content_sha256(root) or "missing"}
+            "content_sha256": data_content_sha256(root) or "missing", "held_tilt": _manifest_held_tilt(man)}
+
+
+def _manifest_held_tilt(man: Path) -> float:
+    """gen-data --held-tilt of a dataset (0.0 for one written before the option, or unreadable)."""
+    try:
+        return float((json.loads(man.read_text()).get("config") or {}).get("held_tilt", 0.0))
+    except (OSError, ValueError, TypeError):
+        return 0.0
+
+
+def held_tilt_of(config: dict) -> float:
+    """The --held-tilt of the data a checkpoint was trained on (0.0 for one trained before it was
+    recorded: every dataset then was rendered with the hand pointing down)."""
+    return float((config.get("data") or {}).get("held_tilt", 0.0))
 
 
 def data_content_sha256(root: Path) -> str | None:
