@@ -101,6 +101,18 @@ def test_data_step_done_only_when_manifest_matches(tmp_path):
     assert not is_done(step)
 
 
+def test_held_tilt_data_is_a_step_of_its_own_and_old_data_counts_as_untilted(tmp_path):
+    """--held-tilt reaches every gen-data step; a manifest written before the option is the hand
+    pointing down (done for a chain without a tilt, not done for one with it)."""
+    steps = plan_chain(_cfg(tmp_path, tasks=("cooking",), methods=("ours",), search_time=False, held_tilt=1.2))
+    data = [s for s in steps if s.kind == "data"]
+    assert data and all(s.args[s.args.index("--held-tilt") + 1] == "1.2" for s in data)
+    _data(tmp_path / "old", "small")                          # no held_tilt in its config
+    expect = {"kind": "explore", "preset": "small", "task": "cooking"}
+    assert is_done(Step("d", "data", ("gen-data",), tmp_path / "old", {**expect, "held_tilt": 0.0}))
+    assert not is_done(Step("d", "data", ("gen-data",), tmp_path / "old", {**expect, "held_tilt": 1.2}))
+
+
 def test_model_step_checks_checksums_and_config(tmp_path):
     out = tmp_path / "m"
     out.mkdir()

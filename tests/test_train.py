@@ -162,6 +162,19 @@ def test_bad_input_is_one_line_exit_2(data, reps, tmp_path):
                     "--resume")
 
 
+def test_a_checkpoint_records_the_hand_tilt_of_its_data_and_older_ones_read_as_pointing_down(tmp_path):
+    """data_ref carries gen-data --held-tilt into the checkpoint; the planner executes with it."""
+    from gentp_cli.train.checkpoint import data_ref, held_tilt_of
+    for tilt, config in ((1.2, {"task": "cooking", "held_tilt": 1.2}), (0.0, {"task": "cooking"})):
+        root = tmp_path / f"d{tilt}"
+        root.mkdir()
+        (root / "manifest.json").write_text(json.dumps({"kind": "explore", "config": config, "shards": []}))
+        ref = data_ref(root)
+        assert ref["held_tilt"] == tilt
+        assert held_tilt_of({"data": ref}) == tilt
+    assert held_tilt_of({"data": {"root": "x", "content_sha256": "y"}}) == 0.0      # trained before the option
+
+
 def test_a_bar_written_to_a_log_redraws_rarely_and_on_a_terminal_each_second(monkeypatch):
     """A chain's log gets a bar line every LOG_INTERVAL_S, not one per batch with its loss."""
     import io
