@@ -126,13 +126,16 @@ def sim() -> None:
 @click.option("--seed", default=0, show_default=True, type=int, help="Episode seed.")
 @click.option("--save", type=click.Path(path_type=Path), default=None,
               help="Write the observation before each skill and the final one as PNGs into this folder.")
-def sim_skill(task, skill_name, pixel, then, layout, objects, seed, save) -> None:
+@click.option("--held-tilt", default=0.0, show_default=True, type=float,
+              help="Radians the hand turns at the home pose to show a held object that hides under it "
+                   "(0: always pointing down; see gen-data --held-tilt).")
+def sim_skill(task, skill_name, pixel, then, layout, objects, seed, save, held_tilt) -> None:
     """Reset a seeded episode and execute SKILL at PIXEL (then the --then steps); prints each
     result (success or failure reason, 3D point, target) and the true predicates after."""
     from .sim.poke import run_sim_skill
     objs = objects if "," not in objects else [s.strip() for s in objects.split(",") if s.strip()]
     run_sim_skill(task, [(skill_name, pixel)] + [tuple(t.split(":", 1)) if ":" in t else (t, "") for t in then],
-                  layout, objs, seed, save)
+                  layout, objs, seed, save, held_tilt)
 
 
 # ------------------------------------------------------------------------- gen-data and data

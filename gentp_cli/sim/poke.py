@@ -7,6 +7,7 @@ from pathlib import Path
 import click
 
 from .. import symbols
+from ..config import check_held_tilt
 from ..errors import UserError
 from .camera import check_pixel
 from .oracle_bench import make_env
@@ -23,12 +24,14 @@ def parse_pixel(text: str, shape: tuple[int, int]) -> tuple[int, int]:
     return pixel
 
 
-def run_sim_skill(task: str, steps: list[tuple[str, str]], layout, objects, seed: int, save: Path | None) -> None:
+def run_sim_skill(task: str, steps: list[tuple[str, str]], layout, objects, seed: int, save: Path | None,
+                  held_tilt: float = 0.0) -> None:
     """Validate every step, then run them in one seeded episode, printing each result."""
     for skill, _ in steps:
         if skill not in SKILLS:
             raise UserError(f"unknown skill '{skill}'; valid: {', '.join(SKILLS)}")
-    env = make_env(task, objects, layout=layout)
+    check_held_tilt(held_tilt)
+    env = make_env(task, objects, layout=layout, held_tilt=held_tilt)
     try:
         pixels = [parse_pixel(p, (env.image_size, env.image_size)) for _, p in steps]
         env.reset(seed=seed)
