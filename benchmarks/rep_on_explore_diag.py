@@ -13,7 +13,7 @@ Give a transition checkpoint (its frozen representation and its exploration data
 representation checkpoint with ``--data``. Records
 ``diag.rep_on_explore.<task>.<label>.f1.<predicate>``, ``.positives.<predicate>`` and, for the
 unary ones, ``.auc_visible.<predicate>`` and ``.fpr_visible.<predicate>``, where the
-label is the transition method or the representation folder's name.
+label is the transition method or the representation folder's name (or ``--label``).
 
     python benchmarks/rep_on_explore_diag.py runs/exp200/train/rearrangement-ts-ours-s0
     python benchmarks/rep_on_explore_diag.py runs/exp200/train/rep-v2-hybrid-s0 --data runs/exp200/data/explore-cooking-ts
@@ -105,14 +105,16 @@ def main() -> None:
     ap.add_argument("model", type=Path, help="a transition checkpoint, or a representation one with --data")
     ap.add_argument("--data", type=Path, help="exploration dataset (with a representation checkpoint)")
     ap.add_argument("--every", type=int, default=10, help="use every N-th trajectory")
+    ap.add_argument("--label", default=None, help="the key's label (default: the method or the folder's name)")
     a = ap.parse_args()
     torch.set_num_threads(1)
     task, label, rep, trajs = load(a.model, a.data)
+    label = a.label or label
     c, vis, (logits, labels) = read_states(rep, trajs, a.every)
     s = c.summary()
     key = f"diag.rep_on_explore.{task}.{label}"
     cmd = f"python benchmarks/rep_on_explore_diag.py {a.model}" + (f" --data {a.data}" if a.data else "") \
-        + f" --every {a.every}"
+        + f" --every {a.every}" + (f" --label {a.label}" if a.label else "")
     for p, name in enumerate(c.names):
         pos = int(c.conf[p][1].sum())
         if f"f1/{name}" not in s or pos == 0:              # no true atom: F1 says nothing
