@@ -7,7 +7,8 @@ before which it did not (from the ground-truth labels), and for every prefix of 
 plan how often its steps succeeded one after another (``gentp data inspect --plan``). Records
 ``diag.explore.<task>.<label>.{steps, ok_steps, fixture_picks, goal.<literal>, oracle.<k>}`` where
 the label names the dataset's trajectories per layout (or ``--episodes``), its ``skill_choice`` and
-a ``target_choice`` other than uniform (e.g. ``300traj-uniform``, ``30traj-thompson-success``).
+a ``target_choice`` other than uniform and a ``held_tilt`` other than 0 (e.g. ``300traj-uniform``,
+``30traj-thompson-success``, ``300traj-thompson-held-tilt1.2``).
 
     python benchmarks/explore_stats.py runs/exp200/data/explore-rearrangement [more datasets] [--episodes 90]
 """
@@ -75,6 +76,8 @@ def main() -> None:
         label = f"{per_layout}traj-{config.get('skill_choice', 'uniform')}"
         if config.get("target_choice", "uniform") != "uniform":
             label += f"-{config['target_choice']}"
+        if config.get("held_tilt"):
+            label += f"-held-tilt{config['held_tilt']:g}"
         print(f"{root} ({config['task']}, {label}): " + ", ".join(f"{k} {v}" for k, v in counts.items()))
         extra = f" --episodes {a.episodes}" if a.episodes is not None else ""
         for k, v in counts.items():

@@ -5,7 +5,7 @@ the share of successful picks after which the model's predicted next state has I
 (``pred_after_ok``), of failed picks after which it wrongly does (``pred_after_fail``), and of
 successful picks whose true next frame the frozen encoder decodes as InHand(target)
 (``encoder_after_ok``: the held object is mostly hidden under the hand at the home pose).
-Records ``diag.inhand_after_pick.<task>.<method>.<name>`` (validation trajectories).
+Records ``diag.inhand_after_pick.<task>.<method>[-held-tilt<T>].<name>`` (validation trajectories).
 
     python benchmarks/inhand_diag.py CKPT [CKPT ...]
 """
@@ -23,6 +23,7 @@ from benchmarks.results import record  # noqa: E402
 from gentp_cli.data.schema import SKILLS  # noqa: E402
 from benchmarks.transition_diag import load_checkpoint  # noqa: E402
 from gentp_cli.symbols import UNARY  # noqa: E402
+from gentp_cli.train.checkpoint import held_tilt_of  # noqa: E402
 from gentp_cli.train.frames import encode_states  # noqa: E402
 
 IN_HAND = UNARY.index("InHand")
@@ -61,7 +62,9 @@ def main() -> None:
     for ck in a.models:
         cfg, model, trajs = load_checkpoint(ck)
         r = inhand_rates(model.eval(), trajs, cfg["val_trajectories"])
-        key, cmd = f"diag.inhand_after_pick.{cfg['task']}.{cfg['method']}", f"python benchmarks/inhand_diag.py {ck}"
+        tilt = held_tilt_of(cfg)                      # data rendered with gen-data --held-tilt: a key of its own
+        key = f"diag.inhand_after_pick.{cfg['task']}.{cfg['method']}" + (f"-held-tilt{tilt:g}" if tilt else "")
+        cmd = f"python benchmarks/inhand_diag.py {ck}"
         note = (f"{r['n_ok']} successful / {r['n_fail']} failed picks of a free target (validation); "
                 f"syb_weight {cfg['train'].get('syb_weight')}, change_weight {cfg['train'].get('change_weight', 0.0)}")
         for name in ("pred_after_ok", "pred_after_fail", "encoder_after_ok"):
