@@ -733,14 +733,15 @@ def test_foreign_checkpoints_are_one_line_exit_2(untrained, tmp_path):
 
 
 def test_plan_execute_end_to_end(untrained, tmp_path, built_assets):
-    ckpt = _write_untrained(tmp_path / "ours", untrained)
+    """Also: a model of data rendered with --held-tilt executes with that tilt and says so."""
+    ckpt = _write_untrained(tmp_path / "ours", untrained, data={"root": "none", "held_tilt": 1.2})
     out = tmp_path / "plan"
     r = CliRunner().invoke(_cli(), ["plan", "--task", "rearrangement", "--goal", "InHand(A)", "--model", str(ckpt),
                                     "--max-depth", "1", "--execute", "--out", str(out), "--max-pixels", "4",
                                     "--no-narrow"])
     assert r.exit_code == 0, r.output
     rep = json.loads((out / "plan.json").read_text())
-    assert rep["nodes_expanded"] == 1 and rep["model_evaluations"] > 0
+    assert rep["nodes_expanded"] == 1 and rep["model_evaluations"] > 0 and rep["held_tilt"] == 1.2
     assert rep["config"]["narrow"] is False and rep["config"]["merge"] is True
     from gentp_cli.sim.code_digest import sim_digest
     from gentp_cli.train.checkpoint import model_digest

@@ -90,7 +90,7 @@ def run_trial(job: dict) -> dict[str, Any]:
     res, _ = plan_from_frame(lm, frame, names, goal, scfg, search, job["episode"], n_roles=len(spec.roles))
     rows = step_rows(res, names, frame, lm.model.param_kind)
     rec = dict(job)                        # what was run: ids, checksums, revision, goal, settings
-    rec.update({"found": res.found, "plan": rows, "planning_s": res.seconds, "nodes_expanded": res.nodes_expanded,
+    rec.update({"held_tilt": lm.held_tilt, "found": res.found, "plan": rows, "planning_s": res.seconds, "nodes_expanded": res.nodes_expanded,
                 "nodes_bounded": res.bounded, "model_evaluations": res.evaluations, "timed_out": res.timed_out,
                 "success": False})
     partial = bool(job.get("partial", False))

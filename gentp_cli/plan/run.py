@@ -83,7 +83,8 @@ def run_plan(cfg: PlanConfig) -> dict[str, Any]:
     rows = step_rows(res, names, frame, lm.model.param_kind)
     todo = rows_to_execute(res, names, frame, lm.model.param_kind, cfg.partial)
     report = {"task": cfg.task, "goal": str(goal), "method": lm.method, "model": str(cfg.model), "seed": cfg.seed,
-              "objects": cfg.objects, "found": res.found, "confidence": res.confidence, "plan": rows,
+              "objects": cfg.objects, "held_tilt": lm.held_tilt, "found": res.found, "confidence": res.confidence,
+              "plan": rows,
               "planning_s": res.seconds, "nodes_expanded": res.nodes_expanded, "nodes_bounded": res.bounded,
               "model_evaluations": res.evaluations,
               "timed_out": res.timed_out, "depth_reached": res.depth_reached, "max_depth": depth,
