@@ -154,12 +154,12 @@ def evaluate_trajectories(model, trajs: TrajectorySet, ids: np.ndarray, device,
             "pred_acc_1step": a["acc"], "pred_acc_multistep": b["acc"], "changed_acc_1step": changed.value()}
 
 
-def check_same_tilt(rep_cfg: dict | None, run: TransitionRun) -> None:
+def check_same_tilt(rep_cfg: dict | None, run: TransitionRun, want: float) -> None:
     """UserError when the frozen representation was pretrained on frames rendered with another
-    gen-data --held-tilt than the exploration data's (it would read held objects it never saw)."""
+    gen-data --held-tilt than the exploration data's (``want``; it would read held objects it never saw)."""
     if rep_cfg is None:
         return
-    want, have = data_ref(run.data)["held_tilt"], held_tilt_of(rep_cfg)
+    have = held_tilt_of(rep_cfg)
     if want != have:
         raise UserError(f"--rep {run.rep} was pretrained on frames with --held-tilt {have} but --data {run.data} "
                         f"was explored with --held-tilt {want}; use a representation pretrained with {want}")
@@ -176,7 +176,7 @@ def run_transition(model_cfg: ModelConfig, cfg: TransitionConfig, run: Transitio
     device = setup_device(cfg.device, cfg.threads)
     ds = open_checked(run.data, "explore")
     rep, rep_cfg = build_representation(run.method, run.rep, model_cfg)
-    check_same_tilt(rep_cfg, run)
+    check_same_tilt(rep_cfg, run, float(ds.config.get("held_tilt", 0.0)))
     trajs = load_trajectories(ds, rep.cfg.input_size, rep.cfg.max_objects, cfg.per_layout)
     n_val = int(round(cfg.val_fraction * len(trajs))) if len(trajs) > 1 else 0
     train_ids, val_ids = np.arange(len(trajs) - n_val), np.arange(len(trajs) - n_val, len(trajs))
