@@ -120,10 +120,14 @@ def _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no
               help="Execute (implies --execute) and, when no plan reaches the goal, execute the plan that "
                    "satisfies most of its literals (then the shortest, the most confident), then search again "
                    "from the real observation once it is done, within the task's step budget.")
+@click.option("--reground", is_flag=True,
+              help="Before each later step of a plan, choose its pixel again on the real observation (Alg. 1 at "
+                   "that frame for the planned skill and target, the candidate predicting the planned state "
+                   "most closely); the plan's skills and targets stay. Off by default.")
 @click.option("--record", is_flag=True, help="Write plan.rrd (search tree, effect/confidence maps, episode).")
 @click.option("--out", type=click.Path(path_type=Path), default=None, help="Output folder (default: runs/plan/...).")
 @_search_options
-def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, partial, record, out,
+def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, partial, reground, record, out,
          max_pixels, threshold, pixelwise, no_merge, no_narrow, time_limit, beam, pixel_choice, predicted_masks,
          no_static_fixtures, no_invariants, no_preconditions, effects, no_frame, target_frame, occlusion,
          no_goal_central) -> None:
@@ -132,11 +136,12 @@ def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, p
     from .sim.spec import check_goal
     check_goal(task, goal)                                  # before torch and the simulator are loaded
     from .plan.run import PlanConfig, run_plan
-    run_plan(PlanConfig(task, goal, model, objects, layout, seed, max_depth, execute or replan or partial, replan,
+    run_plan(PlanConfig(task, goal, model, objects, layout, seed, max_depth, execute or replan or partial or reground,
+                        replan,
                         record, out, _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks,
                                               no_static_fixtures, no_invariants, no_preconditions, effects, no_frame,
                                               occlusion, no_goal_central, target_frame),
-                        not no_merge, time_limit, beam, partial, not no_narrow))
+                        not no_merge, time_limit, beam, partial, not no_narrow, reground))
 
 
 @click.group("eval", invoke_without_command=True)
@@ -152,10 +157,14 @@ def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, p
 @click.option("--partial", is_flag=True,
               help="When no plan reaches the goal, execute the plan that satisfies most of its literals and "
                    "search again from the real observation once it is done (within the step budget).")
+@click.option("--reground", is_flag=True,
+              help="Before each later step of a plan, choose its pixel again on the real observation (Alg. 1 at "
+                   "that frame for the planned skill and target, the candidate predicting the planned state "
+                   "most closely); the plan's skills and targets stay. Off by default.")
 @with_backend_options
 @_search_options
 @click.pass_context
-def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, partial, backend, ray_address, max_pixels,
+def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, partial, reground, backend, ray_address, max_pixels,
           threshold, pixelwise, no_merge, no_narrow, time_limit, beam, pixel_choice, predicted_masks,
          no_static_fixtures, no_invariants, no_preconditions, effects, no_frame, target_frame, occlusion,
          no_goal_central) -> None:
@@ -174,7 +183,8 @@ def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, partia
                         seed, out, workers, replan, _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no_static_fixtures,
                                  no_invariants, no_preconditions, effects, no_frame, occlusion,
                                  no_goal_central, target_frame),
-                        not no_merge, time_limit, Backend(backend, ray_address), beam, partial, not no_narrow))
+                        not no_merge, time_limit, Backend(backend, ray_address), beam, partial, not no_narrow,
+                        reground))
 
 
 @eval_.command("search-time")

@@ -131,6 +131,58 @@ def test_partial_executes_the_partial_plan_then_searches_again_within_the_step_b
     assert done == ["pick"] * 4 and searches == [3, 2, 1]
 
 
+def test_reground_executes_later_steps_at_the_pixel_chosen_on_the_frame_of_now(monkeypatch):
+    """The first step of every plan runs at its planned pixel (it was chosen on that frame); each
+    later one at the regrounded pixel, which the step records beside the one it replaced; a pair
+    with no candidate at the frame of now keeps its planned pixel."""
+    from types import SimpleNamespace
+    from gentp_cli.plan import closed_loop
+    from gentp_cli.plan.planner import SearchConfig
+    from gentp_cli.sim.skills import SkillResult
+    done, asked = [], []
+
+    def execute(env, frame, skill, pixel):
+        done.append((skill, tuple(pixel)))
+        return SkillResult(skill, pixel, None, "A", True, "ok", 1)
+
+    def reground(lm, frame, names, row, scfg, seed, n_roles):
+        asked.append(row["skill"])
+        return None if row["skill"] == "pour" else [9, 9]
+
+    monkeypatch.setattr(closed_loop, "skills", SimpleNamespace(execute=execute))
+    monkeypatch.setattr(closed_loop, "reground_pixel", reground)
+    monkeypatch.setattr(closed_loop, "goal_holds", lambda env, goal: False)
+    monkeypatch.setattr(closed_loop, "execute_steps", lambda env, r, goal, on_step=None: (
+        [execute(env, None, x["skill"], x["pixel"]) for x in r], {"success": False})[1])
+    env = SimpleNamespace(observe=lambda: SimpleNamespace(rgb=None))
+    lm = SimpleNamespace(model=SimpleNamespace(param_kind="pixel"))
+    cfg = SimpleNamespace(replan=False, partial=False, reground=True, sampler=None, seed=0)
+    rows = [{"skill": k, "target": "A", "pixel": [1, 1]} for k in ("pick", "place", "pour")]
+    out = closed_loop.execute_or_replan(env, lm, [], None, rows, cfg, SearchConfig(max_depth=4), [])
+    assert done == [("pick", (1, 1)), ("place", (9, 9)), ("pour", (1, 1))] and asked == ["place", "pour"]
+    assert out["regrounded"] == 1 and [s.get("planned_pixel") for s in out["steps"]] == [None, [1, 1], None]
+    done.clear()
+    out = closed_loop.execute_or_replan(env, lm, [], None, rows, SimpleNamespace(**{**vars(cfg), "reground": False}),
+                                        SearchConfig(max_depth=4), [])
+    assert [p for _, p in done] == [(1, 1)] * 3                          # off: every planned pixel
+
+
+def test_closest_candidate_predicts_the_planned_state_most_closely_then_is_most_confident():
+    from gentp_cli.plan.reground import closest_candidate
+    names = ["A", "B"]
+    keys = atom_keys(names)
+
+    def cand(atoms, conf):
+        return Candidate("pick", 0, (0, 0), None, None, np.array([k in atoms for k in keys]), conf)
+
+    planned = ["InHand(A)", "Cooked(A)"]
+    near, far, near_sure = cand({"InHand(A)"}, 0.9), cand({"OnTop(A,B)"}, 0.99), cand({"InHand(A)"}, 0.95)
+    assert closest_candidate([far, near], names, planned) is near
+    assert closest_candidate([far, near, near_sure], names, planned) is near_sure
+    assert closest_candidate([cand(set(planned), 0.1), near_sure], names, planned).confidence == 0.1
+    assert closest_candidate([], names, planned) is None
+
+
 def test_merge_dedups_states_and_keeps_the_best_plan():
     plain, sp = _search(3, merge=False, stop_at_goal_depth=False)
     merged, sm = _search(3, merge=True, stop_at_goal_depth=False)
@@ -749,6 +801,30 @@ def test_plan_execute_end_to_end(untrained, tmp_path, built_assets):
     assert ("no plan found" in r.output) or ("execution" in rep and "goal" in r.output)
 
 
+def test_a_regrounded_pick_aims_at_where_the_target_is_now(untrained, envs):
+    """A pick planned on one scene, executed in another where A lies elsewhere: the planned pixel
+    misses A, the regrounded one is on A's mask of now (the observed cells of the frame of now)."""
+    from gentp_cli.plan.planner import LoadedModel
+    from gentp_cli.plan.reground import reground_pixel
+    env = envs.get("rearrangement")
+    names = list(env.task.names)
+
+    def a_pixel(seed):
+        env.reset(seed=seed)
+        f = env.observe()
+        rc = np.argwhere(f.masks["A"] & (f.depth > 0))
+        return f, [int(v) for v in rc[len(rc) // 2]]
+
+    _, stale = a_pixel(0)
+    frame = next(f for f in (a_pixel(s)[0] for s in range(1, 20)) if not f.masks["A"][tuple(stale)])
+    lm = LoadedModel(untrained, "ours", {}, Path("untrained"))
+    row = {"skill": "pick", "target": "A", "pixel": stale, "predicted": ["InHand(A)"]}
+    pixel = reground_pixel(lm, frame, names, row, SamplerConfig(max_pixels=8), 0, len(env.task.roles))
+    assert pixel is not None and pixel != stale
+    r, c = pixel
+    assert frame.masks["A"][max(r - 1, 0):r + 2, max(c - 1, 0):c + 2].any()   # a map cell of A's mask
+
+
 def test_execute_steps_reports_ground_truth(envs):
     from gentp_cli.plan.execute import execute_steps
     env = envs.get("rearrangement")
@@ -760,6 +836,19 @@ def test_execute_steps_reports_ground_truth(envs):
     ex = execute_steps(env, [{"step": 1, "skill": "pick", "target": "A", "pixel": pixel}], goal)
     assert ex["steps"][0]["hit"] == "A"
     assert ex["success"] == ex["steps"][0]["success"] == ("InHand(A)" in ex["final_true_atoms"])
+
+
+def test_a_trial_counts_as_this_evals_only_with_its_search_settings():
+    """A trial from before a setting existed ran with that setting's old value (off); a trial run
+    with --reground is not a trial of an eval without it, and the other way round."""
+    from dataclasses import asdict
+    from gentp_cli.plan.evaluate import ADDED_SAMPLER_SETTINGS, EvalConfig, same_settings, search_settings
+    plain = search_settings(EvalConfig("cooking", ()))
+    old = {k: v for k, v in plain.items() if k not in ("reground", "partial", "narrow")}
+    old["sampler"] = {k: v for k, v in asdict(SamplerConfig()).items() if k not in ADDED_SAMPLER_SETTINGS}
+    assert same_settings(old, {**plain, "sampler": {**plain["sampler"], **ADDED_SAMPLER_SETTINGS}})
+    rg = search_settings(EvalConfig("cooking", (), reground=True))
+    assert same_settings({**plain}, plain) and not same_settings({**rg}, plain) and not same_settings({**plain}, rg)
 
 
 def test_eval_summary_is_mean_and_std_over_training_seeds(tmp_path):

@@ -6,7 +6,7 @@ training seed, objects, episode seed, success, plan, planning time, nodes expand
 evaluations, the executed steps and the true atoms after them, the search settings, the model's
 weights checksum; resumable: finished ids are skipped, unless the model
 has been retrained in its folder since or the trial searched with other settings (sampler,
-merge, beam, time limit, replan, partial, narrow): those trials move to ``trials.stale.jsonl`` and rerun),
+merge, beam, time limit, replan, partial, narrow, reground): those trials move to ``trials.stale.jsonl`` and rerun),
 ``summary.json`` (success mean/std over the training seeds, per (task, method, objects)) and
 ``config.json``.
 """
@@ -57,6 +57,8 @@ class EvalConfig:
     """When no plan reaches the goal, execute the best partial plan and search again (closed_loop.py)."""
     narrow: bool = True
     """Skip the (skill, target) pairs that cannot reach the goal in the steps left (SearchConfig.narrow, .lookahead)."""
+    reground: bool = False
+    """Choose each later step's pixel again on the real observation before executing it (plan/reground.py)."""
 
 
 _CACHE: dict[str, Any] = {}
@@ -98,10 +100,11 @@ def run_trial(job: dict) -> dict[str, Any]:
         todo = rows_to_execute(res, names, frame, lm.model.param_kind, partial)
         if not res.found and partial:
             rec["partial_plan"] = todo
-        ns = type("C", (), {"replan": job["replan"], "partial": partial, "sampler": scfg, "seed": job["episode"]})
+        ns = type("C", (), {"replan": job["replan"], "partial": partial, "reground": bool(job.get("reground", False)),
+                            "sampler": scfg, "seed": job["episode"]})
         ex = execute_or_replan(env, lm, names, goal, todo, ns, search, [], len(spec.roles))
         rec.update({"success": ex["success"], "execution": ex["steps"], "final_true_atoms": ex["final_true_atoms"],
-                    "replans": ex.get("replans", 0)})
+                    "replans": ex.get("replans", 0), "regrounded": ex.get("regrounded", 0)})
     return rec
 
 
@@ -185,13 +188,13 @@ def current_trials(trials: Iterable[dict]) -> list[dict]:
 
 
 #: What a trial records of how it searched; a trial run with other settings is not this eval's.
-SETTINGS = ("sampler", "merge", "beam", "time_limit", "replan", "partial", "narrow")
+SETTINGS = ("sampler", "merge", "beam", "time_limit", "replan", "partial", "narrow", "reground")
 
 
 def search_settings(cfg: EvalConfig) -> dict[str, Any]:
     """The search settings an eval's trials run with (as recorded in each trial)."""
     return {"sampler": asdict(cfg.sampler), "merge": cfg.merge, "beam": cfg.beam, "time_limit": cfg.time_limit,
-            "replan": cfg.replan, "partial": cfg.partial, "narrow": cfg.narrow}
+            "replan": cfg.replan, "partial": cfg.partial, "narrow": cfg.narrow, "reground": cfg.reground}
 
 
 #: Sampler settings added after trials were first recorded, with the value every earlier trial ran with.
@@ -200,7 +203,7 @@ ADDED_SAMPLER_SETTINGS = {"effects": False, "frame": False, "occlusion": False, 
 #: Search settings added after trials were first recorded, likewise; except ``narrow``: trials from
 #: before the narrowing searched every pair, but narrowing returns the same plans (plan/search.py), so
 #: they count as narrowed.
-ADDED_SETTINGS = {"partial": False, "narrow": True}
+ADDED_SETTINGS = {"partial": False, "narrow": True, "reground": False}
 
 
 def same_settings(trial: dict, settings: dict[str, Any]) -> bool:

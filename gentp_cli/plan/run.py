@@ -54,6 +54,8 @@ class PlanConfig:
     """With ``execute``: when no plan reaches the goal, execute the best partial plan and search again."""
     narrow: bool = True
     """Skip the (skill, target) pairs that cannot reach the goal in the steps left (SearchConfig.narrow, .lookahead)."""
+    reground: bool = False
+    """With ``execute``: choose each later step's pixel again on the real observation (plan/reground.py)."""
 
 
 def warn_coverage(spec: TaskSpec) -> None:
