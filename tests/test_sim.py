@@ -42,6 +42,13 @@ def _truth(env) -> dict[str, bool]:
     return symbols.evaluate(env.symbolic_state(), env.task.names)
 
 
+def _middle(mask: np.ndarray) -> tuple[int, int]:
+    """The pixel of ``mask`` nearest its centroid."""
+    rc = np.argwhere(mask)
+    assert len(rc), "empty mask"
+    return tuple(int(v) for v in rc[np.argmin(((rc - rc.mean(0)) ** 2).sum(1))])
+
+
 def _check_result(r: SkillResult) -> None:
     assert isinstance(r, SkillResult)
     assert r.success == (r.reason == "ok"), r
@@ -352,6 +359,37 @@ def test_place_releases_the_object_on_the_target(envs):
     assert env.held is None
     truth = _truth(env)
     assert truth["OnTop(B,sink)"] and not truth["InHand(B)"], symbols.format_state(truth)
+
+
+def test_a_place_stopped_by_the_bowl_wall_just_above_its_floor_lets_go_there(envs, monkeypatch):
+    """A steak lowered into a sloping bowl meets its wall ~2 cm above the release pose: the guarded
+    place lets go there and the steak ends in the bowl; without the guard the place gives up."""
+    from gentp_cli.sim import skills
+    env = envs.get("cooking", objects="unseen1")
+
+    def pick_then_place() -> tuple[object, dict]:
+        env.reset(seed=3)
+        f = env.observe()
+        assert env.assignment["food"].category == "food" and env.assignment["bowl"].category == "bowl"
+        assert execute(env, f, "pick", _middle(f.masks["food"] & (f.depth > 0))).success
+        f = env.observe()
+        return execute(env, f, "place", _middle(f.masks["bowl"] & (f.depth > 0))), _truth(env)
+
+    r, truth = pick_then_place()
+    assert r.success and r.reason == "ok" and truth["OnTop(food,bowl)"] and not truth["InHand(food)"], r
+    monkeypatch.setattr(skills, "GUARD_Z", -1.0)                     # the guard off
+    r, truth = pick_then_place()
+    assert not r.success and r.reason == "blocked" and not truth["OnTop(food,bowl)"], r
+
+
+def test_stopped_above_is_near_across_and_a_little_above_the_release():
+    from gentp_cli.sim.skills import GUARD_XY, GUARD_Z, stopped_above
+    rel = np.array([0.1, -0.2, 0.05])
+    assert stopped_above(rel + [0.014, -0.013, 0.023], rel)
+    assert stopped_above(rel, rel) and stopped_above(rel + [0, 0, GUARD_Z - 1e-3], rel)
+    assert not stopped_above(rel + [0, 0, GUARD_Z + 0.01], rel)     # stopped higher: blocked on the way
+    assert not stopped_above(rel + [GUARD_XY + 0.01, 0, 0.01], rel)  # pushed aside
+    assert not stopped_above(rel + [0, 0, -0.05], rel)               # far below: not this descent
 
 
 FAR_SINK_XY = (-0.07, -0.36)   # m: the sink's far half, where the straight route's height is out of reach

@@ -24,6 +24,8 @@ SKILLS = ("pick", "place", "pour")
 RELEASE_GAP = 0.02       # held object's bottom above the target point at release
 PRE_GRASP = 0.08         # m above the grasp pose where the final, slow descent starts
 PLACE_TOL = 0.02         # m: how close the release pose must be reached
+GUARD_XY = 0.03          # m: a final descent stopped by contact this near the release pose (across)
+GUARD_Z = 0.05           # m: and at most this far above it releases there (a guarded place)
 TILT_STEP = 0.07         # rad per control step while pouring (slow, so contents slide out gently)
 WORLD_X = np.array([1.0, 0.0, 0.0])
 SHOW_SETTLE = 10         # physics steps after turning the hand to show the held object
@@ -159,14 +161,26 @@ def _try_grasp(env, mover: Mover, grasp_p: np.ndarray, R: np.ndarray) -> tuple[b
     return True, "ok"
 
 
+def stopped_above(p: np.ndarray, release: np.ndarray) -> bool:
+    """Did a descent to the TCP pose ``release`` stop on contact just above it (within ``GUARD_XY``
+    across, at most ``GUARD_Z`` above)? A place then lets go there, as a guarded move would: the
+    held object meets a sloping bowl wall or the pile under it before its bottom is
+    ``RELEASE_GAP`` above the clicked point (a steak in a bowl: 171 of 493 places into the bowl of
+    the small Cooking data were "blocked" this way)."""
+    d = np.asarray(p, dtype=float) - np.asarray(release, dtype=float)
+    return bool(np.hypot(d[0], d[1]) <= GUARD_XY and -PLACE_TOL <= d[2] <= GUARD_Z)
+
+
 def _place(env, mover: Mover, point: np.ndarray, target: str | None) -> tuple[bool, str]:
+    """Carry the held object over ``point`` and lower it until its bottom is ``RELEASE_GAP`` above
+    (or it stops on contact just above: :func:`stopped_above`), then let go."""
     if env.held is None:
         return False, "not holding"
     _, R_now = tcp(env)
     waypoints, back = approach_waypoints(env, point, held_offset(env), R_now, RELEASE_GAP)
     if not all(reachable(env, p, R) for p, R in waypoints):
         return False, "unreachable"
-    if not mover.path(waypoints, tol=PLACE_TOL):
+    if not mover.path(waypoints, tol=PLACE_TOL) and not stopped_above(tcp(env)[0], waypoints[-1][0]):
         _go_home(env, mover)
         return False, "blocked"
     detach(env)
