@@ -121,9 +121,10 @@ def _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no
                    "satisfies most of its literals (then the shortest, the most confident), then search again "
                    "from the real observation once it is done, within the task's step budget.")
 @click.option("--reground", is_flag=True,
-              help="Before each later step of a plan, choose its pixel again on the real observation (Alg. 1 at "
-                   "that frame for the planned skill and target, the candidate predicting the planned state "
-                   "most closely); the plan's skills and targets stay. Off by default.")
+              help="Before each later step of a plan whose pixel no longer lies on its target in the real "
+                   "observation, choose its pixel again there (Alg. 1 at that frame for the planned skill and "
+                   "target, the candidate predicting the planned state most closely); the plan's skills and "
+                   "targets stay. Off by default.")
 @click.option("--record", is_flag=True, help="Write plan.rrd (search tree, effect/confidence maps, episode).")
 @click.option("--out", type=click.Path(path_type=Path), default=None, help="Output folder (default: runs/plan/...).")
 @_search_options
@@ -158,9 +159,10 @@ def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, p
               help="When no plan reaches the goal, execute the plan that satisfies most of its literals and "
                    "search again from the real observation once it is done (within the step budget).")
 @click.option("--reground", is_flag=True,
-              help="Before each later step of a plan, choose its pixel again on the real observation (Alg. 1 at "
-                   "that frame for the planned skill and target, the candidate predicting the planned state "
-                   "most closely); the plan's skills and targets stay. Off by default.")
+              help="Before each later step of a plan whose pixel no longer lies on its target in the real "
+                   "observation, choose its pixel again there (Alg. 1 at that frame for the planned skill and "
+                   "target, the candidate predicting the planned state most closely); the plan's skills and "
+                   "targets stay. Off by default.")
 @with_backend_options
 @_search_options
 @click.pass_context

@@ -803,7 +803,8 @@ def test_plan_execute_end_to_end(untrained, tmp_path, built_assets):
 
 def test_a_regrounded_pick_aims_at_where_the_target_is_now(untrained, envs):
     """A pick planned on one scene, executed in another where A lies elsewhere: the planned pixel
-    misses A, the regrounded one is on A's mask of now (the observed cells of the frame of now)."""
+    misses A, the regrounded one is on A's mask of now (the observed cells of the frame of now); a
+    planned pixel that is still on A is kept."""
     from gentp_cli.plan.planner import LoadedModel
     from gentp_cli.plan.reground import reground_pixel
     env = envs.get("rearrangement")
@@ -823,6 +824,9 @@ def test_a_regrounded_pick_aims_at_where_the_target_is_now(untrained, envs):
     assert pixel is not None and pixel != stale
     r, c = pixel
     assert frame.masks["A"][max(r - 1, 0):r + 2, max(c - 1, 0):c + 2].any()   # a map cell of A's mask
+    on_a = [int(v) for v in np.argwhere(frame.masks["A"] & (frame.depth > 0))[0]]
+    assert reground_pixel(lm, frame, names, {**row, "pixel": on_a}, SamplerConfig(max_pixels=8), 0,
+                          len(env.task.roles)) is None                       # still on A: kept
 
 
 def test_execute_steps_reports_ground_truth(envs):

@@ -1,9 +1,9 @@
 """Open-loop execution of a plan, ``--replan``: re-encode the real observation after every
 executed skill and search again from it (closed loop), and ``--partial``: when no plan reaches
 the goal, execute the search's best partial plan (:attr:`~.search.SearchResult.partial`) and
-search again from the real observation once it is done, and ``--reground``: choose each later
-step's pixel again on the real observation before executing it (plan/reground.py). All within the
-task's step budget."""
+search again from the real observation once it is done, and ``--reground``: a later step whose
+pixel no longer lies on its target gets one chosen on the real observation (plan/reground.py).
+All within the task's step budget."""
 
 from __future__ import annotations
 
@@ -29,9 +29,9 @@ def execute_or_replan(env, lm, names: Sequence[str], goal: Goal, rows: list[dict
                       episode: list, n_roles: int | None = None) -> dict[str, Any]:
     """Execute ``rows`` (open loop) or, with ``cfg.replan``, search again after each step, or with
     ``cfg.partial``, search again when the rows run out before the goal holds; with
-    ``cfg.reground`` every step but the first of a plan gets its pixel from the frame it is
-    executed in (:func:`~.reground.reground_pixel`; a step records the ``planned_pixel`` it
-    replaced). ``episode`` receives (rgb (H,W,3), SkillResult) per executed step for the recording."""
+    ``cfg.reground`` a step after the first of a plan whose pixel misses its target in the frame
+    it is executed in gets a pixel chosen there (:func:`~.reground.reground_pixel`; the step records
+    the ``planned_pixel`` it replaced). ``episode`` receives (rgb (H,W,3), SkillResult) per executed step for the recording."""
     partial, reground = bool(getattr(cfg, "partial", False)), bool(getattr(cfg, "reground", False))
     if not cfg.replan and not partial and not reground:
         return execute_steps(env, rows, goal, lambda i, f, r: episode.append((f.rgb, r)))

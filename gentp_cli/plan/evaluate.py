@@ -58,7 +58,7 @@ class EvalConfig:
     narrow: bool = True
     """Skip the (skill, target) pairs that cannot reach the goal in the steps left (SearchConfig.narrow, .lookahead)."""
     reground: bool = False
-    """Choose each later step's pixel again on the real observation before executing it (plan/reground.py)."""
+    """A later step whose pixel misses its target gets one chosen on the real observation (plan/reground.py)."""
 
 
 _CACHE: dict[str, Any] = {}

@@ -55,7 +55,7 @@ class PlanConfig:
     narrow: bool = True
     """Skip the (skill, target) pairs that cannot reach the goal in the steps left (SearchConfig.narrow, .lookahead)."""
     reground: bool = False
-    """With ``execute``: choose each later step's pixel again on the real observation (plan/reground.py)."""
+    """With ``execute``: a later step whose pixel misses its target gets one chosen on the real observation (plan/reground.py)."""
 
 
 def warn_coverage(spec: TaskSpec) -> None:
