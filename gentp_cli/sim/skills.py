@@ -142,13 +142,15 @@ def _pick(env, mover: Mover, point: np.ndarray, target: str | None) -> tuple[boo
 
 
 def _try_grasp(env, mover: Mover, grasp_p: np.ndarray, R: np.ndarray) -> tuple[bool, str]:
-    """Descend to ``grasp_p`` and close; attaches what the fingers hold. Ends above the grasp."""
+    """Descend to ``grasp_p`` (or until contact just above it: :func:`stopped_above`) and close;
+    attaches what the fingers hold. Ends above the grasp."""
     route = _route(env, grasp_p, R)
     above = route[-1]
     pre = np.array([grasp_p[0], grasp_p[1], min(above[2], grasp_p[2] + PRE_GRASP)])
     if not all(reachable(env, p, R) for p in (above, pre, grasp_p)):
         return False, "unreachable"
-    if not (mover.path([(p, R) for p in route] + [(pre, R)], tol=0.008) and mover.path([(grasp_p, R)])):
+    if not mover.path([(p, R) for p in route] + [(pre, R)], tol=0.008) or \
+            not (mover.path([(grasp_p, R)]) or stopped_above(tcp(env)[0], grasp_p)):
         mover.move(pre, R, tol=0.03)
         return False, "blocked"
     mover.gripper(CLOSED, steps=10)
@@ -163,10 +165,11 @@ def _try_grasp(env, mover: Mover, grasp_p: np.ndarray, R: np.ndarray) -> tuple[b
 
 def stopped_above(p: np.ndarray, release: np.ndarray) -> bool:
     """Did a descent to the TCP pose ``release`` stop on contact just above it (within ``GUARD_XY``
-    across, at most ``GUARD_Z`` above)? A place then lets go there, as a guarded move would: the
-    held object meets a sloping bowl wall or the pile under it before its bottom is
+    across, at most ``GUARD_Z`` above)? A place then lets go there and a pick closes there, as a
+    guarded move would: the held object meets a sloping bowl wall before its bottom is
     ``RELEASE_GAP`` above the clicked point (a steak in a bowl: 171 of 493 places into the bowl of
-    the small Cooking data were "blocked" this way)."""
+    the small Cooking data were "blocked"), an open finger meets the pan's rim before the TCP is
+    down beside the food in it (23 of 126 picks of food in the pan)."""
     d = np.asarray(p, dtype=float) - np.asarray(release, dtype=float)
     return bool(np.hypot(d[0], d[1]) <= GUARD_XY and -PLACE_TOL <= d[2] <= GUARD_Z)
 
