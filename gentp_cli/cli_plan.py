@@ -70,9 +70,9 @@ def _search_options(f):
                           "is skipped when the model's exploration data says it never succeeds with the "
                           "node's predicted hand (e.g. a pick while holding something)."),
         click.option("--effects", is_flag=True,
-                     help="Keep, in every predicted state, the parent's value of each atom that no step of "
-                          "the model's exploration data with that (skill, target) ever changed (e.g. no "
-                          "Cooked(food) after a place in the bowl when only places on the pan cooked it). "
+                     help="Keep, in every predicted state, the parent's value of each atom that at most 1% of "
+                          "the steps of the model's exploration data with that (skill, target) changed (e.g. "
+                          "no Cooked(food) after a place in the bowl when places on the pan cooked it). "
                           "Off by default."),
         click.option("--no-frame", is_flag=True,
                      help="Decode the atoms of names a skill does not touch as the model predicts them (the "

@@ -876,6 +876,15 @@ def test_eval_summary_names_model_folders_pooled_into_one_seed():
     assert "pooled" not in summarize(rows[:1] + rows[2:])["unknown.rearrangement.ours.seen"]
 
 
+def test_an_atom_a_step_changes_in_at_most_1_percent_of_its_tries_is_not_its_effect():
+    from gentp_cli.plan.effects import MIN_ATTEMPTS, Effects
+    changed = np.zeros((1, 3, 2), dtype=np.int64)
+    attempts = np.array([[823, 809, MIN_ATTEMPTS - 1]])
+    changed[0, 0, 0], changed[0, 1, 0], changed[0, 1, 1] = 2, 110, 8        # 0.24%, 13.6%, 0.99%
+    may = Effects(changed, attempts).may_change()                        # rows: (skill, target)
+    assert may.tolist() == [[False, False], [True, False], [True, True]]  # the rarely tried: anything
+
+
 def test_effects_keep_the_parent_value_of_atoms_the_data_never_saw_change(untrained):
     from gentp_cli.data.schema import SKILLS
     names = ["A", "B", "sink", "counter"]

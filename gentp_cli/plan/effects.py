@@ -1,4 +1,4 @@
-"""Skill effects read off the exploration data: which atoms a (skill, target) has ever changed.
+"""Skill effects read off the exploration data: which atoms a (skill, target) changes.
 
 A transition model trained on random exploration predicts some atoms changing where no step of its
 data ever changed them: on the 200-trajectory Cooking data both Ours and DAF predict that placing
@@ -10,10 +10,13 @@ search, which looks for the goal among the model's predictions, finds exactly th
 The data says what a step can change. For every skill, target name and atom (in
 :func:`~.symbolic.flatten` order over the planner's names), the steps of that (skill, target) in
 which the atom's ground-truth value differs before and after are counted, with the steps
-attempted. With ``SamplerConfig.effects`` an atom that no step of a (skill, target) with at least
-``MIN_ATTEMPTS`` attempts ever changed keeps its value in the parent node (its logit is copied)
-when the model expands that (skill, target); a (skill, target) the data hardly tried may change
-anything (the data does not know). Nothing here names a task, an object, a predicate or a skill:
+attempted. With ``SamplerConfig.effects`` an atom that at most ``MAX_RATE`` of the steps of a
+(skill, target) with at least ``MIN_ATTEMPTS`` attempts changed keeps its value in the parent node
+(its logit is copied) when the model expands that (skill, target); a (skill, target) the data
+hardly tried may change anything (the data does not know). The rate, as for the frame axioms
+(plan/frame.py), rather than "never": on the 300-per-layout Cooking data a place in the bowl
+changed Cooked(food) in 2 of its 823 steps (the food knocked onto the pan on the way), a place on
+the pan in 110 of 809 -- physics noise and the skill's effect. Nothing here names a task, an object, a predicate or a skill:
 a new task spec gets its own table from its own data.
 """
 
@@ -31,6 +34,7 @@ from ..errors import UserError
 from .symbolic import flatten
 
 MIN_ATTEMPTS = 20
+MAX_RATE = 0.01
 
 
 def flat_labels(unary: np.ndarray, binary: np.ndarray, order: Sequence[int]) -> np.ndarray:
@@ -53,7 +57,8 @@ class Effects:
         the atom (see the module docstring)."""
         S, n, A = self.changed.shape
         known = self.attempts >= MIN_ATTEMPTS
-        return ((self.changed > 0) | ~known[..., None]).reshape(S * n, A)
+        often = self.changed > MAX_RATE * self.attempts[..., None]
+        return (often | ~known[..., None]).reshape(S * n, A)
 
 
 def trajectory_atoms(root: Path, names: Sequence[str]) -> Iterator[tuple[Any, list[int], np.ndarray]]:

@@ -29,7 +29,7 @@ predicted symbolic state (``pixelwise=True``: keep every parameter).
   the exploration data says never succeeds with the node's predicted hand (nothing held, the target
   held, another name held; :mod:`gentp_cli.plan.preconditions`) is not evaluated at all.
 * After :meth:`_Base.require_effects` (``SamplerConfig.effects``, both samplers alike) an atom that
-  no step of the exploration data with the expanded (skill, target) ever changed is decoded as in
+  at most 1% of the exploration data's steps with the expanded (skill, target) changed is decoded as in
   the parent node (:mod:`gentp_cli.plan.effects`); the decoded logits travel with the state.
 * After :meth:`_Base.require_frame` (``SamplerConfig.frame``, both samplers alike) an atom none of whose
   names is the expanded target or a name the node holds keeps its parent's value where the exploration
