@@ -125,14 +125,19 @@ def _go_home(env, mover: Mover) -> None:
 
 
 def _pick(env, mover: Mover, point: np.ndarray, target: str | None) -> tuple[bool, str]:
-    """Top-down grasp at ``point``; a blocked descent retries the next grasp candidate."""
+    """Top-down grasp at ``point``; a blocked descent retries the next grasp candidate, and when
+    every one is blocked the first is tried once more as a guarded grasp (:func:`stopped_above`)."""
     if env.held is not None:
         return False, "already holding"
     reason = "unreachable"
-    for grasp_p, yaw in grasp_candidates(env, point, target):
+    candidates = grasp_candidates(env, point, target)
+    for grasp_p, yaw in candidates:
         ok, reason = _try_grasp(env, mover, grasp_p, down(nearest_yaw(yaw, tcp(env)[1])))
         if ok or reason != "blocked":
             break
+    if not ok and reason == "blocked":
+        grasp_p, yaw = candidates[0]
+        ok, reason = _try_grasp(env, mover, grasp_p, down(nearest_yaw(yaw, tcp(env)[1])), guarded=True)
     if not ok:
         _go_home(env, mover)
         return False, reason
@@ -141,16 +146,16 @@ def _pick(env, mover: Mover, point: np.ndarray, target: str | None) -> tuple[boo
     return True, "ok"
 
 
-def _try_grasp(env, mover: Mover, grasp_p: np.ndarray, R: np.ndarray) -> tuple[bool, str]:
-    """Descend to ``grasp_p`` (or until contact just above it: :func:`stopped_above`) and close;
-    attaches what the fingers hold. Ends above the grasp."""
+def _try_grasp(env, mover: Mover, grasp_p: np.ndarray, R: np.ndarray, guarded: bool = False) -> tuple[bool, str]:
+    """Descend to ``grasp_p`` (``guarded``: or until contact just above it, :func:`stopped_above`)
+    and close; attaches what the fingers hold. Ends above the grasp."""
     route = _route(env, grasp_p, R)
     above = route[-1]
     pre = np.array([grasp_p[0], grasp_p[1], min(above[2], grasp_p[2] + PRE_GRASP)])
     if not all(reachable(env, p, R) for p in (above, pre, grasp_p)):
         return False, "unreachable"
     if not mover.path([(p, R) for p in route] + [(pre, R)], tol=0.008) or \
-            not (mover.path([(grasp_p, R)]) or stopped_above(tcp(env)[0], grasp_p)):
+            not (mover.path([(grasp_p, R)]) or guarded and stopped_above(tcp(env)[0], grasp_p)):
         mover.move(pre, R, tol=0.03)
         return False, "blocked"
     mover.gripper(CLOSED, steps=10)
@@ -169,7 +174,8 @@ def stopped_above(p: np.ndarray, release: np.ndarray) -> bool:
     guarded move would: the held object meets a sloping bowl wall before its bottom is
     ``RELEASE_GAP`` above the clicked point (a steak in a bowl: 171 of 493 places into the bowl of
     the small Cooking data were "blocked"), an open finger meets the pan's rim before the TCP is
-    down beside the food in it (23 of 126 picks of food in the pan)."""
+    down beside the food in it (23 of 126 picks of food in the pan; a pick closes early only when
+    every grasp candidate's full descent was blocked)."""
     d = np.asarray(p, dtype=float) - np.asarray(release, dtype=float)
     return bool(np.hypot(d[0], d[1]) <= GUARD_XY and -PLACE_TOL <= d[2] <= GUARD_Z)
 
