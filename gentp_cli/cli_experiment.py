@@ -53,6 +53,12 @@ def experiment() -> None:
 @click.option("--partial/--no-partial", default=None,
               help="Eval with --partial: execute the best partial plan when no plan reaches the goal, then search "
                    "again (beyond the paper; default: on for debug/small, off for paper).")
+@click.option("--reground", is_flag=True,
+              help="Eval with --reground: a later plan step whose pixel no longer lies on its target gets one "
+                   "chosen on the real observation (beyond the paper; off by default).")
+@click.option("--effects", is_flag=True,
+              help="Eval with --effects: an atom a (skill, target) changed in at most 1% of its exploration "
+                   "steps keeps the parent's value (beyond the paper; off by default).")
 @click.option("--held-tilt", type=float, default=0.0, show_default=True,
               help="gen-data --held-tilt of every dataset: radians the hand turns at the home pose to show a "
                    "held object that would hide under it (0: pointing down, as before).")
@@ -60,7 +66,8 @@ def experiment() -> None:
 @click.option("--no-search-time", is_flag=True, help="Skip the search-time protocol (Table IV).")
 @click.option("--dry-run", is_flag=True, help="List the steps and which are done; run nothing.")
 def reproduce(preset, root, tasks, methods, seeds, objects, trials, workers, plan_time_limit, search_rollouts,
-              search_time_limit, partial, held_tilt, backend, ray_address, no_search_time, dry_run) -> None:
+              search_time_limit, partial, reground, effects, held_tilt, backend, ray_address, no_search_time,
+              dry_run) -> None:
     """Assets, datasets, pretraining, every method x seed, eval, search time and the report, in order.
 
     Rerunning skips the steps whose outputs' manifests say they are finished (and match this
@@ -74,7 +81,7 @@ def reproduce(preset, root, tasks, methods, seeds, objects, trials, workers, pla
     check_held_tilt(held_tilt)
     cfg = ExperimentConfig(preset, Path(root or runs_dir() / f"reproduce-{preset}"), workers=workers,
                            search_time=not no_search_time, backend=backend, ray_address=ray_address,
-                           held_tilt=held_tilt,
+                           held_tilt=held_tilt, reground=reground, effects=effects,
                            **{**{k: d[k] for k in PRESET_FIELDS}, **kw})
     run_chain(plan_chain(cfg), cfg.root, dry_run)
     if not dry_run:

@@ -48,6 +48,17 @@ def test_partial_eval_is_passed_on_and_recorded_so_a_change_reruns_the_eval(tmp_
         assert ev.expect["settings"]["partial"] is partial
 
 
+def test_reground_and_effects_evals_are_passed_on_and_are_settings_of_their_own(tmp_path):
+    from gentp_cli.plan.evaluate import same_settings
+    plain = next(s for s in plan_chain(_cfg(tmp_path)) if s.kind == "eval")
+    assert "--reground" not in plain.args and "--effects" not in plain.args
+    for kw, flag in (({"reground": True}, "--reground"), ({"effects": True}, "--effects")):
+        ev = next(s for s in plan_chain(_cfg(tmp_path, **kw)) if s.kind == "eval")
+        assert flag in ev.args
+        trial = {**ev.expect["settings"], "narrow": True}
+        assert same_settings(trial, ev.expect["settings"]) and not same_settings(trial, plain.expect["settings"])
+
+
 def test_eval_step_expects_the_ids_gentp_eval_writes_under_a_relative_root(tmp_path, monkeypatch):
     """gentp eval names a model by its absolute folder; a chain rooted at a relative path must
     expect those ids, or its eval step would never count as done."""

@@ -56,6 +56,12 @@ class ExperimentConfig:
     """Eval with ``--partial`` (beyond the paper): with no goal plan, execute the best partial plan and
     search again from the real observation (on in the debug and small presets: Ours on
     Rearrangement 0.30 vs 0.09 Seen without it, RESULTS.extra.md)."""
+    reground: bool = False
+    """Eval with ``--reground`` (beyond the paper; off in every preset until measured over seeds): a
+    later plan step whose pixel misses its target gets one chosen on the real observation."""
+    effects: bool = False
+    """Eval with ``--effects`` (beyond the paper; off in every preset likewise): an atom a (skill,
+    target) changed in at most 1% of its exploration steps keeps the parent's value."""
     held_tilt: float = 0.0
     """gen-data --held-tilt of every dataset (0: the hand points down while holding, as in every
     run before; training and eval read it off the data)."""
@@ -184,10 +190,11 @@ def _eval_steps(cfg: ExperimentConfig) -> list[Step]:
                for ep in range(cfg.trials)]
         args = ["eval", "--task", task, *[a for ck in models for a in ("--model", ck)], "--objects",
                 ",".join(objects), "--trials", cfg.trials, "--workers", cfg.workers, "--time-limit", cfg.plan_time_limit,
-                *(["--partial"] if cfg.partial else []), *cfg.backend_args(), "--out", out]
-        settings = {"sampler": asdict(SamplerConfig()), "merge": True, "beam": 0,
+                *(["--partial"] if cfg.partial else []), *(["--reground"] if cfg.reground else []),
+                *(["--effects"] if cfg.effects else []), *cfg.backend_args(), "--out", out]
+        settings = {"sampler": asdict(SamplerConfig(effects=cfg.effects)), "merge": True, "beam": 0,
                     "time_limit": float(cfg.plan_time_limit), "replan": False,
-                    "partial": cfg.partial}      # gentp eval's defaults but --partial
+                    "partial": cfg.partial, "reground": cfg.reground}   # gentp eval's defaults but these
         steps.append(Step(f"eval: {task} ({len(models)} model(s) x {len(objects)} object set(s) x "
                           f"{cfg.trials} trials)", "eval", _gentp(*args), out, {"ids": ids, "settings": settings}))
     return steps
