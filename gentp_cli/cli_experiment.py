@@ -53,12 +53,12 @@ def experiment() -> None:
 @click.option("--partial/--no-partial", default=None,
               help="Eval with --partial: execute the best partial plan when no plan reaches the goal, then search "
                    "again (beyond the paper; default: on for debug/small, off for paper).")
-@click.option("--reground", is_flag=True,
+@click.option("--reground/--no-reground", default=None,
               help="Eval with --reground: a later plan step whose pixel no longer lies on its target gets one "
-                   "chosen on the real observation (beyond the paper; off by default).")
-@click.option("--effects", is_flag=True,
+                   "chosen on the real observation (beyond the paper; default: on for debug/small, off for paper).")
+@click.option("--effects/--no-effects", default=None,
               help="Eval with --effects: an atom a (skill, target) changed in at most 1% of its exploration "
-                   "steps keeps the parent's value (beyond the paper; off by default).")
+                   "steps keeps the parent's value (beyond the paper; default: on for debug/small, off for paper).")
 @click.option("--held-tilt", type=float, default=0.0, show_default=True,
               help="gen-data --held-tilt of every dataset: radians the hand turns at the home pose to show a "
                    "held object that would hide under it (0: pointing down, as before).")
@@ -77,12 +77,12 @@ def reproduce(preset, root, tasks, methods, seeds, objects, trials, workers, pla
     kw = {k: v for k, v in (("tasks", _names(tasks)), ("methods", _names(methods)), ("seeds", _ints(seeds)),
                             ("objects", _names(objects)), ("trials", trials), ("plan_time_limit", plan_time_limit),
                             ("search_rollouts", search_rollouts),
-                            ("search_time_limit", search_time_limit), ("partial", partial)) if v is not None}
+                            ("search_time_limit", search_time_limit), ("partial", partial),
+                            ("reground", reground), ("effects", effects)) if v is not None}
     check_held_tilt(held_tilt)
     cfg = ExperimentConfig(preset, Path(root or runs_dir() / f"reproduce-{preset}"), workers=workers,
                            search_time=not no_search_time, backend=backend, ray_address=ray_address,
-                           held_tilt=held_tilt, reground=reground, effects=effects,
-                           **{**{k: d[k] for k in PRESET_FIELDS}, **kw})
+                           held_tilt=held_tilt, **{**{k: d[k] for k in PRESET_FIELDS}, **kw})
     run_chain(plan_chain(cfg), cfg.root, dry_run)
     if not dry_run:
         click.echo(f"results: {cfg.root}/eval, tables: {cfg.root}/report/tables.md, figures: "

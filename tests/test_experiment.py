@@ -50,13 +50,16 @@ def test_partial_eval_is_passed_on_and_recorded_so_a_change_reruns_the_eval(tmp_
 
 def test_reground_and_effects_evals_are_passed_on_and_are_settings_of_their_own(tmp_path):
     from gentp_cli.plan.evaluate import same_settings
-    plain = next(s for s in plan_chain(_cfg(tmp_path)) if s.kind == "eval")
+    plain = next(s for s in plan_chain(_cfg(tmp_path)) if s.kind == "eval")     # the dataclass default: off
     assert "--reground" not in plain.args and "--effects" not in plain.args
     for kw, flag in (({"reground": True}, "--reground"), ({"effects": True}, "--effects")):
         ev = next(s for s in plan_chain(_cfg(tmp_path, **kw)) if s.kind == "eval")
         assert flag in ev.args
         trial = {**ev.expect["settings"], "narrow": True}
         assert same_settings(trial, ev.expect["settings"]) and not same_settings(trial, plain.expect["settings"])
+    from gentp_cli.experiment.chain import EXPERIMENT_PRESETS
+    assert all(EXPERIMENT_PRESETS[p]["reground"] and EXPERIMENT_PRESETS[p]["effects"] for p in ("debug", "small"))
+    assert not EXPERIMENT_PRESETS["paper"]["reground"] and not EXPERIMENT_PRESETS["paper"]["effects"]
 
 
 def test_eval_step_expects_the_ids_gentp_eval_writes_under_a_relative_root(tmp_path, monkeypatch):

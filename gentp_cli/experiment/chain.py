@@ -57,11 +57,13 @@ class ExperimentConfig:
     search again from the real observation (on in the debug and small presets: Ours on
     Rearrangement 0.30 vs 0.09 Seen without it, RESULTS.extra.md)."""
     reground: bool = False
-    """Eval with ``--reground`` (beyond the paper; off in every preset until measured over seeds): a
-    later plan step whose pixel misses its target gets one chosen on the real observation."""
+    """Eval with ``--reground`` (beyond the paper; on in the debug and small presets): a later plan
+    step whose pixel misses its target gets one chosen on the real observation."""
     effects: bool = False
-    """Eval with ``--effects`` (beyond the paper; off in every preset likewise): an atom a (skill,
-    target) changed in at most 1% of its exploration steps keeps the parent's value."""
+    """Eval with ``--effects`` (beyond the paper; on in the debug and small presets): an atom a
+    (skill, target) changed in at most 1% of its exploration steps keeps the parent's value. With
+    ``reground``, Ours on Cooking (seed 0, 40 trials) goes from 0 to 20 successes (RESULTS.extra.md,
+    twenty-eighth session)."""
     held_tilt: float = 0.0
     """gen-data --held-tilt of every dataset (0: the hand points down while holding, as in every
     run before; training and eval read it off the data)."""
@@ -78,15 +80,16 @@ class ExperimentConfig:
 #: search-time rollouts and limit.
 EXPERIMENT_PRESETS = {
     "debug": {"seeds": (0,), "trials": 2, "search_rollouts": 2, "search_time_limit": 60.0, "plan_time_limit": 60.0,
-              "partial": True},
+              "partial": True, "reground": True, "effects": True},
     "small": {"seeds": (0,), "trials": 10, "search_rollouts": 10, "search_time_limit": 120.0,
-              "plan_time_limit": 60.0, "partial": True},
+              "plan_time_limit": 60.0, "partial": True, "reground": True, "effects": True},
     "paper": {"seeds": (0, 1, 2), "trials": 30, "search_rollouts": 20, "search_time_limit": 1000.0,
-              "plan_time_limit": 1000.0, "partial": False},
+              "plan_time_limit": 1000.0, "partial": False, "reground": False, "effects": False},
 }
 
 
-PRESET_FIELDS = ("seeds", "trials", "search_rollouts", "search_time_limit", "plan_time_limit", "partial")
+PRESET_FIELDS = ("seeds", "trials", "search_rollouts", "search_time_limit", "plan_time_limit", "partial",
+                 "reground", "effects")
 
 
 def _gentp(*args: object) -> tuple[str, ...]:
