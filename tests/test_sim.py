@@ -382,6 +382,29 @@ def test_a_place_stopped_by_the_bowl_wall_just_above_its_floor_lets_go_there(env
     assert not r.success and r.reason == "blocked" and not truth["OnTop(food,bowl)"], r
 
 
+def test_a_pick_of_food_by_the_pans_rim_closes_where_the_rim_stops_the_fingers(envs, monkeypatch):
+    """The food placed by the pan's rim (the pixel of an eval trial): every grasp candidate's full
+    descent is blocked by the rim; the guarded last try closes ~2 cm higher and holds the food."""
+    from gentp_cli.sim import skills
+    env = envs.get("cooking", objects="unseen3")
+
+    def food_in_pan_then_pick():
+        env.reset(seed=2)
+        f = env.observe()
+        assert execute(env, f, "pick", _middle(f.masks["food"] & (f.depth > 0))).success
+        f = env.observe()
+        r = execute(env, f, "place", (54, 60))
+        assert r.success and r.target == "pan" and _truth(env)["OnTop(food,pan)"], r
+        f = env.observe()
+        return execute(env, f, "pick", _middle(f.masks["food"] & (f.depth > 0)))
+
+    r = food_in_pan_then_pick()
+    assert r.success and env.held == "food", r
+    monkeypatch.setattr(skills, "GUARD_Z", -1.0)                     # the guard off
+    r = food_in_pan_then_pick()
+    assert not r.success and r.reason == "blocked" and env.held is None, r
+
+
 def test_stopped_above_is_near_across_and_a_little_above_the_release():
     from gentp_cli.sim.skills import GUARD_XY, GUARD_Z, stopped_above
     rel = np.array([0.1, -0.2, 0.05])
