@@ -13,11 +13,11 @@ which the atom's ground-truth value differs before and after are counted, with t
 attempted. With ``SamplerConfig.effects`` an atom that at most ``MAX_RATE`` of the steps of a
 (skill, target) with at least ``MIN_ATTEMPTS`` attempts changed keeps its value in the parent node
 (its logit is copied) when the model expands that (skill, target); a (skill, target) the data
-hardly tried may change anything (the data does not know). The rate, as for the frame axioms
+hardly tried may change anything (the data does not know). A rate, as for the frame axioms
 (plan/frame.py), rather than "never": on the 300-per-layout Cooking data a place in the bowl
-changed Cooked(food) in 2 of its 823 steps (the food knocked onto the pan on the way), a place on
-the pan in 110 of 809 -- physics noise and the skill's effect. Nothing here names a task, an object, a predicate or a skill:
-a new task spec gets its own table from its own data.
+changed Cooked(food) in 2 of its 823 steps, a place on the pan in 110 of 809 -- rare side effects
+of the physics against the skill's effect. Nothing here names a task, an object, a predicate or a
+skill: a new task spec gets its own table from its own data.
 """
 
 from __future__ import annotations
