@@ -105,6 +105,13 @@ def _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no
                          target_frame=target_frame and not no_frame)
 
 
+_reground_option = click.option(
+    "--reground", is_flag=True,
+    help="Before each later step of a plan whose pixel no longer lies on its target in the real observation, "
+         "choose its pixel again there (Alg. 1 at that frame for the planned skill and target, the candidate "
+         "predicting the planned state most closely); the plan's skills and targets stay. Off by default.")
+
+
 @click.command("plan")
 @click.option("--task", required=True, help="Task spec (rearrangement, cleaning, cooking).")
 @click.option("--goal", required=True, help="Conjunction of predicates, e.g. 'Cooked(food) & OnTop(food, bowl)'.")
@@ -120,11 +127,7 @@ def _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no
               help="Execute (implies --execute) and, when no plan reaches the goal, execute the plan that "
                    "satisfies most of its literals (then the shortest, the most confident), then search again "
                    "from the real observation once it is done, within the task's step budget.")
-@click.option("--reground", is_flag=True,
-              help="Before each later step of a plan whose pixel no longer lies on its target in the real "
-                   "observation, choose its pixel again there (Alg. 1 at that frame for the planned skill and "
-                   "target, the candidate predicting the planned state most closely); the plan's skills and "
-                   "targets stay. Off by default.")
+@_reground_option
 @click.option("--record", is_flag=True, help="Write plan.rrd (search tree, effect/confidence maps, episode).")
 @click.option("--out", type=click.Path(path_type=Path), default=None, help="Output folder (default: runs/plan/...).")
 @_search_options
@@ -158,16 +161,12 @@ def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, p
 @click.option("--partial", is_flag=True,
               help="When no plan reaches the goal, execute the plan that satisfies most of its literals and "
                    "search again from the real observation once it is done (within the step budget).")
-@click.option("--reground", is_flag=True,
-              help="Before each later step of a plan whose pixel no longer lies on its target in the real "
-                   "observation, choose its pixel again there (Alg. 1 at that frame for the planned skill and "
-                   "target, the candidate predicting the planned state most closely); the plan's skills and "
-                   "targets stay. Off by default.")
+@_reground_option
 @with_backend_options
 @_search_options
 @click.pass_context
-def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, partial, reground, backend, ray_address, max_pixels,
-          threshold, pixelwise, no_merge, no_narrow, time_limit, beam, pixel_choice, predicted_masks,
+def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, partial, reground, backend, ray_address,
+          max_pixels, threshold, pixelwise, no_merge, no_narrow, time_limit, beam, pixel_choice, predicted_masks,
          no_static_fixtures, no_invariants, no_preconditions, effects, no_frame, target_frame, occlusion,
          no_goal_central) -> None:
     """Success of methods x seeds x trials x object sets on a task's goal; per-trial JSON lines
