@@ -55,7 +55,7 @@ def write_markdown(data: dict) -> None:
         lines += ["", "## Notes", ""] + notes
     machines = sorted({e.get("machine", "?") for e in data.values()})
     lines += ["", "Machines: " + "; ".join(machines), ""]
-    for name in ("RESULTS.extra.md", "RESULTS.reproduce.md", "RESULTS.reground.md"):
+    for name in ("RESULTS.extra.md", "RESULTS.reproduce.md", "RESULTS.reground-effects.md"):
         if (HERE / name).exists():
             lines += [(HERE / name).read_text()]
     atomic_write_text(RESULTS_MD, "\n".join(lines))

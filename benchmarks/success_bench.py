@@ -12,7 +12,12 @@ for the cells it changed, with the paper's value in the note, and writes
 them from the archive and the root (appended to RESULTS.md by results.py). Runs nothing in the
 simulator.
 
-    python benchmarks/success_bench.py [--root runs/reproduce-small]
+``--label L`` keeps a run with other eval settings apart (say the ``small`` preset's
+``--reground --effects``, from session 28 on): its archive is ``benchmarks/reproduce-L/summary.json``,
+its keys ``success.<preset>-L.<task>.<method>.<objects>.{mean,std}`` and its tables
+``benchmarks/RESULTS.L.md``, so that its cells never replace or mix with the unlabelled ones.
+
+    python benchmarks/success_bench.py [--root runs/reproduce-small] [--label reground-effects]
     gentp report tables --results benchmarks/reproduce --results runs/reproduce-small/eval --vs-paper
 """
 
@@ -88,6 +93,36 @@ def archive_search_time(root: Path, into: Path = ARCHIVE.parent / "search_time.j
     return True
 
 
+def settings_line(folders: dict[str, list[dict]]) -> str:
+    """' Trials of the root searched with: ...' -- the beyond-the-paper eval settings its trials
+    recorded (each distinct combination once), or '' when there are no trials."""
+    combos = set()
+    for trials in folders.values():
+        for t in trials:
+            on = [k for k in ("partial", "reground", "replan") if t.get(k)]
+            on += [k for k in ("effects",) if (t.get("sampler") or {}).get(k)]
+            combos.add(", ".join(f"--{k}" for k in on) or "the paper's search")
+    return f" Trials of the root searched with: {'; '.join(sorted(combos))}." if combos else ""
+
+
+def labelled(label: str | None) -> tuple[Path, Path]:
+    """(archive file, tables file) of a run labelled ``label`` (None: the unlabelled ones)."""
+    if label is None:
+        return ARCHIVE, OUT
+    return HERE / f"reproduce-{label}" / "summary.json", HERE / f"RESULTS.{label}.md"
+
+
+def relabel(summary: dict[str, dict], label: str | None) -> dict[str, dict]:
+    """``summary`` with each ``<preset>.<task>.<method>.<objects>`` key's preset made ``<preset>-<label>``."""
+    if label is None:
+        return summary
+    out = {}
+    for key, v in summary.items():
+        preset, rest = key.split(".", 1)
+        out[f"{preset}-{label}.{rest}"] = v
+    return out
+
+
 def read_archive(path: Path = ARCHIVE) -> dict[str, dict]:
     """The archived cells (empty when there is no archive yet)."""
     return json.loads(path.read_text()) if path.is_file() else {}
@@ -96,17 +131,21 @@ def read_archive(path: Path = ARCHIVE) -> dict[str, dict]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--root", type=Path, default=REPO_ROOT / "runs" / "reproduce-small")
+    ap.add_argument("--label", default=None, help="keep these cells apart from the unlabelled ones (see above)")
     a = ap.parse_args()
+    archive_path, out = labelled(a.label)
     cmd = f"gentp experiment reproduce --root {a.root}"
     from gentp_cli.plan.evaluate import summarize
     folders = current_folders(a.root / "eval")
-    summaries = {task: summarize(trials) for task, trials in folders.items()}
-    archive = read_archive()
+    summaries = {task: relabel(summarize(trials), a.label) for task, trials in folders.items()}
+    archive = read_archive(archive_path)
     changed = merge_archive(archive, summaries, {"revision": git_revision(), "measured_at": now_iso()})
-    ARCHIVE.parent.mkdir(exist_ok=True)
-    atomic_write_text(ARCHIVE, json.dumps(archive, indent=2, sort_keys=True) + "\n")
+    archive_path.parent.mkdir(exist_ok=True)
+    atomic_write_text(archive_path, json.dumps(archive, indent=2, sort_keys=True) + "\n")
     for task in folders:
         settings = model_settings(folders[task])
+        if a.label is not None:
+            settings = {f"{k.split('.', 1)[0]}-{a.label}.{k.split('.', 1)[1]}": v for k, v in settings.items()}
         for key, v in summaries[task].items():
             if key not in changed:
                 continue
@@ -116,21 +155,22 @@ def main() -> None:
                    ("none" if paper is None else f"{paper:.2f}") + f"; models: {settings.get(key, '?')}"
             record(f"success.{key}.mean", round(v["mean"], 4), "fraction", cmd, note)
             record(f"success.{key}.std", round(v["std"], 4), "fraction", cmd)
-    print(f"{len(changed)} cell(s) new or changed in {ARCHIVE.relative_to(REPO_ROOT)}")
-    if archive_search_time(a.root):
+    print(f"{len(changed)} cell(s) new or changed in {archive_path.relative_to(REPO_ROOT)}")
+    if archive_search_time(a.root, archive_path.parent / "search_time.json"):
         print(f"archived {a.root / 'search_time' / 'search_time.json'}")
-    roots = [ARCHIVE.parent] + [r for r in (a.root / "eval",) if r.is_dir()]
+    roots = [archive_path.parent] + [r for r in (a.root / "eval",) if r.is_dir()]
     tables = render(all_tables(load_results(roots), vs_paper=True), "markdown")
     chain = json.loads((a.root / "chain.json").read_text()) if (a.root / "chain.json").is_file() else {}
     walls = sum(s.get("wall_s", 0.0) for s in chain.get("steps", []))
-    head = [f"## Reproduction tables ({a.root.name})", "",
-            f"Written {now_iso()[:16]} at revision {git_revision()} from `{ARCHIVE.relative_to(REPO_ROOT)}` "
+    title = a.root.name + (f", {a.label}" if a.label else "")
+    head = [f"## Reproduction tables ({title})", "",
+            f"Written {now_iso()[:16]} at revision {git_revision()} from `{archive_path.relative_to(REPO_ROOT)}` "
             f"(each cell's revision and date are there) and `{a.root}` (steps run by the last chain "
             f"invocation: {walls / 60:.0f} min; see the issue notes for the whole run's wall time). "
-            f"`[paper x]` is the paper's value for the cell.", ""]
-    atomic_write_text(OUT, "\n".join(head) + tables + "\n")
+            f"`[paper x]` is the paper's value for the cell.{settings_line(folders)}", ""]
+    atomic_write_text(out, "\n".join(head) + tables + "\n")
     write_markdown(load())
-    print(f"wrote {OUT}")
+    print(f"wrote {out}")
 
 
 if __name__ == "__main__":

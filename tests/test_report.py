@@ -131,6 +131,24 @@ def test_the_success_archive_keeps_cells_no_run_on_disk_backs_and_takes_larger_o
     assert res.cells[("rearrangement", "ours", "unseen1")].trials == 4          # on disk only
 
 
+def test_a_labelled_success_run_has_its_own_archive_and_keys():
+    """benchmarks/success_bench.py --label: cells of a run with other eval settings never replace the
+    unlabelled archive's (their keys carry the label; their archive and tables are files of their own)."""
+    import sys
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+    from benchmarks.success_bench import ARCHIVE, OUT, labelled, relabel, settings_line
+    assert labelled(None) == (ARCHIVE, OUT)
+    archive, tables = labelled("reground-effects")
+    assert archive != ARCHIVE and archive.name == "summary.json" and tables.name == "RESULTS.reground-effects.md"
+    cell = {"mean": 0.5, "std": 0.0, "trials": 10, "seeds": 1}
+    assert relabel({"small.cooking.ours.seen": cell}, "reground-effects") == \
+        {"small-reground-effects.cooking.ours.seen": cell}
+    assert parse_summary(relabel({"small.cooking.ours.seen": cell}, "x"))[("cooking", "ours", "seen")].preset == "small-x"
+    trials = [{"partial": True, "reground": True, "sampler": {"effects": True}}, {"partial": False, "sampler": {}}]
+    assert settings_line({"cooking": trials}) == \
+        " Trials of the root searched with: --partial, --reground, --effects; the paper's search."
+
+
 def test_cell_pooling_two_models_of_one_seed_is_marked(tmp_path):
     """One method and seed trained twice (other data) and evaluated into one folder: the cell says so."""
     folder = write_eval(tmp_path / "mixed", [_trial("cleaning", "ours", "seen", 0, 0, True, model="runs/a"),
