@@ -55,7 +55,8 @@ def write_markdown(data: dict) -> None:
         lines += ["", "## Notes", ""] + notes
     machines = sorted({e.get("machine", "?") for e in data.values()})
     lines += ["", "Machines: " + "; ".join(machines), ""]
-    for name in ("RESULTS.extra.md", "RESULTS.reproduce.md", "RESULTS.reground-effects.md"):
+    first = ["RESULTS.extra.md", "RESULTS.reproduce.md"]   # then the labelled tables of success_bench.py
+    for name in first + sorted(p.name for p in HERE.glob("RESULTS.*.md") if p.name not in first):
         if (HERE / name).exists():
             lines += [(HERE / name).read_text()]
     atomic_write_text(RESULTS_MD, "\n".join(lines))

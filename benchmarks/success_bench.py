@@ -9,15 +9,17 @@ workplace has been reset with every model and trial gone), so a session that rer
 does not lose the others' cells (likewise Table IV's ``search_time.json``, the later one kept). Records ``success.<preset>.<task>.<method>.<objects>.{mean,std}``
 for the cells it changed, with the paper's value in the note, and writes
 ``benchmarks/RESULTS.reproduce.md``: Tables I-IV as ``gentp report tables --vs-paper`` renders
-them from the archive and the root (appended to RESULTS.md by results.py). Runs nothing in the
+them from the archive, which by then holds every cell of the root (appended to RESULTS.md by results.py). Runs nothing in the
 simulator.
 
-``--label L`` keeps a run with other eval settings apart (say the ``small`` preset's
-``--reground --effects``, from session 28 on): its archive is ``benchmarks/reproduce-L/summary.json``,
-its keys ``success.<preset>-L.<task>.<method>.<objects>.{mean,std}`` and its tables
-``benchmarks/RESULTS.L.md``, so that its cells never replace or mix with the unlabelled ones.
+Trials that ran with eval settings beyond the archive's (``--reground``, ``--effects``, ``--replan``;
+the ``small`` preset's ``--reground --effects`` from session 28 on) are kept apart, by the label of
+the settings they recorded (say ``reground-effects``): their archive is
+``benchmarks/reproduce-<label>/summary.json``, their keys
+``success.<preset>-<label>.<task>.<method>.<objects>.{mean,std}`` and their tables
+``benchmarks/RESULTS.<label>.md``, so that cells of two settings never replace or mix with each other.
 
-    python benchmarks/success_bench.py [--root runs/reproduce-small] [--label reground-effects]
+    python benchmarks/success_bench.py [--root runs/reproduce-small]
     gentp report tables --results benchmarks/reproduce --results runs/reproduce-small/eval --vs-paper
 """
 
@@ -93,20 +95,29 @@ def archive_search_time(root: Path, into: Path = ARCHIVE.parent / "search_time.j
     return True
 
 
-def settings_line(folders: dict[str, list[dict]]) -> str:
-    """' Trials of the root searched with: ...' -- the beyond-the-paper eval settings its trials
-    recorded (each distinct combination once), or '' when there are no trials."""
-    combos = set()
-    for trials in folders.values():
+#: Eval settings beyond the paper's search whose trials are kept apart (``--partial`` is not one: every
+#: archived cell of the ``small`` preset ran with it).
+LABELLED = ("reground", "effects", "replan")
+
+
+def settings_label(trial: dict) -> str | None:
+    """The label of the eval settings ``trial`` ran with: the LABELLED ones it had on, joined by '-'
+    (``"reground-effects"``), or None for none of them."""
+    on = [k for k in LABELLED if (trial.get("sampler") or {}).get(k) or (k != "effects" and trial.get(k))]
+    return "-".join(on) or None
+
+
+def split_by_label(folders: dict[str, list[dict]]) -> dict[str | None, dict[str, list[dict]]]:
+    """label -> task folder -> the folder's trials that ran with that label's settings."""
+    out: dict[str | None, dict[str, list[dict]]] = {}
+    for task, trials in folders.items():
         for t in trials:
-            on = [k for k in ("partial", "reground", "replan") if t.get(k)]
-            on += [k for k in ("effects",) if (t.get("sampler") or {}).get(k)]
-            combos.add(", ".join(f"--{k}" for k in on) or "the paper's search")
-    return f" Trials of the root searched with: {'; '.join(sorted(combos))}." if combos else ""
+            out.setdefault(settings_label(t), {}).setdefault(task, []).append(t)
+    return out
 
 
 def labelled(label: str | None) -> tuple[Path, Path]:
-    """(archive file, tables file) of a run labelled ``label`` (None: the unlabelled ones)."""
+    """(archive file, tables file) of the cells labelled ``label`` (None: the unlabelled ones)."""
     if label is None:
         return ARCHIVE, OUT
     return HERE / f"reproduce-{label}" / "summary.json", HERE / f"RESULTS.{label}.md"
@@ -128,24 +139,18 @@ def read_archive(path: Path = ARCHIVE) -> dict[str, dict]:
     return json.loads(path.read_text()) if path.is_file() else {}
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--root", type=Path, default=REPO_ROOT / "runs" / "reproduce-small")
-    ap.add_argument("--label", default=None, help="keep these cells apart from the unlabelled ones (see above)")
-    a = ap.parse_args()
-    archive_path, out = labelled(a.label)
-    cmd = f"gentp experiment reproduce --root {a.root}"
+def update_label(label: str | None, folders: dict[str, list[dict]], cmd: str) -> Path:
+    """Merge the cells of ``folders`` (trials of one label) into that label's archive and record the
+    keys it changed; the archive file."""
     from gentp_cli.plan.evaluate import summarize
-    folders = current_folders(a.root / "eval")
-    summaries = {task: relabel(summarize(trials), a.label) for task, trials in folders.items()}
+    archive_path, _ = labelled(label)
+    summaries = {task: relabel(summarize(trials), label) for task, trials in folders.items()}
     archive = read_archive(archive_path)
     changed = merge_archive(archive, summaries, {"revision": git_revision(), "measured_at": now_iso()})
     archive_path.parent.mkdir(exist_ok=True)
     atomic_write_text(archive_path, json.dumps(archive, indent=2, sort_keys=True) + "\n")
     for task in folders:
-        settings = model_settings(folders[task])
-        if a.label is not None:
-            settings = {f"{k.split('.', 1)[0]}-{a.label}.{k.split('.', 1)[1]}": v for k, v in settings.items()}
+        settings = relabel(model_settings(folders[task]), label)
         for key, v in summaries[task].items():
             if key not in changed:
                 continue
@@ -156,21 +161,44 @@ def main() -> None:
             record(f"success.{key}.mean", round(v["mean"], 4), "fraction", cmd, note)
             record(f"success.{key}.std", round(v["std"], 4), "fraction", cmd)
     print(f"{len(changed)} cell(s) new or changed in {archive_path.relative_to(REPO_ROOT)}")
-    if archive_search_time(a.root, archive_path.parent / "search_time.json"):
-        print(f"archived {a.root / 'search_time' / 'search_time.json'}")
-    roots = [archive_path.parent] + [r for r in (a.root / "eval",) if r.is_dir()]
-    tables = render(all_tables(load_results(roots), vs_paper=True), "markdown")
-    chain = json.loads((a.root / "chain.json").read_text()) if (a.root / "chain.json").is_file() else {}
+    return archive_path
+
+
+def write_tables(label: str | None, archive_path: Path, root: Path) -> None:
+    """Tables I-IV of one label's archive, with a head saying where they come from."""
+    _, out = labelled(label)
+    res = load_results([archive_path.parent])
+    search_time = ARCHIVE.parent / "search_time.json"
+    if res.search_time is None and search_time.is_file():   # Table IV: search only, the same for every label
+        res.search_time = dict(json.loads(search_time.read_text()), _source=str(search_time))
+    tables = render(all_tables(res, vs_paper=True), "markdown")
+    chain = json.loads((root / "chain.json").read_text()) if (root / "chain.json").is_file() else {}
     walls = sum(s.get("wall_s", 0.0) for s in chain.get("steps", []))
-    title = a.root.name + (f", {a.label}" if a.label else "")
-    head = [f"## Reproduction tables ({title})", "",
+    flags = "--partial" + "".join(f" --{k}" for k in (label or "").split("-") if k)
+    head = [f"## Reproduction tables ({'eval with ' + flags if label else root.name})", "",
             f"Written {now_iso()[:16]} at revision {git_revision()} from `{archive_path.relative_to(REPO_ROOT)}` "
-            f"(each cell's revision and date are there) and `{a.root}` (steps run by the last chain "
-            f"invocation: {walls / 60:.0f} min; see the issue notes for the whole run's wall time). "
-            f"`[paper x]` is the paper's value for the cell.{settings_line(folders)}", ""]
+            f"(each cell's revision and date are there), last updated from `{root}` (steps run by its last "
+            f"chain invocation: {walls / 60:.0f} min; see the issue notes for the whole run's wall time). "
+            f"Its cells are the trials that ran with {'`' + flags + '`' if label else 'none of ' + ', '.join(f'`--{k}`' for k in LABELLED)}. "
+            f"`[paper x]` is the paper's value for the cell.", ""]
     atomic_write_text(out, "\n".join(head) + tables + "\n")
-    write_markdown(load())
     print(f"wrote {out}")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--root", type=Path, default=REPO_ROOT / "runs" / "reproduce-small")
+    a = ap.parse_args()
+    cmd = f"gentp experiment reproduce --root {a.root}"
+    by_label = split_by_label(current_folders(a.root / "eval"))
+    for label in sorted(by_label, key=lambda x: x or ""):
+        archive_path = update_label(label, by_label[label], cmd)
+        if label is None and archive_search_time(a.root):
+            print(f"archived {a.root / 'search_time' / 'search_time.json'}")
+        write_tables(label, archive_path, a.root)
+    if None not in by_label:
+        write_tables(None, ARCHIVE, a.root)
+    write_markdown(load())
 
 
 if __name__ == "__main__":

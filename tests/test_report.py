@@ -131,22 +131,28 @@ def test_the_success_archive_keeps_cells_no_run_on_disk_backs_and_takes_larger_o
     assert res.cells[("rearrangement", "ours", "unseen1")].trials == 4          # on disk only
 
 
-def test_a_labelled_success_run_has_its_own_archive_and_keys():
-    """benchmarks/success_bench.py --label: cells of a run with other eval settings never replace the
-    unlabelled archive's (their keys carry the label; their archive and tables are files of their own)."""
+def test_success_cells_of_other_eval_settings_get_their_own_archive_and_keys():
+    """benchmarks/success_bench.py: trials that ran with --reground / --effects / --replan never
+    replace or mix with the archived cells of the plain eval: they are split off by the label of their
+    settings, whose keys, archive and tables are their own."""
     import sys
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-    from benchmarks.success_bench import ARCHIVE, OUT, labelled, relabel, settings_line
+    from benchmarks.success_bench import ARCHIVE, OUT, labelled, relabel, settings_label, split_by_label
+    plain = {"partial": True, "reground": False, "sampler": {"effects": False}}
+    both = {"partial": True, "reground": True, "sampler": {"effects": True}}
+    old = {"partial": True, "sampler": {}}                       # recorded before either setting existed
+    assert settings_label(plain) is None and settings_label(old) is None
+    assert settings_label(both) == "reground-effects"
+    assert settings_label({"replan": True, "sampler": {"effects": True}}) == "effects-replan"
+    split = split_by_label({"cooking": [plain, both, old]})
+    assert split == {None: {"cooking": [plain, old]}, "reground-effects": {"cooking": [both]}}
     assert labelled(None) == (ARCHIVE, OUT)
     archive, tables = labelled("reground-effects")
-    assert archive != ARCHIVE and archive.name == "summary.json" and tables.name == "RESULTS.reground-effects.md"
+    assert archive.parent != ARCHIVE.parent and tables.name == "RESULTS.reground-effects.md"
     cell = {"mean": 0.5, "std": 0.0, "trials": 10, "seeds": 1}
     assert relabel({"small.cooking.ours.seen": cell}, "reground-effects") == \
         {"small-reground-effects.cooking.ours.seen": cell}
-    assert parse_summary(relabel({"small.cooking.ours.seen": cell}, "x"))[("cooking", "ours", "seen")].preset == "small-x"
-    trials = [{"partial": True, "reground": True, "sampler": {"effects": True}}, {"partial": False, "sampler": {}}]
-    assert settings_line({"cooking": trials}) == \
-        " Trials of the root searched with: --partial, --reground, --effects; the paper's search."
+    assert relabel({"small.cooking.ours.seen": cell}, None) == {"small.cooking.ours.seen": cell}
 
 
 def test_cell_pooling_two_models_of_one_seed_is_marked(tmp_path):
