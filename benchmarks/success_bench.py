@@ -67,15 +67,16 @@ def current_folders(eval_root: Path) -> dict[str, list[dict]]:
 
 def merge_archive(archive: dict[str, dict], summaries: dict[str, dict], stamp: dict[str, str]) -> list[str]:
     """Put each summary cell (key -> {mean, std, trials, seeds, ...}) into ``archive`` where it has at
-    least as many trials as the archived one (``stamp``: revision and date added to it); the keys it
-    changed, in order."""
+    least as many trials as the archived one and differs from it (``stamp``: revision and date added
+    to it); the keys it changed, in order."""
     changed = []
     for summary in summaries.values():
         for key, v in summary.items():
             old = archive.get(key)
             if old is None or int(v.get("trials", 0)) >= int(old.get("trials", 0)):
-                if old is None or any(old.get(f) != v.get(f) for f in CELL_FIELDS):
-                    changed.append(key)
+                if old is not None and all(old.get(f) == v.get(f) for f in CELL_FIELDS):
+                    continue                       # the same cell: it keeps the revision it was measured at
+                changed.append(key)
                 archive[key] = {**{f: v[f] for f in CELL_FIELDS if f in v},
                                 **({"pooled": v["pooled"]} if v.get("pooled") else {}), **stamp}
     return changed
@@ -195,9 +196,7 @@ def main() -> None:
         archive_path = update_label(label, by_label[label], cmd)
         if label is None and archive_search_time(a.root):
             print(f"archived {a.root / 'search_time' / 'search_time.json'}")
-        write_tables(label, archive_path, a.root)
-    if None not in by_label:
-        write_tables(None, ARCHIVE, a.root)
+        write_tables(label, archive_path, a.root)    # a label with no trials here keeps its tables
     write_markdown(load())
 
 

@@ -123,6 +123,8 @@ def test_the_success_archive_keeps_cells_no_run_on_disk_backs_and_takes_larger_o
     assert archive["debug.rearrangement.ours.seen"] == old["debug.rearrangement.ours.seen"]
     assert archive["debug.rearrangement.daf.seen"]["mean"] == 1.0 and archive["debug.rearrangement.daf.seen"]["revision"] == "abc"
     assert archive["debug.rearrangement.daf-no-pre.seen"]["mean"] == 0.3
+    assert merge_archive(archive, disk, {"revision": "def"}) == []            # the same cells again
+    assert archive["debug.rearrangement.daf.seen"]["revision"] == "abc"      # keep when they were measured
     (tmp_path / "archive").mkdir()
     (tmp_path / "archive" / "summary.json").write_text(json.dumps(archive))
     res = load_results([tmp_path / "archive", results / "eval"])
