@@ -193,8 +193,8 @@ def _eval_steps(cfg: ExperimentConfig) -> list[Step]:
                for ep in range(cfg.trials)]
         args = ["eval", "--task", task, *[a for ck in models for a in ("--model", ck)], "--objects",
                 ",".join(objects), "--trials", cfg.trials, "--workers", cfg.workers, "--time-limit", cfg.plan_time_limit,
-                *(["--partial"] if cfg.partial else []), *(["--reground"] if cfg.reground else []),
-                *(["--effects"] if cfg.effects else []), *cfg.backend_args(), "--out", out]
+                *[f"--{k}" for k in ("partial", "reground", "effects") if getattr(cfg, k)],
+                *cfg.backend_args(), "--out", out]
         settings = {"sampler": asdict(SamplerConfig(effects=cfg.effects)), "merge": True, "beam": 0,
                     "time_limit": float(cfg.plan_time_limit), "replan": False,
                     "partial": cfg.partial, "reground": cfg.reground}   # gentp eval's defaults but these
