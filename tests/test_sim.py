@@ -285,6 +285,18 @@ def test_pick_holds_and_lifts_the_object(envs):
     assert env.symbolic_state().bodies["B"].box.lo[2] > before + 0.05, "picked object was not lifted"
 
 
+def test_a_pick_that_closes_on_two_objects_holds_the_clicked_one(envs, monkeypatch):
+    """When the fingers touch another object too (food on a pan's floor, a towel on a box), the
+    pick holds the object at its pixel, not the first one in actor order."""
+    env = envs.get("rearrangement")
+    env.reset(seed=0)
+    assert list(env.actors).index("A") < list(env.actors).index("B")
+    real, other = env.agent.is_grasping, env.actors["A"]
+    monkeypatch.setattr(env.agent, "is_grasping", lambda a, *x, **k: [True] if a is other else real(a, *x, **k))
+    r = _pick(env, "B")
+    assert r.success and r.target == "B" and env.held == "B", r
+
+
 @pytest.mark.parametrize("task", ["rearrangement", "cooking"])
 def test_every_pickable_role_can_be_picked_where_it_starts(envs, task):
     """Exploration data can only teach what a skill can do: a role no pick reaches at its start

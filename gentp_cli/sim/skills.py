@@ -132,12 +132,13 @@ def _pick(env, mover: Mover, point: np.ndarray, target: str | None) -> tuple[boo
     reason = "unreachable"
     candidates = grasp_candidates(env, point, target)
     for grasp_p, yaw in candidates:
-        ok, reason = _try_grasp(env, mover, grasp_p, down(nearest_yaw(yaw, tcp(env)[1])))
+        ok, reason = _try_grasp(env, mover, grasp_p, down(nearest_yaw(yaw, tcp(env)[1])), target=target)
         if ok or reason != "blocked":
             break
     if not ok and reason == "blocked":
         grasp_p, yaw = candidates[0]
-        ok, reason = _try_grasp(env, mover, grasp_p, down(nearest_yaw(yaw, tcp(env)[1])), guarded=True)
+        ok, reason = _try_grasp(env, mover, grasp_p, down(nearest_yaw(yaw, tcp(env)[1])), guarded=True,
+                                target=target)
     if not ok:
         _go_home(env, mover)
         return False, reason
@@ -146,9 +147,12 @@ def _pick(env, mover: Mover, point: np.ndarray, target: str | None) -> tuple[boo
     return True, "ok"
 
 
-def _try_grasp(env, mover: Mover, grasp_p: np.ndarray, R: np.ndarray, guarded: bool = False) -> tuple[bool, str]:
+def _try_grasp(env, mover: Mover, grasp_p: np.ndarray, R: np.ndarray, guarded: bool = False,
+               target: str | None = None) -> tuple[bool, str]:
     """Descend to ``grasp_p`` (``guarded``: or until contact just above it, :func:`stopped_above`)
-    and close; attaches what the fingers hold. Ends above the grasp."""
+    and close; attaches what the fingers hold: the clicked ``target`` when they hold it among
+    others (food in a pan: both touch the fingers), else the first in actor order. Ends above the
+    grasp."""
     route = _route(env, grasp_p, R)
     above = route[-1]
     pre = np.array([grasp_p[0], grasp_p[1], min(above[2], grasp_p[2] + PRE_GRASP)])
@@ -164,7 +168,7 @@ def _try_grasp(env, mover: Mover, grasp_p: np.ndarray, R: np.ndarray, guarded: b
         mover.gripper(OPEN)
         mover.move(pre, R, tol=0.03)
         return False, "nothing grasped"
-    attach(env, grasped[0])
+    attach(env, target if target in grasped else grasped[0])
     return True, "ok"
 
 
