@@ -5,12 +5,14 @@ For every dataset (``gentp gen-data explore`` output) counts the steps, the succ
 picks aimed at a fixture, for every literal of the task's goal the steps after which it holds and
 before which it did not (from the ground-truth labels), and for every prefix of the task's oracle
 plan how often its steps succeeded one after another (``gentp data inspect --plan``). Records
-``diag.explore.<task>.<label>.{steps, ok_steps, fixture_picks, goal.<literal>, oracle.<k>}`` where
-the label names the dataset's trajectories per layout (or ``--episodes``), its ``skill_choice`` and
-a ``target_choice`` other than uniform and a ``held_tilt`` other than 0 (e.g. ``300traj-uniform``,
-``30traj-thompson-success``, ``300traj-thompson-held-tilt1.2``).
+``diag.explore.<task>.<label>.{steps, ok_steps, fixture_picks, goal.<literal>, goal.all, oracle.<k>}``
+where the label names the dataset's trajectories per layout (or ``--episodes``), its
+``skill_choice``, a ``target_choice`` other than uniform, a ``floor_share`` and a ``held_tilt``
+other than 0 (e.g. ``300traj-uniform``, ``30traj-thompson-success``, ``300traj-thompson-floor0.5``,
+``300traj-thompson-held-tilt1.2``). ``--task`` counts another task's goal and oracle on the same
+environment's data (Cleaning's on Rearrangement's), keyed by that task.
 
-    python benchmarks/explore_stats.py runs/exp200/data/explore-rearrangement [more datasets] [--episodes 90]
+    python benchmarks/explore_stats.py runs/exp200/data/explore-rearrangement [more datasets] [--episodes 90] [--task cleaning]
 """
 
 from __future__ import annotations
@@ -37,16 +39,19 @@ def _key(literal) -> str:
     return "goal." + str(literal).replace(" ", "")
 
 
-def goal_events(root: Path, episodes: int | None = None) -> tuple[dict, dict]:
+def goal_events(root: Path, episodes: int | None = None, task: str | None = None) -> tuple[dict, dict]:
     """A dataset (its first ``episodes`` trajectories) -> (its manifest config, counts: steps,
-    ok_steps, fixture_picks, goal literal -> steps making it hold, oracle prefix -> successful runs)."""
+    ok_steps, fixture_picks, goal literal -> steps making it hold, ``goal.all`` -> steps making the
+    whole goal hold, oracle prefix -> successful runs); the goal and oracle of ``task`` (a task of
+    the same environment; default the dataset's)."""
     config = json.loads((root / "manifest.json").read_text())["config"]
-    spec = load_spec(config["task"])
+    spec = load_spec(task or config["task"])
     names = list(spec.names)
     goal = parse_goal(spec.goal, names)
     gm = GoalMask.build(goal, names)
     fixtures = [k for k, nm in enumerate(names) if nm in FIXTURES]
-    counts = {"steps": 0, "ok_steps": 0, "fixture_picks": 0, **{_key(lit): 0 for lit in goal.literals}}
+    counts = {"steps": 0, "ok_steps": 0, "fixture_picks": 0, **{_key(lit): 0 for lit in goal.literals},
+              "goal.all": 0}
     for g, order, atoms in trajectory_atoms(root, names):
         if episodes is not None and int(g.attrs["episode_id"]) >= episodes:
             continue
@@ -57,6 +62,8 @@ def goal_events(root: Path, episodes: int | None = None) -> tuple[dict, dict]:
         counts["fixture_picks"] += int(np.sum(picks & np.isin(g["actions/target"][()], [order[k] for k in fixtures])))
         for k, lit in enumerate(goal.literals):
             counts[_key(lit)] += int(np.sum(holds[1:, k] & ~holds[:-1, k]))
+        whole = holds.all(1)
+        counts["goal.all"] += int(np.sum(whole[1:] & ~whole[:-1]))
     oracle = [(st.skill, st.target) for st in spec.oracle]
     if oracle:
         cov = plan_coverage(root, oracle, names, episodes=episodes)
@@ -69,22 +76,29 @@ def main() -> None:
     ap.add_argument("datasets", type=Path, nargs="+")
     ap.add_argument("--episodes", type=int, default=None,
                     help="count only trajectories 0..N-1 (N / layouts per layout; every layout alike)")
+    ap.add_argument("--task", default=None,
+                    help="count the goal and oracle of this task of the same environment (cleaning on "
+                         "Rearrangement data); default the dataset's own")
     a = ap.parse_args()
     for root in a.datasets:
-        config, counts = goal_events(root, a.episodes)
+        config, counts = goal_events(root, a.episodes, a.task)
+        task = a.task or config["task"]
         per_layout = config["trajectories"] if a.episodes is None else a.episodes // max(1, len(config["layouts"]))
         label = f"{per_layout}traj-{config.get('skill_choice', 'uniform')}"
         if config.get("target_choice", "uniform") != "uniform":
             label += f"-{config['target_choice']}"
+        if config.get("floor_share"):
+            label += f"-floor{config['floor_share']:g}"
         if config.get("held_tilt"):
             label += f"-held-tilt{config['held_tilt']:g}"
-        print(f"{root} ({config['task']}, {label}): " + ", ".join(f"{k} {v}" for k, v in counts.items()))
-        extra = f" --episodes {a.episodes}" if a.episodes is not None else ""
+        print(f"{root} ({task}, {label}): " + ", ".join(f"{k} {v}" for k, v in counts.items()))
+        extra = (f" --episodes {a.episodes}" if a.episodes is not None else "") + (f" --task {a.task}" if a.task else "")
         for k, v in counts.items():
-            note = ("steps after which the goal literal holds and before which it did not" if k.startswith("goal.")
+            note = ("steps after which the whole goal holds and before which it did not" if k == "goal.all"
+                    else "steps after which the goal literal holds and before which it did not" if k.startswith("goal.")
                     else f"runs of the oracle plan's first {k.split('.')[1]} steps, all succeeding"
                     if k.startswith("oracle.") else None)
-            record(f"diag.explore.{config['task']}.{label}.{k}", v, "steps",
+            record(f"diag.explore.{task}.{label}.{k}", v, "steps",
                    f"python benchmarks/explore_stats.py {root}{extra}", note)
 
 
