@@ -14,7 +14,7 @@ exploration data with that ``floor_share``, ``thompson`` for data explored with 
 says otherwise, ``f4`` for DAF with 4 Fourier frequencies of its parameter, ``cw0`` for a changed-atom weight other than its preset's, ``hand0.35`` / ``held-containers``
 for a representation pretrained on data with that pick chance / with bowls and pans picked too)
 and the settings that differ from the defaults (``pred-masks``,
-``no-snap``, ``conf-pixel``, ``free-fixtures``, ``no-invariants``, ``no-preconditions``, ``effects``, ``target-frame``, ``no-frame``, ``no-merge``, ``replan``, ``partial``, ``beam16`` ...), so the figures of one model under several planners sit side by side.
+``no-snap``, ``conf-pixel``, ``free-fixtures``, ``no-invariants``, ``no-preconditions``, ``effects``, ``target-frame``, ``no-frame``, ``no-merge``, ``replan``, ``partial``, ``reground``, ``beam16`` ...), so the figures of one model under several planners sit side by side.
 
     python benchmarks/planner_ablation.py runs/exp300/eval-rearrangement [more eval folders]
 """
@@ -163,6 +163,8 @@ def label(trial: dict) -> str:
         parts.append("replan")
     if trial.get("partial"):
         parts.append("partial")
+    if trial.get("reground"):
+        parts.append("reground")
     return "-".join(parts)
 
 
