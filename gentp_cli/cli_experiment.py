@@ -59,6 +59,10 @@ def experiment() -> None:
 @click.option("--effects/--no-effects", default=None,
               help="Eval with --effects: an atom a (skill, target) changed in at most 1% of its exploration "
                    "steps keeps the parent's value (beyond the paper; default: on for debug/small, off for paper).")
+@click.option("--retries", type=click.IntRange(min=0), default=None,
+              help="Eval with --retries N: after a skill the simulator reports failed, search again at once "
+                   "avoiding its pixel, N times a trial at most (beyond the paper; default: 1 for debug/small, "
+                   "0 for paper).")
 @click.option("--held-tilt", type=float, default=0.0, show_default=True,
               help="gen-data --held-tilt of every dataset: radians the hand turns at the home pose to show a "
                    "held object that would hide under it (0: pointing down, as before).")
@@ -66,7 +70,7 @@ def experiment() -> None:
 @click.option("--no-search-time", is_flag=True, help="Skip the search-time protocol (Table IV).")
 @click.option("--dry-run", is_flag=True, help="List the steps and which are done; run nothing.")
 def reproduce(preset, root, tasks, methods, seeds, objects, trials, workers, plan_time_limit, search_rollouts,
-              search_time_limit, partial, reground, effects, held_tilt, backend, ray_address, no_search_time,
+              search_time_limit, partial, reground, effects, retries, held_tilt, backend, ray_address, no_search_time,
               dry_run) -> None:
     """Assets, datasets, pretraining, every method x seed, eval, search time and the report, in order.
 
@@ -78,7 +82,7 @@ def reproduce(preset, root, tasks, methods, seeds, objects, trials, workers, pla
                             ("objects", _names(objects)), ("trials", trials), ("plan_time_limit", plan_time_limit),
                             ("search_rollouts", search_rollouts),
                             ("search_time_limit", search_time_limit), ("partial", partial),
-                            ("reground", reground), ("effects", effects)) if v is not None}
+                            ("reground", reground), ("effects", effects), ("retries", retries)) if v is not None}
     check_held_tilt(held_tilt)
     cfg = ExperimentConfig(preset, Path(root or runs_dir() / f"reproduce-{preset}"), workers=workers,
                            search_time=not no_search_time, backend=backend, ray_address=ray_address,

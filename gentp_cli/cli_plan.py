@@ -111,6 +111,13 @@ _reground_option = click.option(
          "choose its pixel again there (Alg. 1 at that frame for the planned skill and target, the candidate "
          "predicting the planned state most closely); the plan's skills and targets stay. Off by default.")
 
+_retries_option = click.option(
+    "--retries", type=click.IntRange(min=0), default=0, show_default=True,
+    help="After a skill the simulator reports failed (nothing grasped, blocked, ...), search again at once "
+         "from the real observation, leaving out for that skill and target the map cell of the pixel that "
+         "failed (pixels within 3); at most this many times per episode, each adding one step to the step budget "
+         "(beyond the paper; 0: a failed step is followed by the rest of the plan).")
+
 
 @click.command("plan")
 @click.option("--task", required=True, help="Task spec (rearrangement, cleaning, cooking).")
@@ -128,10 +135,11 @@ _reground_option = click.option(
                    "satisfies most of its literals (then the shortest, the most confident), then search again "
                    "from the real observation once it is done, within the task's step budget.")
 @_reground_option
+@_retries_option
 @click.option("--record", is_flag=True, help="Write plan.rrd (search tree, effect/confidence maps, episode).")
 @click.option("--out", type=click.Path(path_type=Path), default=None, help="Output folder (default: runs/plan/...).")
 @_search_options
-def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, partial, reground, record, out,
+def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, partial, reground, retries, record, out,
          max_pixels, threshold, pixelwise, no_merge, no_narrow, time_limit, beam, pixel_choice, predicted_masks,
          no_static_fixtures, no_invariants, no_preconditions, effects, no_frame, target_frame, occlusion,
          no_goal_central) -> None:
@@ -140,12 +148,13 @@ def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, p
     from .sim.spec import check_goal
     check_goal(task, goal)                                  # before torch and the simulator are loaded
     from .plan.run import PlanConfig, run_plan
-    run_plan(PlanConfig(task, goal, model, objects, layout, seed, max_depth, execute or replan or partial or reground,
+    run_plan(PlanConfig(task, goal, model, objects, layout, seed, max_depth,
+                        execute or replan or partial or reground or retries > 0,
                         replan,
                         record, out, _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks,
                                               no_static_fixtures, no_invariants, no_preconditions, effects, no_frame,
                                               occlusion, no_goal_central, target_frame),
-                        not no_merge, time_limit, beam, partial, not no_narrow, reground))
+                        not no_merge, time_limit, beam, partial, not no_narrow, reground, retries))
 
 
 @click.group("eval", invoke_without_command=True)
@@ -162,10 +171,12 @@ def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, p
               help="When no plan reaches the goal, execute the plan that satisfies most of its literals and "
                    "search again from the real observation once it is done (within the step budget).")
 @_reground_option
+@_retries_option
 @with_backend_options
 @_search_options
 @click.pass_context
-def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, partial, reground, backend, ray_address,
+def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, partial, reground, retries, backend,
+          ray_address,
           max_pixels, threshold, pixelwise, no_merge, no_narrow, time_limit, beam, pixel_choice, predicted_masks,
          no_static_fixtures, no_invariants, no_preconditions, effects, no_frame, target_frame, occlusion,
          no_goal_central) -> None:
@@ -185,7 +196,7 @@ def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, partia
                                  no_invariants, no_preconditions, effects, no_frame, occlusion,
                                  no_goal_central, target_frame),
                         not no_merge, time_limit, Backend(backend, ray_address), beam, partial, not no_narrow,
-                        reground))
+                        reground, retries))
 
 
 @eval_.command("search-time")

@@ -62,6 +62,19 @@ def test_reground_and_effects_evals_are_passed_on_and_are_settings_of_their_own(
     assert not EXPERIMENT_PRESETS["paper"]["reground"] and not EXPERIMENT_PRESETS["paper"]["effects"]
 
 
+def test_retries_eval_is_passed_on_and_is_a_setting_of_its_own(tmp_path):
+    from gentp_cli.experiment.chain import EXPERIMENT_PRESETS
+    from gentp_cli.plan.evaluate import same_settings
+    plain = next(s for s in plan_chain(_cfg(tmp_path)) if s.kind == "eval")     # the dataclass default: 0
+    ev = next(s for s in plan_chain(_cfg(tmp_path, retries=2)) if s.kind == "eval")
+    assert "--retries" not in plain.args and ev.args[ev.args.index("--retries") + 1] == "2"
+    trial = {**ev.expect["settings"], "narrow": True}
+    assert same_settings(trial, ev.expect["settings"]) and not same_settings(trial, plain.expect["settings"])
+    old = {k: v for k, v in plain.expect["settings"].items() if k != "retries"}  # a trial from before retries
+    assert same_settings(old, plain.expect["settings"]) and not same_settings(old, ev.expect["settings"])
+    assert [EXPERIMENT_PRESETS[p]["retries"] for p in ("debug", "small", "paper")] == [1, 1, 0]
+
+
 def test_eval_step_expects_the_ids_gentp_eval_writes_under_a_relative_root(tmp_path, monkeypatch):
     """gentp eval names a model by its absolute folder; a chain rooted at a relative path must
     expect those ids, or its eval step would never count as done."""

@@ -89,7 +89,7 @@ def test_partial_executes_the_partial_plan_then_searches_again_within_the_step_b
         return SkillResult(skill, pixel, None, "A", True, "ok", 1)
 
     def search_again(answer):
-        def plan_from_frame(lm, frame, names, goal, sampler, search, seed, n_roles=None):
+        def plan_from_frame(lm, frame, names, goal, sampler, search, seed, n_roles=None, **kw):
             searches.append(search.max_depth)
             return answer(), {}
         return plan_from_frame
@@ -145,7 +145,7 @@ def test_reground_executes_later_steps_at_the_pixel_chosen_on_the_frame_of_now(m
         done.append((skill, tuple(pixel)))
         return SkillResult(skill, pixel, None, "A", True, "ok", 1)
 
-    def reground(lm, frame, names, row, scfg, seed, n_roles):
+    def reground(lm, frame, names, row, scfg, seed, n_roles, **kw):
         asked.append(row["skill"])
         return None if row["skill"] == "pour" else [9, 9]
 
@@ -165,6 +165,59 @@ def test_reground_executes_later_steps_at_the_pixel_chosen_on_the_frame_of_now(m
     out = closed_loop.execute_or_replan(env, lm, [], None, rows, SimpleNamespace(**{**vars(cfg), "reground": False}),
                                         SearchConfig(max_depth=4), [])
     assert [p for _, p in done] == [(1, 1)] * 3                          # off: every planned pixel
+
+
+def test_a_failed_step_is_retried_at_once_from_the_real_frame_avoiding_its_pixel(monkeypatch):
+    """With --retries K a step the simulator reports failed drops the rest of the plan and searches
+    again at once, told to avoid that (skill, target, pixel), with the step budget grown by the failed
+    step; after K retries a failure is followed by the rest of the plan, as without retries."""
+    from types import SimpleNamespace
+    from gentp_cli.plan import closed_loop
+    from gentp_cli.plan.planner import SearchConfig
+    from gentp_cli.plan.search import SearchResult
+    from gentp_cli.sim.skills import SkillResult
+    done, searches = [], []
+    fail_at = {(1, 1)}                                        # a pick here closes on nothing
+
+    def execute(env, frame, skill, pixel):
+        done.append((skill, tuple(pixel)))
+        ok = not (skill == "pick" and tuple(pixel) in fail_at)
+        return SkillResult(skill, tuple(pixel), None, "A" if ok else None, ok, "ok" if ok else "nothing grasped", 1)
+
+    def plan_from_frame(lm, frame, names, goal, sampler, search, seed, n_roles=None, avoid=(), avoid_radius=0.0):
+        searches.append((search.max_depth, [tuple(map(tuple, [a[:2], a[2]])) for a in avoid], avoid_radius))
+        px = (1, 1) if not avoid else (5, 5)                  # the model's second choice once told
+        return SearchResult((Candidate("pick", 0, px, None, "k", "k", 0.9),
+                             Candidate("place", 1, (7, 7), None, "g", "g", 0.9)), 0.8, True, 1, 1, 0.0, False, 2, []), {}
+
+    def rows(res, names, frame, kind):
+        return [{"skill": c.skill, "target": "A" if c.target == 0 else "sink", "pixel": list(c.param)} for c in res.plan]
+
+    monkeypatch.setattr(closed_loop, "skills", SimpleNamespace(execute=execute))
+    monkeypatch.setattr(closed_loop, "plan_from_frame", plan_from_frame)
+    monkeypatch.setattr(closed_loop, "step_rows", rows)
+    monkeypatch.setattr(closed_loop, "goal_holds", lambda env, goal: bool(done) and done[-1] == ("place", (7, 7))
+                        and done[-2] == ("pick", (5, 5)))
+    monkeypatch.setattr(closed_loop, "execute_steps", lambda env, r, goal, on_step=None: (
+        [execute(env, None, x["skill"], x["pixel"]) for x in r], {"success": closed_loop.goal_holds(env, goal)})[1])
+    env = SimpleNamespace(observe=lambda: SimpleNamespace(rgb=None))
+    lm = SimpleNamespace(model=SimpleNamespace(param_kind="pixel"))
+    plan = [{"skill": "pick", "target": "A", "pixel": [1, 1]}, {"skill": "place", "target": "sink", "pixel": [7, 7]}]
+    cfg = SimpleNamespace(replan=False, partial=False, reground=False, retries=1, sampler=None, seed=0)
+    out = closed_loop.execute_or_replan(env, lm, [], None, plan, cfg, SearchConfig(max_depth=2), [])
+    assert done == [("pick", (1, 1)), ("pick", (5, 5)), ("place", (7, 7))] and out["success"]
+    assert searches == [(2, [(("pick", "A"), (1, 1))], closed_loop.AVOID_RADIUS_PX)]  # 2 steps left of 3
+    assert out["retried"] == 1 and out["replans"] == 1 and [s["success"] for s in out["steps"]] == [False, True, True]
+    # without retries the failed pick is followed by the place, and the budget stays at 2 steps
+    done.clear(), searches.clear()
+    out = closed_loop.execute_or_replan(env, lm, [], None, plan, SimpleNamespace(**{**vars(cfg), "retries": 0}),
+                                        SearchConfig(max_depth=2), [])
+    assert done == [("pick", (1, 1)), ("place", (7, 7))] and searches == [] and not out["success"]
+    # a retry that fails again, with no retry left, runs on through its plan within the grown budget
+    done.clear(), searches.clear()
+    fail_at.add((5, 5))
+    out = closed_loop.execute_or_replan(env, lm, [], None, plan, cfg, SearchConfig(max_depth=2), [])
+    assert done == [("pick", (1, 1)), ("pick", (5, 5)), ("place", (7, 7))] and out["retried"] == 1
 
 
 def test_closest_candidate_predicts_the_planned_state_most_closely_then_is_most_confident():
@@ -685,6 +738,97 @@ def test_observed_masks_give_the_root_cells_and_the_fixture_cells_at_every_depth
     deeper = pixels(root.clone())                                 # another node: roles from f_seg
     assert all(masks["sink"][r, c] for r, c in deeper["sink"]) and all(masks["counter"][r, c] for r, c in deeper["counter"])
     assert not all(masks["A"][r, c] for r, c in deeper["A"])      # the untrained f_seg is not A's mask
+
+
+def test_the_root_leaves_out_a_failed_pairs_pixels_near_where_it_failed(untrained):
+    """avoid_at_root: at the root node only, a (skill, target)'s candidates within the radius of its
+    failed pixel go (other pairs and other nodes keep theirs); when all would go, all stay."""
+    torch.manual_seed(4)
+    root = torch.randn(1, 16, untrained.rep.dim)
+    root[:, 4:] = 0
+    cfg = SamplerConfig(max_pixels=1024, threshold=0.0, pixelwise=True)
+
+    def params(radius=None, node=None):
+        s = GroundedSampler(untrained, 4, ("pick", "place"), cfg)
+        if radius is not None:
+            s.avoid_at_root(root, [("pick", 1, (64, 64))], radius)
+        out = {}
+        for c in s.expand(root if node is None else node):
+            out.setdefault((c.skill, c.target), set()).add(tuple(c.param))
+        return out
+
+    base, avoided = params(), params(10.0)
+    near = {p for p in base[("pick", 1)] if np.hypot(p[0] - 64, p[1] - 64) <= 10.0}
+    assert near and avoided[("pick", 1)] == base[("pick", 1)] - near
+    assert all(avoided[k] == base[k] for k in base if k != ("pick", 1))
+    assert params(10.0, root.clone()) == params(node=root.clone())           # not the root: unchanged
+    assert params(1000.0) == base                                             # all would go: all stay
+
+
+def test_a_retry_on_a_small_object_falls_back_to_the_cells_half_inside_its_mask(untrained):
+    """Observed masks: when the failed cell was the target's only cell wholly inside its mask, the
+    retry's candidates are its cells at least half inside, less the failed one."""
+    from types import SimpleNamespace
+    names = ["A", "B", "sink", "counter"]
+    masks = {nm: np.zeros((128, 128), dtype=bool) for nm in names}
+    masks["A"][8:12, 8:14] = True                                 # cell (2, 2) whole, (2, 3) half
+    masks["B"][100:108, 8:16] = True
+    masks["sink"][8:24, 100:120] = True
+    masks["counter"][60:90, 40:90] = True
+    frame = SimpleNamespace(masks=masks, depth=np.ones((128, 128), np.float32))
+    torch.manual_seed(3)
+    root = torch.randn(1, 16, untrained.rep.dim)
+    root[:, 4:] = 0
+
+    def picks_of_a(avoid):
+        s = GroundedSampler(untrained, 4, ("pick",), SamplerConfig(max_pixels=64, threshold=0.0, pixelwise=True))
+        s.observe(root, frame, names, n_roles=2)
+        if avoid:
+            s.avoid_at_root(root, [("pick", 0, (10, 10))], 3.0)
+        return {c.param for c in s.expand(root) if c.target == 0}
+
+    assert picks_of_a(False) == {(10, 10)} and picks_of_a(True) == {(10, 14)}
+
+
+def backproject_all(frame, mask: np.ndarray) -> np.ndarray:
+    """The world points (P, 3) of a mask's pixels, in np.argwhere order."""
+    from gentp_cli.sim.camera import backproject
+    rc = np.argwhere(mask)
+    return backproject(rc, frame.depth[rc[:, 0], rc[:, 1]], frame.K, frame.extrinsic).astype(np.float32)
+
+
+def test_daf_roots_leave_out_a_failed_pairs_sampled_points_near_where_it_failed():
+    from types import SimpleNamespace
+    from gentp_cli.models.daf import DAFModel
+    from gentp_cli.models.representation import Representation
+    from gentp_cli.plan.sampler import DAFSampler
+    from gentp_cli.train.config import ModelConfig, TransitionConfig
+    torch.manual_seed(0)
+    model = DAFModel(Representation(ModelConfig()), TransitionConfig()).eval()
+    names = ["A", "B", "sink", "counter"]
+    masks = {nm: np.zeros((128, 128), dtype=bool) for nm in names}
+    for i, nm in enumerate(names):
+        masks[nm][10 + 25 * i:30 + 25 * i, 20:60] = True
+    frame = SimpleNamespace(masks=masks, depth=np.ones((128, 128), np.float32),
+                            K=np.array([[100.0, 0, 64], [0, 100.0, 64], [0, 0, 1]]), extrinsic=np.eye(4)[:3])
+    root = torch.randn(1, 16, model.rep.dim)
+    root[:, 4:] = 0
+    cfg = SamplerConfig(max_pixels=400, pixelwise=True)
+
+    def points(avoid: bool) -> dict[str, set]:
+        s = DAFSampler(model, 4, ("pick",), cfg, frame, names, seed=0)
+        if avoid:
+            s.avoid_at_root(root, [("pick", 0, (20, 40))], 6.0)
+        out = {nm: set() for nm in names}
+        for c in s.expand(root):
+            out[names[c.target]].add(tuple(np.round(np.asarray(c.param, dtype=np.float64), 6)))
+        return out
+
+    base, avoided = points(False), points(True)
+    gone = {tuple(np.round(np.asarray(p, dtype=np.float64), 6)) for p, (r, c) in zip(
+        backproject_all(frame, masks["A"]), np.argwhere(masks["A"])) if np.hypot(r - 20, c - 40) <= 6.0}
+    assert len(base["A"]) == masks["A"].sum() and gone and avoided["A"] == base["A"] - gone
+    assert all(avoided[nm] == base[nm] for nm in names[1:])
 
 
 def test_an_object_predicted_where_it_was_observed_snaps_to_its_observed_cells(untrained):

@@ -64,6 +64,11 @@ class ExperimentConfig:
     (skill, target) changed in at most 1% of its exploration steps keeps the parent's value. With
     ``reground``, Ours on Cooking (seed 0, 40 trials) goes from 0 to 20 successes (RESULTS.extra.md,
     twenty-eighth session)."""
+    retries: int = 0
+    """Eval with ``--retries`` (beyond the paper; 1 in the debug and small presets): after a skill the
+    simulator reports failed, search again at once avoiding its pixel, this many times a trial, each
+    adding a step to the budget. Ours (floor-share data, seeds 0-1) on Rearrangement: 35 -> 41 of the
+    same 64 episodes (RESULTS.extra.md, thirty-first session)."""
     held_tilt: float = 0.0
     """gen-data --held-tilt of every dataset (0: the hand points down while holding, as in every
     run before; training and eval read it off the data)."""
@@ -80,16 +85,16 @@ class ExperimentConfig:
 #: search-time rollouts and limit.
 EXPERIMENT_PRESETS = {
     "debug": {"seeds": (0,), "trials": 2, "search_rollouts": 2, "search_time_limit": 60.0, "plan_time_limit": 60.0,
-              "partial": True, "reground": True, "effects": True},
+              "partial": True, "reground": True, "effects": True, "retries": 1},
     "small": {"seeds": (0,), "trials": 10, "search_rollouts": 10, "search_time_limit": 120.0,
-              "plan_time_limit": 60.0, "partial": True, "reground": True, "effects": True},
+              "plan_time_limit": 60.0, "partial": True, "reground": True, "effects": True, "retries": 1},
     "paper": {"seeds": (0, 1, 2), "trials": 30, "search_rollouts": 20, "search_time_limit": 1000.0,
-              "plan_time_limit": 1000.0, "partial": False, "reground": False, "effects": False},
+              "plan_time_limit": 1000.0, "partial": False, "reground": False, "effects": False, "retries": 0},
 }
 
 
 PRESET_FIELDS = ("seeds", "trials", "search_rollouts", "search_time_limit", "plan_time_limit", "partial",
-                 "reground", "effects")
+                 "reground", "effects", "retries")
 
 
 def _gentp(*args: object) -> tuple[str, ...]:
@@ -194,10 +199,11 @@ def _eval_steps(cfg: ExperimentConfig) -> list[Step]:
         args = ["eval", "--task", task, *[a for ck in models for a in ("--model", ck)], "--objects",
                 ",".join(objects), "--trials", cfg.trials, "--workers", cfg.workers, "--time-limit", cfg.plan_time_limit,
                 *[f"--{k}" for k in ("partial", "reground", "effects") if getattr(cfg, k)],
-                *cfg.backend_args(), "--out", out]
+                *(["--retries", cfg.retries] if cfg.retries else []), *cfg.backend_args(), "--out", out]
         settings = {"sampler": asdict(SamplerConfig(effects=cfg.effects)), "merge": True, "beam": 0,
                     "time_limit": float(cfg.plan_time_limit), "replan": False,
-                    "partial": cfg.partial, "reground": cfg.reground}   # gentp eval's defaults but these
+                    "partial": cfg.partial, "reground": cfg.reground,
+                    "retries": cfg.retries}                                 # gentp eval's defaults but these
         steps.append(Step(f"eval: {task} ({len(models)} model(s) x {len(objects)} object set(s) x "
                           f"{cfg.trials} trials)", "eval", _gentp(*args), out, {"ids": ids, "settings": settings}))
     return steps

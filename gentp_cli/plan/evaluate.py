@@ -6,7 +6,7 @@ training seed, objects, episode seed, success, plan, planning time, nodes expand
 evaluations, the executed steps and the true atoms after them, the search settings, the model's
 weights checksum; resumable: finished ids are skipped, unless the model
 has been retrained in its folder since or the trial searched with other settings (sampler,
-merge, beam, time limit, replan, partial, narrow, reground): those trials move to ``trials.stale.jsonl`` and rerun),
+merge, beam, time limit, replan, partial, narrow, reground, retries): those trials move to ``trials.stale.jsonl`` and rerun),
 ``summary.json`` (success mean/std over the training seeds, per (task, method, objects)) and
 ``config.json``.
 """
@@ -59,6 +59,8 @@ class EvalConfig:
     """Skip the (skill, target) pairs that cannot reach the goal in the steps left (SearchConfig.narrow, .lookahead)."""
     reground: bool = False
     """A later step whose pixel misses its target gets one chosen on the real observation (plan/reground.py)."""
+    retries: int = 0
+    """After a failed skill search again at once, avoiding its pixel, this many times per trial (closed_loop.py)."""
 
 
 _CACHE: dict[str, Any] = {}
@@ -101,10 +103,11 @@ def run_trial(job: dict) -> dict[str, Any]:
         if not res.found and partial:
             rec["partial_plan"] = todo
         ns = type("C", (), {"replan": job["replan"], "partial": partial, "reground": bool(job.get("reground", False)),
-                            "sampler": scfg, "seed": job["episode"]})
+                            "retries": int(job.get("retries", 0)), "sampler": scfg, "seed": job["episode"]})
         ex = execute_or_replan(env, lm, names, goal, todo, ns, search, [], len(spec.roles))
         rec.update({"success": ex["success"], "execution": ex["steps"], "final_true_atoms": ex["final_true_atoms"],
-                    "replans": ex.get("replans", 0), "regrounded": ex.get("regrounded", 0)})
+                    "replans": ex.get("replans", 0), "regrounded": ex.get("regrounded", 0),
+                    "retried": ex.get("retried", 0)})
     return rec
 
 
@@ -188,13 +191,14 @@ def current_trials(trials: Iterable[dict]) -> list[dict]:
 
 
 #: What a trial records of how it searched; a trial run with other settings is not this eval's.
-SETTINGS = ("sampler", "merge", "beam", "time_limit", "replan", "partial", "narrow", "reground")
+SETTINGS = ("sampler", "merge", "beam", "time_limit", "replan", "partial", "narrow", "reground", "retries")
 
 
 def search_settings(cfg: EvalConfig) -> dict[str, Any]:
     """The search settings an eval's trials run with (as recorded in each trial)."""
     return {"sampler": asdict(cfg.sampler), "merge": cfg.merge, "beam": cfg.beam, "time_limit": cfg.time_limit,
-            "replan": cfg.replan, "partial": cfg.partial, "narrow": cfg.narrow, "reground": cfg.reground}
+            "replan": cfg.replan, "partial": cfg.partial, "narrow": cfg.narrow, "reground": cfg.reground,
+            "retries": cfg.retries}
 
 
 #: Sampler settings added after trials were first recorded, with the value every earlier trial ran with.
@@ -203,7 +207,7 @@ ADDED_SAMPLER_SETTINGS = {"effects": False, "frame": False, "occlusion": False, 
 #: Search settings added after trials were first recorded, likewise; except ``narrow``: trials from
 #: before the narrowing searched every pair, but narrowing returns the same plans (plan/search.py), so
 #: they count as narrowed.
-ADDED_SETTINGS = {"partial": False, "narrow": True, "reground": False}
+ADDED_SETTINGS = {"partial": False, "narrow": True, "reground": False, "retries": 0}
 
 
 def same_settings(trial: dict, settings: dict[str, Any]) -> bool:

@@ -38,14 +38,16 @@ def closest_candidate(cands: Sequence[Candidate], names: Sequence[str], planned:
 
 
 def reground_pixel(lm, frame, names: Sequence[str], row: dict, scfg: SamplerConfig, seed: int,
-                   n_roles: int | None) -> list[int] | None:
+                   n_roles: int | None, avoid: Sequence[tuple[str, str, Sequence[int]]] = (),
+                   avoid_radius: float = 0.0) -> list[int] | None:
     """The (row, col) of ``frame`` at which the plan step ``row`` (skill, target, pixel, predicted
     atoms; :func:`~.planner.step_rows`) is expected to do what was planned, when its planned pixel no
     longer lies on its target there; None when it still does, or when the pair has no candidate at
-    this frame (e.g. the skill preconditions rule it out given the hand read there)."""
+    this frame (e.g. the skill preconditions rule it out given the hand read there). ``avoid``: the
+    episode's failed (skill, target, pixel), left out as in :func:`~.planner.encode_root`."""
     if frame.name_at(tuple(row["pixel"])) == row["target"]:
         return None
-    x, _, _, sampler = encode_root(lm, frame, names, scfg, seed, n_roles)
+    x, _, _, sampler = encode_root(lm, frame, names, scfg, seed, n_roles, avoid, avoid_radius)
     cands = [c for c in sampler.expand(x) if c.skill == row["skill"] and names[c.target] == row["target"]]
     best = closest_candidate(cands, names, row["predicted"])
     if best is None:

@@ -56,6 +56,8 @@ class PlanConfig:
     """Skip the (skill, target) pairs that cannot reach the goal in the steps left (SearchConfig.narrow, .lookahead)."""
     reground: bool = False
     """With ``execute``: a later step whose pixel misses its target gets one chosen on the real observation (plan/reground.py)."""
+    retries: int = 0
+    """With ``execute``: after a failed skill search again at once, avoiding its pixel, this many times at most (closed_loop.py)."""
 
 
 def warn_coverage(spec: TaskSpec) -> None:
@@ -103,7 +105,8 @@ def run_plan(cfg: PlanConfig) -> dict[str, Any]:
         report["execution"] = execute_or_replan(env, lm, names, goal, todo, cfg, search, episode, len(spec.roles))
         ex = report["execution"]
         click.echo(f"executed {len(ex['steps'])} step(s): " + ", ".join(
-            f"{s['skill']} {s['hit'] or '-'}:{'ok' if s['success'] else s['reason']}" for s in ex["steps"]))
+            f"{s['skill']} {s['hit'] or '-'}:{'ok' if s['success'] else s['reason']}" for s in ex["steps"])
+            + (f" ({ex['retried']} retried)" if ex.get("retried") else ""))
         click.echo(f"goal {'reached' if ex['success'] else 'NOT reached'} (ground-truth predicates)")
     write_json(Path(out) / "plan.json", report)
     if cfg.record:

@@ -42,6 +42,10 @@ predicted symbolic state (``pixelwise=True``: keep every parameter).
   once per plan (seeded) from the target's **true** mask in the observed frame and back-projected
   to 3D points with the frame's depth -- the same proposal the exploration data used, and the same
   number of model evaluations per node as Ours. Score = confidence x sigmoid(feasibility).
+* After :meth:`_Base.avoid_at_root` (``--retries``, plan/closed_loop.py) the search's root leaves out,
+  for a (skill, target), the parameters whose pixel lies within a radius of one where that skill
+  already failed on that target in this episode (both samplers alike; every parameter when all of
+  them would go).
 """
 
 from __future__ import annotations
@@ -67,6 +71,14 @@ from .symbolic import GoalMask, atom_arguments, flatten, held_names_index, state
 def held_names(truth: np.ndarray, n: int) -> np.ndarray:
     """Decoded truth (N, A) of states over n names -> (N, n) bool: which names each state holds."""
     return truth[:, held_names_index(n)]
+
+
+def far_from(pixels: np.ndarray, bad: np.ndarray, radius: float) -> np.ndarray:
+    """(P,) bool: is each (P, 2) pixel farther than ``radius`` from every (B, 2) ``bad`` pixel?"""
+    if len(pixels) == 0 or len(bad) == 0:
+        return np.ones(len(pixels), dtype=bool)
+    d = np.linalg.norm(np.asarray(pixels, dtype=np.float64)[:, None] - np.asarray(bad, dtype=np.float64)[None], axis=-1)
+    return d.min(axis=1) > radius
 
 
 def best_per_key(groups: np.ndarray, keys: Sequence[bytes], scores: np.ndarray) -> list[int]:
@@ -111,6 +123,30 @@ class _Base:
         self.kept_logits: dict[int, tuple[torch.Tensor, torch.Tensor]] = {}
         self.repaired = 0
         self.goal: GoalMask | None = None
+        self.avoid_node: torch.Tensor | None = None
+        self.avoided: dict[tuple[int, int], np.ndarray] = {}
+        self.avoid_radius = 0.0
+
+    def avoid_at_root(self, root: torch.Tensor, failed: Sequence[tuple[str, int, Sequence[int]]],
+                      radius: float) -> None:
+        """At the node ``root`` (the search's), leave out the parameters of (skill name, target slot)
+        whose pixel (row, col) of the 128 frame lies within ``radius`` pixels of one in ``failed`` for
+        that pair."""
+        self.avoid_node = root
+        by_pair: dict[tuple[int, int], list] = {}
+        for skill, target, pixel in failed:
+            if skill in self.skills:
+                by_pair.setdefault((self.skills.index(skill), int(target)), []).append(list(pixel))
+        self.avoided = {k: np.asarray(v, dtype=np.float64).reshape(-1, 2) for k, v in by_pair.items()}
+        self.avoid_radius = float(radius)
+
+    def allowed(self, s: int, t: int, pixels: np.ndarray, node: torch.Tensor) -> np.ndarray:
+        """(P,) bool over the (P, 2) pixels of (skill index s, target slot t) at ``node``: False within
+        :meth:`avoid_at_root`'s radius of a failed pixel of the pair at the root; all True elsewhere, and
+        when every pixel would go."""
+        bad = self.avoided.get((s, t)) if node is self.avoid_node else None
+        keep = np.ones(len(pixels), dtype=bool) if bad is None else far_from(pixels, bad, self.avoid_radius)
+        return keep if keep.any() else np.ones(len(pixels), dtype=bool)
 
     def require_goal(self, goal: GoalMask) -> None:
         """Keep one candidate per (skill, target) for all the rows whose state satisfies ``goal``, at
@@ -389,16 +425,21 @@ class _Base:
         self.forward_passes += -(-rows // self.cfg.chunk)
 
 
+def observed_cell_levels(mask: np.ndarray, map_size: int) -> list[torch.Tensor]:
+    """An observed (H, W) bool mask -> the flat indices of the ``map_size`` map cells wholly inside it,
+    at least half inside it, and touching it: each level a superset of the one before; only the
+    non-empty levels (none: invisible)."""
+    s = mask.shape[0] // map_size
+    cover = mask[: s * map_size, : s * map_size].reshape(map_size, s, map_size, s).mean(axis=(1, 3))
+    levels = [np.flatnonzero(cover >= need) for need in (1.0, 0.5, 1e-9)]
+    return [torch.from_numpy(idx) for idx in levels if len(idx)]
+
+
 def observed_cells(mask: np.ndarray, map_size: int) -> torch.Tensor | None:
     """An observed (H, W) bool mask -> the flat indices of the ``map_size`` map cells to try: those
     wholly inside the mask, else those at least half inside, else any it touches (None: invisible)."""
-    s = mask.shape[0] // map_size
-    cover = mask[: s * map_size, : s * map_size].reshape(map_size, s, map_size, s).mean(axis=(1, 3))
-    for need in (1.0, 0.5, 1e-9):
-        idx = np.flatnonzero(cover >= need)
-        if len(idx):
-            return torch.from_numpy(idx)
-    return None
+    levels = observed_cell_levels(mask, map_size)
+    return levels[0] if levels else None
 
 
 def _centre(cells: torch.Tensor, map_size: int) -> np.ndarray:
@@ -414,6 +455,7 @@ class GroundedSampler(_Base):
         super().__init__(model, n_names, skills, cfg)
         self.root: torch.Tensor | None = None
         self.seen_cells: list[torch.Tensor | None] = [None] * n_names
+        self.seen_levels: list[list[torch.Tensor]] = [[] for _ in range(n_names)]
         self.seen_centre: list[np.ndarray | None] = [None] * n_names
         self.fixed = np.zeros(n_names, dtype=bool)
 
@@ -422,8 +464,9 @@ class GroundedSampler(_Base):
         (names after the first ``n_roles``) at every node, and for an object at any node whose
         predicted mask is centred within ``SamplerConfig.snap`` cells of its observed one."""
         self.root = root
-        self.seen_cells = [observed_cells(frame.masks[nm] & (frame.depth > 0), self.model.cfg.map_size)
-                           for nm in names[: self.n]]
+        self.seen_levels = [observed_cell_levels(frame.masks[nm] & (frame.depth > 0), self.model.cfg.map_size)
+                            for nm in names[: self.n]]
+        self.seen_cells = [levels[0] if levels else None for levels in self.seen_levels]
         self.seen_centre = [None if c is None else _centre(c, self.model.cfg.map_size) for c in self.seen_cells]
         self.fixed = np.arange(self.n) >= (self.n if n_roles is None else n_roles)
 
@@ -534,9 +577,23 @@ class GroundedSampler(_Base):
         rows: list[tuple[int, int, int, torch.Tensor]] = []
         for i, (x, ts) in enumerate(zip(nodes, targets)):
             cells = dict(zip(ts, self._cells(ts, prob[i], x is self.root, None if held is None else held[i])))
-            rows += [(i, s, t, cells[t]) for s, t in pairs[i]]
+            rows += [(i, s, t, self._allowed_cells(s, t, cells[t], x)) for s, t in pairs[i]]
         pn, ps, pt = (torch.tensor([r[k] for r in rows]) for k in range(3))
         return pn, ps, pt, [r[3] for r in rows]
+
+    def _allowed_cells(self, s: int, t: int, cells: torch.Tensor, node: torch.Tensor) -> torch.Tensor:
+        """Flat map cells (P,) of (skill s, target t) at ``node`` less those :meth:`_Base.allowed` leaves
+        out; when that leaves none, the cells at least half inside the target's observed mask, then
+        those touching it, less those left out (a small object has few cells wholly inside its mask,
+        all near the one that failed); when every level would go, all of ``cells`` stay."""
+        if node is not self.avoid_node or (s, t) not in self.avoided:
+            return cells
+        for level in [cells] + self.seen_levels[t][1:]:
+            keep = far_from(map_to_pixel(level, self.model.cfg.map_size).numpy(), self.avoided[(s, t)],
+                            self.avoid_radius)
+            if keep.any():
+                return level[torch.from_numpy(keep)]
+        return cells
 
 
 class DAFSampler(_Base):
@@ -575,9 +632,10 @@ class DAFSampler(_Base):
         n = self.n
         if not pairs:
             return []
-        g = np.concatenate([np.full(len(self.points[t]), s * n + t) for s, t in pairs]).astype(int)
-        pts = np.concatenate([self.points[t] for _, t in pairs]).astype(np.float32)
-        pix = np.concatenate([self.pixels[t] for _, t in pairs]).reshape(-1, 2)
+        keep = [self.allowed(s, t, self.pixels[t], x) for s, t in pairs]
+        g = np.concatenate([np.full(int(k.sum()), s * n + t) for (s, t), k in zip(pairs, keep)]).astype(int)
+        pts = np.concatenate([self.points[t][k] for (_, t), k in zip(pairs, keep)]).astype(np.float32)
+        pix = np.concatenate([self.pixels[t][k] for (_, t), k in zip(pairs, keep)]).reshape(-1, 2)
         if len(g) == 0:
             return []
         gt = torch.from_numpy(g)
