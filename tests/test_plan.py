@@ -988,15 +988,17 @@ def test_execute_steps_reports_ground_truth(envs):
 
 def test_a_trial_counts_as_this_evals_only_with_its_search_settings():
     """A trial from before a setting existed ran with that setting's old value (off); a trial run
-    with --reground is not a trial of an eval without it, and the other way round."""
+    with --reground (or --retries) is not a trial of an eval without it, and the other way round."""
     from dataclasses import asdict
     from gentp_cli.plan.evaluate import ADDED_SAMPLER_SETTINGS, EvalConfig, same_settings, search_settings
     plain = search_settings(EvalConfig("cooking", ()))
-    old = {k: v for k, v in plain.items() if k not in ("reground", "partial", "narrow")}
+    old = {k: v for k, v in plain.items() if k not in ("reground", "partial", "narrow", "retries")}
     old["sampler"] = {k: v for k, v in asdict(SamplerConfig()).items() if k not in ADDED_SAMPLER_SETTINGS}
     assert same_settings(old, {**plain, "sampler": {**plain["sampler"], **ADDED_SAMPLER_SETTINGS}})
     rg = search_settings(EvalConfig("cooking", (), reground=True))
     assert same_settings({**plain}, plain) and not same_settings({**rg}, plain) and not same_settings({**plain}, rg)
+    rt = search_settings(EvalConfig("cooking", (), retries=1))
+    assert rt["retries"] == 1 and not same_settings(rt, plain) and not same_settings(old, rt)
 
 
 def test_eval_summary_is_mean_and_std_over_training_seeds(tmp_path):
