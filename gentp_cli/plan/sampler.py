@@ -44,8 +44,8 @@ predicted symbolic state (``pixelwise=True``: keep every parameter).
   number of model evaluations per node as Ours. Score = confidence x sigmoid(feasibility).
 * After :meth:`_Base.avoid_at_root` (``--retries``, plan/closed_loop.py) the search's root leaves out,
   for a (skill, target), the parameters whose pixel lies within a radius of one where that skill
-  already failed on that target in this episode (both samplers alike; every parameter when all of
-  them would go).
+  already failed on that target in this episode (both samplers alike; Ours then falls back to the
+  cells half inside, then touching, the observed mask; every parameter stays when all would go).
 """
 
 from __future__ import annotations
