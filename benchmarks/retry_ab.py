@@ -23,21 +23,12 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from benchmarks.results import record  # noqa: E402
-from gentp_cli.plan.evaluate import SETTINGS, current_trials, read_trials, run_trial  # noqa: E402
-
-#: The fields of a trial record that make up its job (plan/evaluate.py trial_jobs), besides SETTINGS.
-JOB_FIELDS = ("id", "task", "spec_sha256", "sim_sha256", "revision", "preset", "goal", "model", "model_sha256",
-              "method", "train_seed", "objects", "episode")
+from gentp_cli.plan.evaluate import current_trials, job_of_trial, read_trials, run_trial  # noqa: E402
 
 
 def had_failed_step(trial: dict) -> bool:
     """Did any executed step of ``trial`` fail?"""
     return any(not s["success"] for s in trial.get("execution") or [])
-
-
-def job_of(trial: dict, retries: int) -> dict:
-    """The job that reruns ``trial`` with ``retries``."""
-    return {**{k: trial[k] for k in JOB_FIELDS + SETTINGS if k in trial}, "retries": retries}
 
 
 def main() -> None:
@@ -56,8 +47,8 @@ def main() -> None:
     new, reproduced, t0 = {}, 0, time.perf_counter()
     for i, t in enumerate(todo):
         if i < a.control:
-            reproduced += int(run_trial(job_of(t, 0))["execution"] == t["execution"])
-        r = run_trial(job_of(t, a.retries))
+            reproduced += int(run_trial(job_of_trial(t, retries=0))["execution"] == t["execution"])
+        r = run_trial(job_of_trial(t, retries=a.retries))
         new[t["id"]] = r
         if a.out:
             with a.out.open("a") as f:

@@ -711,18 +711,22 @@ def test_observed_cells_prefer_cells_wholly_inside_the_mask():
     assert observed_cells(thin, 32) is not None and observed_cells(np.zeros_like(thin), 32) is None
 
 
-def test_observed_masks_give_the_root_cells_and_the_fixture_cells_at_every_depth(untrained):
+def _four_name_frame(a_rows: slice, a_cols: slice):
+    """Names A, B (roles), sink, counter (fixtures), their observed masks (A's at ``a_rows``,
+    ``a_cols``) and a frame holding them with depth everywhere."""
     from types import SimpleNamespace
     names = ["A", "B", "sink", "counter"]                         # 2 roles, 2 fixtures
     masks = {nm: np.zeros((128, 128), dtype=bool) for nm in names}
-    masks["A"][8:16, 8:16] = True
+    masks["A"][a_rows, a_cols] = True
     masks["B"][100:108, 8:16] = True
     masks["sink"][8:24, 100:120] = True
     masks["counter"][60:90, 40:90] = True
-    frame = SimpleNamespace(masks=masks, depth=np.ones((128, 128), np.float32))
-    torch.manual_seed(3)
-    root = torch.randn(1, 16, untrained.rep.dim)
-    root[:, 4:] = 0
+    return names, masks, SimpleNamespace(masks=masks, depth=np.ones((128, 128), np.float32))
+
+
+def test_observed_masks_give_the_root_cells_and_the_fixture_cells_at_every_depth(untrained):
+    names, masks, frame = _four_name_frame(slice(8, 16), slice(8, 16))
+    root = _random_node(untrained, 3)
     s = GroundedSampler(untrained, 4, ("pick",), SamplerConfig(max_pixels=64, threshold=0.0, pixelwise=True))
     s.observe(root, frame, names, n_roles=2)
 
@@ -743,9 +747,7 @@ def test_observed_masks_give_the_root_cells_and_the_fixture_cells_at_every_depth
 def test_the_root_leaves_out_a_failed_pairs_pixels_near_where_it_failed(untrained):
     """avoid_at_root: at the root node only, a (skill, target)'s candidates within the radius of its
     failed pixel go (other pairs and other nodes keep theirs); when all would go, all stay."""
-    torch.manual_seed(4)
-    root = torch.randn(1, 16, untrained.rep.dim)
-    root[:, 4:] = 0
+    root = _random_node(untrained, 4)
     cfg = SamplerConfig(max_pixels=1024, threshold=0.0, pixelwise=True)
 
     def params(radius=None, node=None):
@@ -768,17 +770,8 @@ def test_the_root_leaves_out_a_failed_pairs_pixels_near_where_it_failed(untraine
 def test_a_retry_on_a_small_object_falls_back_to_the_cells_half_inside_its_mask(untrained):
     """Observed masks: when the failed cell was the target's only cell wholly inside its mask, the
     retry's candidates are its cells at least half inside, less the failed one."""
-    from types import SimpleNamespace
-    names = ["A", "B", "sink", "counter"]
-    masks = {nm: np.zeros((128, 128), dtype=bool) for nm in names}
-    masks["A"][8:12, 8:14] = True                                 # cell (2, 2) whole, (2, 3) half
-    masks["B"][100:108, 8:16] = True
-    masks["sink"][8:24, 100:120] = True
-    masks["counter"][60:90, 40:90] = True
-    frame = SimpleNamespace(masks=masks, depth=np.ones((128, 128), np.float32))
-    torch.manual_seed(3)
-    root = torch.randn(1, 16, untrained.rep.dim)
-    root[:, 4:] = 0
+    names, _, frame = _four_name_frame(slice(8, 12), slice(8, 14))   # A: cell (2, 2) whole, (2, 3) half
+    root = _random_node(untrained, 3)
 
     def picks_of_a(avoid):
         s = GroundedSampler(untrained, 4, ("pick",), SamplerConfig(max_pixels=64, threshold=0.0, pixelwise=True))
@@ -811,8 +804,7 @@ def test_daf_roots_leave_out_a_failed_pairs_sampled_points_near_where_it_failed(
         masks[nm][10 + 25 * i:30 + 25 * i, 20:60] = True
     frame = SimpleNamespace(masks=masks, depth=np.ones((128, 128), np.float32),
                             K=np.array([[100.0, 0, 64], [0, 100.0, 64], [0, 0, 1]]), extrinsic=np.eye(4)[:3])
-    root = torch.randn(1, 16, model.rep.dim)
-    root[:, 4:] = 0
+    root = _random_node(model, 1)
     cfg = SamplerConfig(max_pixels=400, pixelwise=True)
 
     def points(avoid: bool) -> dict[str, set]:

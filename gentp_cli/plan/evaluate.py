@@ -117,6 +117,16 @@ def trial_id(method: str, model: Path, objects: str, episode: int) -> str:
     return f"{method}|{Path(model).resolve()}|{objects}|{episode}"
 
 
+#: What a job names besides its search settings (:data:`SETTINGS`): a trial record holds these too.
+JOB_FIELDS = ("id", "task", "spec_sha256", "sim_sha256", "revision", "preset", "goal", "model", "model_sha256",
+              "method", "train_seed", "objects", "episode")
+
+
+def job_of_trial(trial: dict, **settings: Any) -> dict:
+    """The job that reruns a trial record, with some search ``settings`` changed."""
+    return {**{k: trial[k] for k in JOB_FIELDS + SETTINGS if k in trial}, **settings}
+
+
 def trial_jobs(cfg: EvalConfig, goal: str) -> list[dict]:
     """One job per (model, object set, episode), named by :func:`trial_id`."""
     from ..provenance import git_revision
