@@ -66,6 +66,22 @@ def test_channels_last_decoders_compute_the_plain_layers_and_their_gradients():
     assert torch.allclose(aff.hidden(skill, xt), aff.up[:-1](torch.relu(h)), atol=1e-5)
 
 
+def test_mask_loss_on_valid_slots_only_is_the_all_slot_loss_and_gradient():
+    """Training decodes f_seg for the valid slots only: the mask loss and its gradient are those of
+    decoding every slot (padded slots weigh 0), and a padded slot's logits are 0."""
+    torch.manual_seed(0)
+    rep = Representation(MODEL_PRESETS["debug"])
+    b, x = _batch(32), torch.randn(B, K, rep.dim, requires_grad=True)
+    fast = rep.decode_mask(x, b["valid"])
+    assert fast.shape == (B, K, 32, 32) and not fast[~b["valid"]].any()
+    assert torch.allclose(fast[b["valid"]], rep.decode_mask(x)[b["valid"]], atol=1e-5)
+    g_fast, = torch.autograd.grad(seg_loss(fast, b["masks"], b["valid"]), x)
+    g_all, = torch.autograd.grad(seg_loss(rep.decode_mask(x), b["masks"], b["valid"]), x)
+    assert torch.allclose(g_fast, g_all, atol=1e-6) and g_fast[b["valid"]].abs().sum() > 0
+    none = torch.zeros(B, K, dtype=torch.bool)
+    assert not rep.decode_mask(x, none).any()
+
+
 def test_object_inputs_and_pixel_maps():
     b = _batch()
     assert object_inputs(b, 32, False).shape == (B, K, 6, 32, 32)

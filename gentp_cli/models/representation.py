@@ -57,11 +57,20 @@ class Representation(nn.Module):
         """x (B, K, D) -> unary logits (B, K, U), binary logits (B, K, K, Bn)."""
         return self.symbols(x)
 
-    def decode_mask(self, x: torch.Tensor) -> torch.Tensor:
-        """x (B, K, D) -> mask logits (B, K, S, S); RuntimeError for a symbol-only representation."""
+    def decode_mask(self, x: torch.Tensor, valid: torch.Tensor | None = None) -> torch.Tensor:
+        """x (B, K, D) -> mask logits (B, K, S, S); RuntimeError for a symbol-only representation.
+        With ``valid`` (B, K) only those slots go through f_seg and the others get logits 0: the
+        losses and meters weigh a padded slot 0, and a frame has about half its K slots (training
+        ~2x faster, as the deconvolutions dominate a step; ``benchmarks/train_step_bench.py``)."""
         if self.seg is None:
             raise RuntimeError("this representation was trained without f_seg (--no-seg)")
-        return self.seg(x)
+        if valid is None:
+            return self.seg(x)
+        S = self.cfg.input_size
+        out = x.new_zeros(*valid.shape, S, S)
+        if valid.any():
+            out[valid] = self.seg(x[valid].unsqueeze(0))[0]
+        return out
 
     def forward(self, batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
         """All outputs: x (B,K,D), unary (B,K,U), binary (B,K,K,Bn) and, with f_seg, mask (B,K,S,S)."""

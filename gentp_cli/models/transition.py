@@ -115,9 +115,9 @@ class GroundedTransition(nn.Module):
         """x (B, K, D) -> unary (B, K, U), binary (B, K, K, Bn) logits (f_syb)."""
         return self.rep.decode_symbols(x)
 
-    def decode_mask(self, x: torch.Tensor) -> torch.Tensor:
-        """x (B, K, D) -> mask logits (B, K, S, S) (f_seg)."""
-        return self.rep.decode_mask(x)
+    def decode_mask(self, x: torch.Tensor, valid: torch.Tensor | None = None) -> torch.Tensor:
+        """x (B, K, D) -> mask logits (B, K, S, S) (f_seg; with ``valid`` (B, K) only those slots)."""
+        return self.rep.decode_mask(x, valid)
 
     # ------------------------------------------------------------------------------ skill effects
     def effect_map(self, skill: torch.Tensor, x_target: torch.Tensor) -> torch.Tensor:

@@ -44,7 +44,7 @@ def representation_loss(rep: Representation, batch: dict[str, torch.Tensor], seg
     unary, binary = rep.decode_symbols(x)
     out = {"syb": symbol_loss(unary, binary, batch)}
     if rep.seg is not None:
-        out["seg"] = seg_loss(rep.decode_mask(x), batch["masks"], batch["valid"])
+        out["seg"] = seg_loss(rep.decode_mask(x, batch["valid"]), batch["masks"], batch["valid"])
     out["loss"] = out["syb"] + seg_weight * out.get("seg", 0.0)
     return out
 
@@ -60,7 +60,7 @@ def evaluate_frames(rep: Representation, frames: FrameSet, device, batch_size: i
         x = rep.encode(b)
         counter.update(*rep.decode_symbols(x), b)
         if rep.seg is not None:
-            iou.update(rep.decode_mask(x), b["masks"], b["valid"])
+            iou.update(rep.decode_mask(x, b["valid"]), b["masks"], b["valid"])
     out = counter.summary()
     out["mask_iou"] = iou.value()
     return out, counter

@@ -117,7 +117,7 @@ def rollout_loss(model, frames: list[dict], acts: dict[str, torch.Tensor], cfg: 
         if cfg.change_weight > 0:
             terms["chg"] = terms["chg"] + change_loss(*symbols, frames[t], nxt)
         if rep.seg is not None and not isinstance(model, DAFModel):
-            terms["seg"] = terms["seg"] + seg_loss(rep.decode_mask(x), nxt["masks"], nxt["valid"])
+            terms["seg"] = terms["seg"] + seg_loss(rep.decode_mask(x, nxt["valid"]), nxt["masks"], nxt["valid"])
     L = len(frames) - 1
     for k, v in terms.items():
         if torch.is_tensor(v):
