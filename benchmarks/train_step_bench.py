@@ -71,7 +71,7 @@ def main() -> None:
             opt.zero_grad()
             loss["loss"].backward()
             dt = time.perf_counter() - t0
-            losses[name] = float(loss["loss"])
+            losses[name] = float(loss["loss"].detach())
             if i >= 2:
                 times[name].append(dt)
         valid_slots(model.rep)
