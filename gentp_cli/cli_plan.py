@@ -84,6 +84,12 @@ def _search_options(f):
                           "value where the model's exploration data says the skill never changes them on its "
                           "target (at most 1% of steps), e.g. picking the cooked food leaves it cooked; off "
                           "by default, and off with --no-frame."),
+        click.option("--target-pairs", is_flag=True,
+                     help="Also keep, at the parent's value, the relations (OnTop, Inside) between the skill's "
+                          "target and a name neither held nor resting on or in a held name, where the model's "
+                          "exploration data says the skill changes at most 1% of them (per predicate, side and "
+                          "value), e.g. placing in the microwave while holding A leaves the towel in the sink; "
+                          "off by default, and off with --no-frame."),
         click.option("--occlusion", is_flag=True, help=_doc(SamplerConfig, "occlusion")),
         click.option("--no-goal-central", is_flag=True,
                      help="Keep one goal-satisfying candidate per predicted state, as for any other state. By "
@@ -97,12 +103,12 @@ def _search_options(f):
 
 def _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no_static_fixtures,
              no_invariants, no_preconditions, effects, no_frame, occlusion=False,
-             no_goal_central=False, target_frame=False) -> SamplerConfig:
+             no_goal_central=False, target_frame=False, target_pairs=False) -> SamplerConfig:
     return SamplerConfig(max_pixels=max_pixels, threshold=threshold, pixelwise=pixelwise, pixel_choice=pixel_choice,
                          observed_masks=not predicted_masks, static_fixtures=not no_static_fixtures,
                          invariants=not no_invariants, preconditions=not no_preconditions, effects=effects,
                          frame=not no_frame, occlusion=occlusion, goal_central=not no_goal_central,
-                         target_frame=target_frame and not no_frame)
+                         target_frame=target_frame and not no_frame, target_pairs=target_pairs and not no_frame)
 
 
 _reground_option = click.option(
@@ -141,8 +147,8 @@ _retries_option = click.option(
 @_search_options
 def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, partial, reground, retries, record, out,
          max_pixels, threshold, pixelwise, no_merge, no_narrow, time_limit, beam, pixel_choice, predicted_masks,
-         no_static_fixtures, no_invariants, no_preconditions, effects, no_frame, target_frame, occlusion,
-         no_goal_central) -> None:
+         no_static_fixtures, no_invariants, no_preconditions, effects, no_frame, target_frame, target_pairs,
+         occlusion, no_goal_central) -> None:
     """Search a plan for GOAL with a learned transition model (Alg. 1 + 2), print it as a table,
     write plan.json; --execute runs it in the simulator."""
     from .sim.spec import check_goal
@@ -153,7 +159,7 @@ def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, p
                         replan,
                         record, out, _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks,
                                               no_static_fixtures, no_invariants, no_preconditions, effects, no_frame,
-                                              occlusion, no_goal_central, target_frame),
+                                              occlusion, no_goal_central, target_frame, target_pairs),
                         not no_merge, time_limit, beam, partial, not no_narrow, reground, retries))
 
 
@@ -178,8 +184,8 @@ def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, p
 def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, partial, reground, retries, backend,
           ray_address,
           max_pixels, threshold, pixelwise, no_merge, no_narrow, time_limit, beam, pixel_choice, predicted_masks,
-         no_static_fixtures, no_invariants, no_preconditions, effects, no_frame, target_frame, occlusion,
-         no_goal_central) -> None:
+         no_static_fixtures, no_invariants, no_preconditions, effects, no_frame, target_frame, target_pairs,
+         occlusion, no_goal_central) -> None:
     """Success of methods x seeds x trials x object sets on a task's goal; per-trial JSON lines
     (success, plan, planning time, nodes, model evaluations) and summary.json in --out."""
     if ctx.invoked_subcommand is not None:
@@ -194,7 +200,7 @@ def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, partia
     run_eval(EvalConfig(task, tuple(models), tuple(s.strip() for s in objects.split(",") if s.strip()), trials,
                         seed, out, workers, replan, _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no_static_fixtures,
                                  no_invariants, no_preconditions, effects, no_frame, occlusion,
-                                 no_goal_central, target_frame),
+                                 no_goal_central, target_frame, target_pairs),
                         not no_merge, time_limit, Backend(backend, ray_address), beam, partial, not no_narrow,
                         reground, retries))
 

@@ -1154,6 +1154,52 @@ def test_target_frame_keeps_the_picked_targets_own_atoms_of_the_parent(untrained
     assert not held.all()
 
 
+def test_target_pairs_count_the_targets_relations_with_free_names():
+    """A step's relations between its target and a name neither held nor on a held name, per side and
+    value before; a name resting on the held name travels with the hand and is not counted."""
+    from gentp_cli.plan.frame import pair_counts
+    N, U, top = 4, len(UNARY), BINARY.index("OnTop")
+    unary = np.zeros((2, N, U), dtype=np.int8)
+    binary = np.zeros((2, N, N, len(BINARY)), dtype=np.int8)
+    for i in range(N):
+        binary[:, i, i] = -1
+    unary[0, 1, UNARY.index("InHand")] = 1                            # name 1 held, name 2 on it
+    binary[0, 2, 1, top] = 1
+    binary[1, 0, 3, top] = 1                                          # the place on 3 puts 0 (free) on it
+    binary[1, 2, 3, top] = 1                                          # and 2 (carried) too
+    changed, seen = pair_counts(unary, binary, np.array([3]))
+    assert seen[0, top].tolist() == [[1, 0], [1, 0]]                  # only name 0 is free, both sides
+    assert changed[0, top].tolist() == [[1, 0], [0, 0]]               # false -> true on (x, target)
+    unary[0, 3, UNARY.index("InHand")] = 1                            # a held target: nothing counted
+    assert pair_counts(unary, binary, np.array([3]))[1].sum() == 0
+
+
+def test_target_pairs_keep_a_relation_of_the_target_with_a_free_name(untrained):
+    """With the target-pair frame a place keeps OnTop(x, target) of the node for a free x, not for a
+    held x (which the place moves) nor for a name resting on the held one."""
+    from gentp_cli.data.schema import SKILLS
+    from gentp_cli.plan.frame import PREDICATES, carried_names, pair_masks
+    from gentp_cli.plan.symbolic import held_names_index
+    n = 4
+    keys = atom_keys(["a", "b", "c", "d"])
+    hold = np.zeros((len(SKILLS), len(PREDICATES)), dtype=bool)
+    pairs = np.zeros((len(SKILLS), len(BINARY), 2, 2), dtype=bool)
+    pairs[SKILLS.index("place"), BINARY.index("OnTop"), 0, :] = True  # a place keeps OnTop(x, target)
+    masks = pair_masks(pairs, n, [SKILLS.index("place"), SKILLS.index("pick")])
+    on_d = [keys.index(f"OnTop({x},d)") for x in "abc"]
+    assert masks[:, 3][:, on_d].all() and masks[:, 3].sum() == 2 * 3     # place on d: OnTop(a|b|c, d) only
+    assert not masks[:, n:].any()                                      # pick keeps nothing
+    truth = np.zeros((1, len(keys)), dtype=bool)
+    truth[0, held_names_index(n)[1]] = True                            # b held, c on b
+    truth[0, keys.index("OnTop(c,b)")] = True
+    assert carried_names(truth, n).tolist() == [[False, True, True, False]]
+    s = GroundedSampler(untrained, n, ("place", "pick"), SamplerConfig(max_pixels=8, threshold=0.0))
+    s.require_frame(hold, None, pairs)
+    kept = s.kept(truth, torch.zeros(1, dtype=torch.long), torch.tensor([3])).numpy()[0]   # place on d
+    assert kept[keys.index("OnTop(a,d)")] and not kept[keys.index("OnTop(b,d)")] and not kept[keys.index("OnTop(c,d)")]
+    assert not kept[keys.index("OnTop(d,a)")] and not kept[keys.index("OnTop(a,c)")]
+
+
 def _framed_sampler(model) -> GroundedSampler:
     """A sampler over 4 names (2 fixtures) with the invariants and every (skill, predicate) framed."""
     from gentp_cli.data.schema import SKILLS

@@ -25,6 +25,16 @@ held food the pick hides under the hand is read raw from the next frame, so the 
 "pick the cooked food" to uncook it (twenty-sixth session). Such an atom (at most ``MAX_RATE`` of
 at least ``MIN_SEEN``) keeps its parent's value too; InHand of a picked target changes and stays
 the model's.
+
+The same count over the *relations between the target and a free name* -- a name neither held nor
+resting on or in a held name (it travels with the hand) -- gives the target-pair frame
+(``SamplerConfig.target_pairs``), per skill, binary predicate, side ((x, target) or (target, x))
+and value before the step: on the 300-trajectory Rearrangement data a place made 0 of 8,122 false
+``OnTop(x, target)`` true and 2 of 9,597 ``Inside(x, target)``, while a pick made 876 of 2,479 true
+``OnTop(target, x)`` false (the picked target leaves its support), so that one is not kept. Without
+it the Cleaning model predicts "place in the microwave while holding A" to put the *towel* (in the
+sink) into the microwave, and the search returns that plan (thirty-second session). A pour carries
+what rests in the held container; that content is not free, so the model's prediction stands.
 """
 
 from __future__ import annotations
@@ -37,8 +47,10 @@ import numpy as np
 from ..data.schema import NOT_VISIBLE, SKILLS
 from ..errors import UserError
 from ..symbols import BINARY, UNARY
+from .symbolic import atom_arguments, atom_pairs, held_names_index
 
 PREDICATES = UNARY + BINARY
+SIDES = ("(x, target)", "(target, x)")
 MAX_RATE = 0.01
 MIN_SEEN = 100
 _IN_HAND = UNARY.index("InHand")
@@ -55,6 +67,11 @@ class Bystanders:
     """(S, len(UNARY)) int: the unary atoms of a step's target (not held at its start) that changed."""
     own_seen: np.ndarray
     """(S, len(UNARY)) int: ... and those seen."""
+    pair_changed: np.ndarray
+    """(S, len(BINARY), 2 sides, 2 values before (false, true)) int: the relations between a step's
+    target (not held at its start) and a free name that changed (:func:`pair_counts`)."""
+    pair_seen: np.ndarray
+    """(S, len(BINARY), 2, 2) int: ... and those seen."""
 
     def hold(self) -> np.ndarray:
         """(S, len(PREDICATES)) bool: are a skill's bystander atoms of the predicate kept from the
@@ -65,6 +82,11 @@ class Bystanders:
         """(S, len(UNARY)) bool: are a skill's target's own atoms of the unary predicate kept from the
         parent (the target frame)."""
         return (self.own_seen >= MIN_SEEN) & (self.own_changed <= MAX_RATE * self.own_seen)
+
+    def hold_pairs(self) -> np.ndarray:
+        """(S, len(BINARY), 2, 2) bool: does a skill's relation (predicate, side, value before) between
+        its target and a free name keep the parent's value (the target-pair frame)?"""
+        return (self.pair_seen >= MIN_SEEN) & (self.pair_changed <= MAX_RATE * self.pair_seen)
 
     def table(self) -> dict[str, dict[str, list[int]]]:
         """skill -> predicate -> [changed, seen] (for logs and notes)."""
@@ -99,6 +121,31 @@ def own_counts(unary: np.ndarray, targets: np.ndarray) -> tuple[np.ndarray, np.n
     return ((after != before) & free).astype(np.int64), np.repeat(free, unary.shape[2], axis=1).astype(np.int64)
 
 
+def pair_counts(unary: np.ndarray, binary: np.ndarray, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A trajectory's labels, unary (T + 1, N, U), binary (T + 1, N, N, B) (1 true, 0 false, -1 no
+    label), and its steps' target slots (T,) -> per step, binary predicate, side (0: (x, target),
+    1: (target, x)) and value before (0, 1) the relations between the target (not held at the
+    step's start) and a free name x (not held, not on or in a held name) that changed, and those
+    seen, (T, len(BINARY), 2, 2) int each."""
+    T = len(targets)
+    steps = np.arange(T)
+    held = unary[:-1, :, _IN_HAND] == 1                                          # (T, N)
+    carried = held | ((binary[:-1] == 1) & held[:, None, :, None]).any(axis=(2, 3))
+    free = ~carried
+    free[steps, targets] = False
+    free &= ~held[steps, targets][:, None]                                      # a held target: none
+    changed = np.zeros((T, binary.shape[-1], 2, 2), dtype=np.int64)
+    seen = np.zeros_like(changed)
+    sides = ((binary[:-1][steps, :, targets], binary[1:][steps, :, targets]),   # (T, N, B): (x, target)
+             (binary[:-1][steps, targets, :], binary[1:][steps, targets, :]))   # (target, x)
+    for side, (before, after) in enumerate(sides):
+        for value in (0, 1):
+            keep = free[..., None] & (before == value) & (after >= 0)
+            seen[:, :, side, value] = keep.sum(axis=1)
+            changed[:, :, side, value] = (keep & (after != value)).sum(axis=1)
+    return changed, seen
+
+
 def fit(root: Path) -> Bystanders:
     """Count, over an exploration dataset's ground-truth labels, the bystander atoms each skill
     changed, per predicate (every name of every trajectory: the counts are over predicates, not names)."""
@@ -108,19 +155,55 @@ def fit(root: Path) -> Bystanders:
     seen = np.zeros_like(changed)
     own_changed = np.zeros((len(SKILLS), len(UNARY)), dtype=np.int64)
     own_seen = np.zeros_like(own_changed)
+    pair_changed = np.zeros((len(SKILLS), len(BINARY), 2, 2), dtype=np.int64)
+    pair_seen = np.zeros_like(pair_changed)
     for rec in ds.records():
         with ds.open(rec) as h5:
             for i in range(rec["start"], rec["stop"]):
                 g = h5[f"traj_{i}"]
                 skills, targets = g["actions/skill"][()].astype(np.int64), g["actions/target"][()].astype(np.int64)
-                unary = g["labels/unary"][()]
-                c, n = step_counts(unary, g["labels/binary"][()], targets)
+                unary, binary = g["labels/unary"][()], g["labels/binary"][()]
+                c, n = step_counts(unary, binary, targets)
                 visible = np.array([r != NOT_VISIBLE for r in decode(g["reason"][()])], dtype=bool)
                 np.add.at(changed, skills[visible], c[visible])
                 np.add.at(seen, skills[visible], n[visible])
                 c, n = own_counts(unary, targets)
                 np.add.at(own_changed, skills[visible], c[visible])
                 np.add.at(own_seen, skills[visible], n[visible])
+                c, n = pair_counts(unary, binary, targets)
+                np.add.at(pair_changed, skills[visible], c[visible])
+                np.add.at(pair_seen, skills[visible], n[visible])
     if seen.sum() == 0:
         raise UserError(f"exploration dataset {root} has no attempted skill to read frame axioms from")
-    return Bystanders(changed, seen, own_changed, own_seen)
+    return Bystanders(changed, seen, own_changed, own_seen, pair_changed, pair_seen)
+
+
+def pair_masks(hold_pairs: np.ndarray, n: int, rows: list[int]) -> np.ndarray:
+    """:meth:`Bystanders.hold_pairs` (S, len(BINARY), 2, 2), n names and the skills of a sampler (their
+    rows in :data:`SKILLS` order) -> (2, len(rows) * n, A) bool over (skill, target) groups and the
+    flattened atoms: [v, g, a] is atom a a relation of group g's target (on either side) that keeps
+    the parent's value when that value is v (0 false, 1 true)."""
+    first, second = atom_pairs(n)
+    _, pred = atom_arguments(n)
+    binary = first >= 0
+    p = np.where(binary, pred - len(UNARY), 0)
+    hold = np.asarray(hold_pairs, dtype=bool)[rows]                                  # (S', B, 2, 2)
+    out = np.zeros((2, len(rows), n, len(first)), dtype=bool)
+    for t in range(n):
+        for side, pos in enumerate((second, first)):                                # (x, t), (t, x)
+            on = binary & (pos == t)
+            out[:, :, t] |= np.moveaxis(hold[:, p, side, :], -1, 0) & on             # (2, S', A)
+    return out.reshape(2, len(rows) * n, -1)
+
+
+def carried_names(truth: np.ndarray, n: int) -> np.ndarray:
+    """Decoded truth (N, A) of states over n names -> (N, n) bool: the names held or resting on or in
+    a held name (they travel with the hand; none of them is free for the target-pair frame)."""
+    held = truth[:, held_names_index(n)]                                              # (N, n)
+    first, second = atom_pairs(n)
+    binary = np.flatnonzero(first >= 0)
+    on_held = truth[:, binary] & held[:, second[binary]]                              # (N, Ab)
+    carried = held.copy()
+    for k in range(n):
+        carried[:, k] |= on_held[:, first[binary] == k].any(axis=1)
+    return carried

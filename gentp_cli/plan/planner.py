@@ -47,6 +47,10 @@ class LoadedModel:
     frame_own: np.ndarray | None = None
     """(len(SKILLS), len(UNARY)) bool: the (skill, unary predicate) whose atoms of the skill's own
     target keep their parent's value (the target frame, plan/frame.py; None when not read)."""
+    frame_pairs: np.ndarray | None = None
+    """(len(SKILLS), len(BINARY), 2, 2) bool: the (skill, binary predicate, side, value) whose relations
+    between the skill's target and a free name keep their parent's value (the target-pair frame,
+    plan/frame.py; None when not read)."""
     held_tilt: float = 0.0
     """gen-data --held-tilt of the model's data: the env that executes its plans must turn the hand
     the same way, or the frames it plans from are not the frames it learned."""
@@ -116,7 +120,7 @@ def load_planner_model(path: Path, task: str, n_names: int) -> LoadedModel:
         return LoadedModel(model, cfg["method"], cfg, Path(path), held_tilt=tilt)
     frame = fit_frame(root)
     return LoadedModel(model, cfg["method"], cfg, Path(path), fit_preconditions(root), root, frame.hold(),
-                       frame_own=frame.hold_own(), held_tilt=tilt)
+                       frame_own=frame.hold_own(), frame_pairs=frame.hold_pairs(), held_tilt=tilt)
 
 
 def make_sampler(lm: LoadedModel, n: int, cfg: SamplerConfig, frame, names: Sequence[str], seed: int):
@@ -185,7 +189,8 @@ def encode_root(lm: LoadedModel, frame, names: Sequence[str], scfg: SamplerConfi
     if scfg.effects and (may_change := lm.effects(names[:n])) is not None:
         sampler.require_effects(may_change)
     if scfg.frame and lm.frame is not None:
-        sampler.require_frame(lm.frame, lm.frame_own if scfg.target_frame else None)
+        sampler.require_frame(lm.frame, lm.frame_own if scfg.target_frame else None,
+                              lm.frame_pairs if scfg.target_pairs else None)
     if avoid:
         sampler.avoid_at_root(x, [(k, list(names).index(t), p) for k, t, p in avoid if t in names], avoid_radius)
     return x, truth, conf, sampler

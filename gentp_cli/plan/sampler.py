@@ -60,6 +60,7 @@ from ..models.observation import map_to_pixel
 from ..models.transition import infer_valid
 from ..sim.camera import backproject
 from ..symbols import BINARY, UNARY
+from .frame import carried_names, pair_masks
 from .invariants import Invariants
 from .preconditions import Preconditions
 from .reach import coverable
@@ -120,6 +121,7 @@ class _Base:
         self.effects: torch.Tensor | None = None
         self.frame: tuple[torch.Tensor, torch.Tensor] | None = None
         self.frame_own: torch.Tensor | None = None
+        self.frame_pairs: torch.Tensor | None = None
         self.kept_logits: dict[int, tuple[torch.Tensor, torch.Tensor]] = {}
         self.repaired = 0
         self.goal: GoalMask | None = None
@@ -166,12 +168,16 @@ class _Base:
         rows = [SKILLS.index(k) for k in self.skills]                   # this sampler's skill order
         self.effects = torch.from_numpy(m[rows].reshape(len(rows) * self.n, -1))
 
-    def require_frame(self, hold: np.ndarray, hold_own: np.ndarray | None = None) -> None:
+    def require_frame(self, hold: np.ndarray, hold_own: np.ndarray | None = None,
+                      hold_pairs: np.ndarray | None = None) -> None:
         """``hold`` (len(SKILLS), len(PREDICATES)) bool, skills in :data:`SKILLS` order (plan/frame.py):
         the bystander atoms of a held (skill, predicate) are decoded as in the parent node; the decoded
         logits of every returned candidate are kept with its state, as with :meth:`require_effects`.
         ``hold_own`` (len(SKILLS), len(UNARY)) bool: likewise the target's own atoms of a held (skill,
-        unary predicate), when the target is not held at the node (the target frame)."""
+        unary predicate), when the target is not held at the node (the target frame).
+        ``hold_pairs`` (len(SKILLS), len(BINARY), 2, 2) bool: likewise the relations between a target
+        not held at the node and a name not carried there, per side and value at the node (the
+        target-pair frame, :func:`~.frame.pair_masks`)."""
         args, pred = atom_arguments(self.n)
         rows = [SKILLS.index(k) for k in self.skills]
         self.frame = (torch.from_numpy(args).float(), torch.from_numpy(np.asarray(hold, dtype=bool)[rows][:, pred]))
@@ -180,6 +186,8 @@ class _Base:
             own[:, :len(UNARY)] = np.asarray(hold_own, dtype=bool)[rows]                # binary: never kept
             mask = own[:, None, pred] & args.T[None]                                    # (S', n, A)
             self.frame_own = torch.from_numpy(mask.reshape(len(rows) * self.n, -1))
+        if hold_pairs is not None:
+            self.frame_pairs = torch.from_numpy(pair_masks(hold_pairs, self.n, rows))
 
     @property
     def keeps_logits(self) -> bool:
@@ -232,7 +240,19 @@ class _Base:
             keep = bystander if keep is None else keep | bystander
             if self.frame_own is not None:
                 keep = keep | (self.frame_own[groups] & target_free[:, None])
+            if self.frame_pairs is not None:
+                keep = keep | self._pairs_kept(truth, node_of, groups, args, target_free)
         return keep
+
+    def _pairs_kept(self, truth: np.ndarray, node_of: torch.Tensor, groups: torch.Tensor, args: torch.Tensor,
+                    target_free: torch.Tensor) -> torch.Tensor:
+        """(P, A) bool: the relations of each row's target (not held at its node) with a name not
+        carried there that the target-pair frame keeps at their value in the node."""
+        value = torch.from_numpy(truth)[node_of]                                    # (P, A) at the node
+        carried = torch.from_numpy(carried_names(truth, self.n))[node_of].float()  # (P, n)
+        free = ~((carried @ args.T) > 0)                                            # no name carried
+        kept = torch.where(value, self.frame_pairs[1][groups], self.frame_pairs[0][groups])
+        return kept & free & target_free[:, None]
 
     def carry(self, parents: torch.Tensor, truth: np.ndarray | None, node_of: torch.Tensor,
               groups: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor] | None:

@@ -68,3 +68,9 @@ class SamplerConfig:
     such atoms the model's exploration data saw change in at most 1% of steps (plan/frame.py), e.g.
     a pick does not uncook the food it picks (the model alone predicts it does: the held food hides
     under the hand and the next frame is read raw)."""
+    target_pairs: bool = False
+    """Target-pair frame (with ``frame``): decode a relation (OnTop, Inside) between the expanded
+    target, when not held, and a name neither held nor on or in a held name, as in the parent node,
+    for the skills, predicates, sides and values the model's exploration data saw change in at most
+    1% of such relations (plan/frame.py), e.g. placing in the microwave while holding A does not put
+    the towel lying in the sink into the microwave (the model alone can predict it does)."""

@@ -48,6 +48,16 @@ def atom_arguments(n: int) -> tuple[np.ndarray, np.ndarray]:
     return args, pred
 
 
+def atom_pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The flattened atoms of n names (:func:`flatten` order) -> each binary atom's first and second
+    name, (A,) int each (-1 for a unary atom)."""
+    U, B = len(UNARY), len(BINARY)
+    pairs = np.array([(i, j) for i in range(n) for j in range(n) if i != j], dtype=np.int64).reshape(-1, 2)
+    first, second = np.full(n * U + len(pairs) * B, -1), np.full(n * U + len(pairs) * B, -1)
+    first[n * U:], second[n * U:] = np.repeat(pairs[:, 0], B), np.repeat(pairs[:, 1], B)
+    return first, second
+
+
 def held_names_index(n: int) -> np.ndarray:
     """(n,) positions of the ``InHand`` atoms of n names in the :func:`flatten` order."""
     return np.arange(n) * len(UNARY) + UNARY.index("InHand")
