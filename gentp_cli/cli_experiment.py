@@ -59,6 +59,10 @@ def experiment() -> None:
 @click.option("--effects/--no-effects", default=None,
               help="Eval with --effects: an atom a (skill, target) changed in at most 1% of its exploration "
                    "steps keeps the parent's value (beyond the paper; default: on for debug/small, off for paper).")
+@click.option("--target-pairs/--no-target-pairs", default=None,
+              help="Eval with --target-pairs: a skill's relations between its target and a name it does not "
+                   "carry keep the parent's value where the data says they rarely change (beyond the paper; "
+                   "default: on for debug/small, off for paper).")
 @click.option("--retries", type=click.IntRange(min=0), default=None,
               help="Eval with --retries N: after a skill the simulator reports failed, search again at once "
                    "avoiding its pixel, N times a trial at most (beyond the paper; default: 1 for debug/small, "
@@ -70,8 +74,8 @@ def experiment() -> None:
 @click.option("--no-search-time", is_flag=True, help="Skip the search-time protocol (Table IV).")
 @click.option("--dry-run", is_flag=True, help="List the steps and which are done; run nothing.")
 def reproduce(preset, root, tasks, methods, seeds, objects, trials, workers, plan_time_limit, search_rollouts,
-              search_time_limit, partial, reground, effects, retries, held_tilt, backend, ray_address, no_search_time,
-              dry_run) -> None:
+              search_time_limit, partial, reground, effects, target_pairs, retries, held_tilt, backend, ray_address,
+              no_search_time, dry_run) -> None:
     """Assets, datasets, pretraining, every method x seed, eval, search time and the report, in order.
 
     Rerunning skips the steps whose outputs' manifests say they are finished (and match this
@@ -82,7 +86,8 @@ def reproduce(preset, root, tasks, methods, seeds, objects, trials, workers, pla
                             ("objects", _names(objects)), ("trials", trials), ("plan_time_limit", plan_time_limit),
                             ("search_rollouts", search_rollouts),
                             ("search_time_limit", search_time_limit), ("partial", partial),
-                            ("reground", reground), ("effects", effects), ("retries", retries)) if v is not None}
+                            ("reground", reground), ("effects", effects), ("target_pairs", target_pairs),
+                            ("retries", retries)) if v is not None}
     check_held_tilt(held_tilt)
     cfg = ExperimentConfig(preset, Path(root or runs_dir() / f"reproduce-{preset}"), workers=workers,
                            search_time=not no_search_time, backend=backend, ray_address=ray_address,

@@ -48,18 +48,21 @@ def test_partial_eval_is_passed_on_and_recorded_so_a_change_reruns_the_eval(tmp_
         assert ev.expect["settings"]["partial"] is partial
 
 
-def test_reground_and_effects_evals_are_passed_on_and_are_settings_of_their_own(tmp_path):
+def test_reground_effects_and_target_pairs_evals_are_passed_on_and_are_settings_of_their_own(tmp_path):
     from gentp_cli.plan.evaluate import same_settings
     plain = next(s for s in plan_chain(_cfg(tmp_path)) if s.kind == "eval")     # the dataclass default: off
     assert "--reground" not in plain.args and "--effects" not in plain.args
-    for kw, flag in (({"reground": True}, "--reground"), ({"effects": True}, "--effects")):
+    assert "--target-pairs" not in plain.args
+    for kw, flag in (({"reground": True}, "--reground"), ({"effects": True}, "--effects"),
+                     ({"target_pairs": True}, "--target-pairs")):
         ev = next(s for s in plan_chain(_cfg(tmp_path, **kw)) if s.kind == "eval")
         assert flag in ev.args
         trial = {**ev.expect["settings"], "narrow": True}
         assert same_settings(trial, ev.expect["settings"]) and not same_settings(trial, plain.expect["settings"])
     from gentp_cli.experiment.chain import EXPERIMENT_PRESETS
-    assert all(EXPERIMENT_PRESETS[p]["reground"] and EXPERIMENT_PRESETS[p]["effects"] for p in ("debug", "small"))
-    assert not EXPERIMENT_PRESETS["paper"]["reground"] and not EXPERIMENT_PRESETS["paper"]["effects"]
+    on = ("reground", "effects", "target_pairs")
+    assert all(EXPERIMENT_PRESETS[p][k] for p in ("debug", "small") for k in on)
+    assert not any(EXPERIMENT_PRESETS["paper"][k] for k in on)
 
 
 def test_retries_eval_is_passed_on_and_is_a_setting_of_its_own(tmp_path):

@@ -64,6 +64,12 @@ class ExperimentConfig:
     (skill, target) changed in at most 1% of its exploration steps keeps the parent's value. With
     ``reground``, Ours on Cooking (seed 0, 40 trials) goes from 0 to 20 successes (RESULTS.extra.md,
     twenty-eighth session)."""
+    target_pairs: bool = False
+    """Eval with ``--target-pairs`` (beyond the paper; on in the debug and small presets): a skill's
+    relations between its target and a name it does not carry keep the parent's value where the
+    data says they rarely change. Ours (floor-share data, seeds 0-1) on Rearrangement: 33 -> 40 of
+    the same 60 episodes, the plans no longer stacking B on A to carry both (RESULTS.extra.md,
+    thirty-second session)."""
     retries: int = 0
     """Eval with ``--retries`` (beyond the paper; 1 in the debug and small presets): after a skill the
     simulator reports failed, search again at once avoiding its pixel, this many times a trial, each
@@ -85,16 +91,19 @@ class ExperimentConfig:
 #: search-time rollouts and limit.
 EXPERIMENT_PRESETS = {
     "debug": {"seeds": (0,), "trials": 2, "search_rollouts": 2, "search_time_limit": 60.0, "plan_time_limit": 60.0,
-              "partial": True, "reground": True, "effects": True, "retries": 1},
+              "partial": True, "reground": True, "effects": True, "target_pairs": True,
+              "retries": 1},
     "small": {"seeds": (0,), "trials": 10, "search_rollouts": 10, "search_time_limit": 120.0,
-              "plan_time_limit": 60.0, "partial": True, "reground": True, "effects": True, "retries": 1},
+              "plan_time_limit": 60.0, "partial": True, "reground": True, "effects": True, "target_pairs": True,
+              "retries": 1},
     "paper": {"seeds": (0, 1, 2), "trials": 30, "search_rollouts": 20, "search_time_limit": 1000.0,
-              "plan_time_limit": 1000.0, "partial": False, "reground": False, "effects": False, "retries": 0},
+              "plan_time_limit": 1000.0, "partial": False, "reground": False, "effects": False,
+              "target_pairs": False, "retries": 0},
 }
 
 
 PRESET_FIELDS = ("seeds", "trials", "search_rollouts", "search_time_limit", "plan_time_limit", "partial",
-                 "reground", "effects", "retries")
+                 "reground", "effects", "target_pairs", "retries")
 
 
 def _gentp(*args: object) -> tuple[str, ...]:
@@ -198,9 +207,10 @@ def _eval_steps(cfg: ExperimentConfig) -> list[Step]:
                for ep in range(cfg.trials)]
         args = ["eval", "--task", task, *[a for ck in models for a in ("--model", ck)], "--objects",
                 ",".join(objects), "--trials", cfg.trials, "--workers", cfg.workers, "--time-limit", cfg.plan_time_limit,
-                *[f"--{k}" for k in ("partial", "reground", "effects") if getattr(cfg, k)],
+                *[f"--{k.replace('_', '-')}" for k in ("partial", "reground", "effects", "target_pairs")
+                  if getattr(cfg, k)],
                 *(["--retries", cfg.retries] if cfg.retries else []), *cfg.backend_args(), "--out", out]
-        settings = {"sampler": asdict(SamplerConfig(effects=cfg.effects)), "merge": True, "beam": 0,
+        settings = {"sampler": asdict(SamplerConfig(effects=cfg.effects, target_pairs=cfg.target_pairs)), "merge": True, "beam": 0,
                     "time_limit": float(cfg.plan_time_limit), "replan": False,
                     "partial": cfg.partial, "reground": cfg.reground,
                     "retries": cfg.retries}                                 # gentp eval's defaults but these

@@ -50,7 +50,6 @@ from ..symbols import BINARY, UNARY
 from .symbolic import atom_arguments, atom_pairs, held_names_index
 
 PREDICATES = UNARY + BINARY
-SIDES = ("(x, target)", "(target, x)")
 MAX_RATE = 0.01
 MIN_SEEN = 100
 _IN_HAND = UNARY.index("InHand")
