@@ -80,6 +80,16 @@ def test_resume_reaches_the_same_parameters(data, tmp_path):
     assert [h["epoch"] for h in hist] == [1, 2]
 
 
+def test_best_epoch_counts_the_changed_atoms():
+    """Two epochs equal on the plain accuracies: the one right on more changed atoms is the better;
+    a validation set where nothing changes scores on the plain accuracies alone."""
+    from gentp_cli.train.transition import selection_score
+    first = {"pred_acc_1step": 0.981, "pred_acc_multistep": 0.956, "changed_acc_1step": 0.876}
+    later = {**first, "changed_acc_1step": 0.961}
+    assert selection_score(later) > selection_score(first)
+    assert selection_score({**first, "changed_acc_1step": float("nan")}) == pytest.approx(0.981 + 0.956)
+
+
 @pytest.mark.parametrize("method", METHODS)
 def test_transition_methods_train_and_frozen_stays_frozen(method, data, reps, tmp_path):
     rep = reps["no-seg"] if method == "ours-no-seg" else (reps["hybrid"] if method in ("ours", "daf") else None)

@@ -17,11 +17,13 @@ Methods (:data:`~gentp_cli.train.config.METHODS`):
 
 Validation on the held-out last trajectories: predicate accuracy of the decoded prediction
 after one step (from the true observation) and over the whole trajectory rolled out
-autoregressively from its first observation.
+autoregressively from its first observation, and the 1-step accuracy on the atoms each step
+changes; the best epoch maximises their sum (:func:`selection_score`).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -154,6 +156,16 @@ def evaluate_trajectories(model, trajs: TrajectorySet, ids: np.ndarray, device,
             "pred_acc_1step": a["acc"], "pred_acc_multistep": b["acc"], "changed_acc_1step": changed.value()}
 
 
+def selection_score(m: dict[str, float]) -> float:
+    """What the best epoch maximises on the validation trajectories: 1-step plus multi-step predicate
+    accuracy plus the accuracy on the atoms each step changes (0 when none changes). The plain
+    accuracies are nearly all atoms no step changes: the chain's Ours on Rearrangement scored 1.937 by
+    them after epoch 1 and after epoch 8 (0.0004 apart) and kept epoch 1, whose changed atoms were
+    0.876 right against 0.90-0.96 later (thirty-second session)."""
+    changed = m["changed_acc_1step"]
+    return m["pred_acc_1step"] + m["pred_acc_multistep"] + (0.0 if math.isnan(changed) else changed)
+
+
 def check_same_tilt(rep_cfg: dict | None, run: TransitionRun, want: float) -> None:
     """UserError when the frozen representation was pretrained on frames rendered with another
     gen-data --held-tilt than the exploration data's (``want``; it would read held objects it never saw)."""
@@ -204,7 +216,7 @@ def run_transition(model_cfg: ModelConfig, cfg: TransitionConfig, run: Transitio
         m = evaluate_trajectories(model, trajs, val_ids, device, cache)
         if recorder is not None and isinstance(model, GroundedTransition):
             recorder.effect_maps(epoch + 1, _sample_maps(model, trajs, int(val_ids[0]), device))
-        return m, m["pred_acc_1step"] + m["pred_acc_multistep"]
+        return m, selection_score(m)
 
     try:
         best, _ = fit(Fit(Path(run.out), model, opt, cfg.epochs, len(windows), cfg.batch_size, cfg.seed, step,
