@@ -210,7 +210,8 @@ def _eval_steps(cfg: ExperimentConfig) -> list[Step]:
                 *[f"--{k.replace('_', '-')}" for k in ("partial", "reground", "effects", "target_pairs")
                   if getattr(cfg, k)],
                 *(["--retries", cfg.retries] if cfg.retries else []), *cfg.backend_args(), "--out", out]
-        settings = {"sampler": asdict(SamplerConfig(effects=cfg.effects, target_pairs=cfg.target_pairs)), "merge": True, "beam": 0,
+        sampler = SamplerConfig(effects=cfg.effects, target_pairs=cfg.target_pairs)
+        settings = {"sampler": asdict(sampler), "merge": True, "beam": 0,
                     "time_limit": float(cfg.plan_time_limit), "replan": False,
                     "partial": cfg.partial, "reground": cfg.reground,
                     "retries": cfg.retries}                                 # gentp eval's defaults but these

@@ -60,8 +60,8 @@ class Representation(nn.Module):
     def decode_mask(self, x: torch.Tensor, valid: torch.Tensor | None = None) -> torch.Tensor:
         """x (B, K, D) -> mask logits (B, K, S, S); RuntimeError for a symbol-only representation.
         With ``valid`` (B, K) only those slots go through f_seg and the others get logits 0: the
-        losses and meters weigh a padded slot 0, and a frame has about half its K slots (training
-        ~2x faster, as the deconvolutions dominate a step; ``benchmarks/train_step_bench.py``)."""
+        losses and meters weigh a padded slot 0, and a frame has about half its K slots (an Ours
+        training step 1.7x faster, as the deconvolutions dominate it; ``benchmarks/train_step_bench.py``)."""
         if self.seg is None:
             raise RuntimeError("this representation was trained without f_seg (--no-seg)")
         if valid is None:
