@@ -47,6 +47,7 @@ import numpy as np
 from ..data.schema import NOT_VISIBLE, SKILLS
 from ..errors import UserError
 from ..symbols import BINARY, UNARY
+from .effects import flat_labels
 from .symbolic import atom_arguments, atom_pairs, held_names_index
 
 PREDICATES = UNARY + BINARY
@@ -128,9 +129,9 @@ def pair_counts(unary: np.ndarray, binary: np.ndarray, targets: np.ndarray) -> t
     seen, (T, len(BINARY), 2, 2) int each."""
     T = len(targets)
     steps = np.arange(T)
+    N = unary.shape[1]
     held = unary[:-1, :, _IN_HAND] == 1                                          # (T, N)
-    carried = held | ((binary[:-1] == 1) & held[:, None, :, None]).any(axis=(2, 3))
-    free = ~carried
+    free = ~carried_names(flat_labels(unary[:-1], binary[:-1], range(N)), N)
     free[steps, targets] = False
     free &= ~held[steps, targets][:, None]                                      # a held target: none
     changed = np.zeros((T, binary.shape[-1], 2, 2), dtype=np.int64)

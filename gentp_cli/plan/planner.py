@@ -20,7 +20,7 @@ from ..symbols import Goal
 from ..train.checkpoint import MODEL, data_content_sha256, held_tilt_of, load_model, read_config
 from ..train.config import METHODS, ModelConfig, TransitionConfig
 from .effects import fit as fit_effects
-from .frame import fit as fit_frame
+from .frame import Bystanders, fit as fit_frame
 from .invariants import Invariants
 from .preconditions import Preconditions
 from .preconditions import fit as fit_preconditions
@@ -40,17 +40,10 @@ class LoadedModel:
     """Read off the model's exploration data (None when that data is not on disk)."""
     data_root: Path | None = None
     """The exploration data the model was trained on, when it is on disk unchanged."""
-    frame: np.ndarray | None = None
-    """(len(SKILLS), len(PREDICATES)) bool: the (skill, predicate) whose bystander atoms keep their
-    parent's value, read off the model's exploration data at load (plan/frame.py; None when that data
-    is not on disk)."""
-    frame_own: np.ndarray | None = None
-    """(len(SKILLS), len(UNARY)) bool: the (skill, unary predicate) whose atoms of the skill's own
-    target keep their parent's value (the target frame, plan/frame.py; None when not read)."""
-    frame_pairs: np.ndarray | None = None
-    """(len(SKILLS), len(BINARY), 2, 2) bool: the (skill, binary predicate, side, value) whose relations
-    between the skill's target and a free name keep their parent's value (the target-pair frame,
-    plan/frame.py; None when not read)."""
+    frame: Bystanders | None = None
+    """The frame axioms' counts read off the model's exploration data at load (plan/frame.py: which
+    bystander atoms, target atoms and target relations keep their parent's value; None when that
+    data is not on disk)."""
     held_tilt: float = 0.0
     """gen-data --held-tilt of the model's data: the env that executes its plans must turn the hand
     the same way, or the frames it plans from are not the frames it learned."""
@@ -118,9 +111,8 @@ def load_planner_model(path: Path, task: str, n_names: int) -> LoadedModel:
     root, tilt = verified_data_root(cfg, Path(path)), held_tilt_of(cfg)
     if root is None:
         return LoadedModel(model, cfg["method"], cfg, Path(path), held_tilt=tilt)
-    frame = fit_frame(root)
-    return LoadedModel(model, cfg["method"], cfg, Path(path), fit_preconditions(root), root, frame.hold(),
-                       frame_own=frame.hold_own(), frame_pairs=frame.hold_pairs(), held_tilt=tilt)
+    return LoadedModel(model, cfg["method"], cfg, Path(path), fit_preconditions(root), root, fit_frame(root),
+                       held_tilt=tilt)
 
 
 def make_sampler(lm: LoadedModel, n: int, cfg: SamplerConfig, frame, names: Sequence[str], seed: int):
@@ -189,8 +181,8 @@ def encode_root(lm: LoadedModel, frame, names: Sequence[str], scfg: SamplerConfi
     if scfg.effects and (may_change := lm.effects(names[:n])) is not None:
         sampler.require_effects(may_change)
     if scfg.frame and lm.frame is not None:
-        sampler.require_frame(lm.frame, lm.frame_own if scfg.target_frame else None,
-                              lm.frame_pairs if scfg.target_pairs else None)
+        sampler.require_frame(lm.frame.hold(), lm.frame.hold_own() if scfg.target_frame else None,
+                              lm.frame.hold_pairs() if scfg.target_pairs else None)
     if avoid:
         sampler.avoid_at_root(x, [(k, list(names).index(t), p) for k, t, p in avoid if t in names], avoid_radius)
     return x, truth, conf, sampler
