@@ -42,7 +42,7 @@ def run_options(kind: str):
     def deco(f):
         opts = [
             click.option("--preset", "preset_name", type=click.Choice(PRESETS), default="debug", show_default=True,
-                         help="Size preset: debug (seconds), small (a CPU hour of training), "
+                         help="Size preset: debug (seconds), small (hours of training on 2 CPU cores), "
                               "paper (the paper's sizes)."),
             click.option("--out", type=click.Path(path_type=Path), default=None,
                          help=f"Dataset folder (default: runs/data/{kind}-<preset>-...)."),

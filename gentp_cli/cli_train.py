@@ -27,7 +27,7 @@ def _split(fields: dict, cls: type) -> dict:
 def _common(f):
     for o in reversed([
         click.option("--preset", "preset_name", type=click.Choice(PRESETS), default="debug", show_default=True,
-                     help="Size preset: debug (seconds), small (a CPU hour for one task's methods), paper (GPU)."),
+                     help="Size preset: debug (seconds), small (2 CPU cores: 20 min to 3 h a model), paper (GPU)."),
         click.option("--out", type=click.Path(path_type=Path), required=True, help="Checkpoint folder to write."),
         click.option("--resume", is_flag=True, help="Continue a killed run in --out from its last epoch."),
         click.option("--devices", type=int, default=1, show_default=True,

@@ -1,8 +1,8 @@
 """Typed, frozen configs of ``gentp train pretrain`` and ``gentp train transition``, with presets.
 
 Each field's docstring is its ``--help`` text (read by :func:`gentp_cli.config.field_docs`).
-Presets: ``debug`` (seconds, for tests: 32x32 inputs, tiny layers), ``small`` (a CPU hour on two
-cores for the whole method set of one task: 64x64 inputs, a small CNN), ``paper`` (ResNet-18,
+Presets: ``debug`` (seconds, for tests: 32x32 inputs, tiny layers), ``small`` (2 CPU cores: about
+20 min (Ours, Rearrangement) to 3 h (w.o. pre, Cooking) a model: 64x64 inputs, a small CNN), ``paper`` (ResNet-18,
 128x128 inputs, the paper's 256-d embeddings, for a GPU). Every preset runs the same code.
 """
 
