@@ -454,6 +454,37 @@ def test_a_place_in_the_sinks_far_half_goes_around_the_microwave(envs):
     assert truth["OnTop(B,sink)"] and not truth["InHand(B)"], symbols.format_state(truth)
 
 
+def test_a_place_at_the_back_of_the_microwave_lets_go_where_the_side_entry_stops(envs, monkeypatch):
+    """The back half of the microwave's floor is beyond the arm's side entry: it stops with the towel
+    already inside, lets go there, and the towel stays in (the fingers across the way out, not
+    dragging it); without the guard the place gives up, with the fingers along the way out the hand
+    drags the towel off the floor (benchmarks/cavity_place_bench.py)."""
+    from gentp_cli.data.explore import floor_pixels
+    from gentp_cli.sim import clearance, skills
+    env = envs.get("cleaning")
+
+    def place_at_the_back() -> tuple[SkillResult, dict]:
+        env.reset(seed=0)
+        f = env.observe()
+        assert execute(env, f, "pick", _middle(f.masks["towel"] & (f.depth > 0))).success
+        f = env.observe()
+        rc = floor_pixels(f, f.masks["microwave"])
+        pts = np.array([f.pixel_to_world(tuple(p)) for p in rc])
+        pixel = tuple(int(v) for v in rc[np.argmin(np.hypot(pts[:, 0] - 0.10, pts[:, 1] - 0.04))])
+        return execute(env, f, "place", pixel), _truth(env)
+
+    r, truth = place_at_the_back()
+    _check_result(r)
+    assert r.success and r.target == "microwave" and truth["Inside(towel,microwave)"], (r, symbols.format_state(truth))
+    monkeypatch.setattr(clearance, "SIDE_YAW", 0.0)                  # fingers along the way out
+    r, truth = place_at_the_back()
+    assert r.success and not truth["Inside(towel,microwave)"] and not truth["InHand(towel)"], r
+    monkeypatch.setattr(clearance, "SIDE_YAW", np.pi / 2)
+    monkeypatch.setattr(skills, "stopped_inside", lambda env, target: False)   # the guard off
+    r, truth = place_at_the_back()
+    assert not r.success and r.reason == "blocked" and truth["InHand(towel)"], r
+
+
 def test_place_and_pour_with_an_empty_hand_are_not_holding(envs):
     env = envs.get("cooking", "l2")
     env.reset(seed=0)

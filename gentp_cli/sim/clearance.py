@@ -8,6 +8,8 @@ L-shaped route whose legs need lower heights."""
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from .motion import down, nearest_yaw, reachable
@@ -15,6 +17,11 @@ from .motion import down, nearest_yaw, reachable
 HAND_MARGIN = 0.11        # m: half length of the hand plus clearance
 ENTRY_STEP = 0.02
 ENTRY_MAX = 0.6
+#: rad: a side entry's hand yaw turns the fingers across the entry direction d (0: along d). Along
+#: d, the open hand going back out dragged the released object with its inner finger (off the
+#: microwave's floor onto the counter); across d the fingers slide past its sides
+#: (``benchmarks/cavity_place_bench.py``).
+SIDE_YAW = np.pi / 2
 
 
 def fixture_boxes(env) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -81,9 +88,18 @@ def held_radius(env) -> float:
     return 0.5 * float(np.hypot(ext[0], ext[1]))
 
 
-def approach_waypoints(env, point: np.ndarray, offset: np.ndarray, R: np.ndarray, gap: float):
-    """(waypoints to the release pose, waypoints back out) that set the held object's bottom
-    centre (``offset`` from the TCP, TCP frame) down ``gap`` above ``point``."""
+class Approach(NamedTuple):
+    """Waypoints (TCP position, rotation) to the release pose and back out; ``side``: the column
+    above the release is covered (e.g. the microwave's cavity), so the last leg goes in from the side."""
+
+    waypoints: list[tuple[np.ndarray, np.ndarray]]
+    back: list[tuple[np.ndarray, np.ndarray]]
+    side: bool
+
+
+def approach_waypoints(env, point: np.ndarray, offset: np.ndarray, R: np.ndarray, gap: float) -> Approach:
+    """The :class:`Approach` that sets the held object's bottom centre (``offset`` from the TCP,
+    TCP frame) down ``gap`` above ``point``."""
     boxes = fixture_boxes(env)
     from .motion import tcp
     p0, _ = tcp(env)
@@ -95,11 +111,11 @@ def approach_waypoints(env, point: np.ndarray, offset: np.ndarray, R: np.ndarray
         route = reachable_route(env, [up0, np.array([release[0], release[1], safe_z])], p0, release[:2], R, safe_z)
         above = route[-1]
         pre = np.array([release[0], release[1], min(above[2], release[2] + 0.08)])
-        return [(p, R) for p in route] + [(pre, R), (release, R)], [(above, R)]
+        return Approach([(p, R) for p in route] + [(pre, R), (release, R)], [(above, R)], False)
     base = env.agent.robot.pose.p[0, :2].cpu().numpy().astype(float)
     d = base - release[:2]
     d /= np.linalg.norm(d)
-    yaw = float(np.arctan2(d[0], -d[1]))      # fingers along d: a held object's long side across d
+    yaw = float(np.arctan2(d[0], -d[1])) + SIDE_YAW
     Rs = down(nearest_yaw(yaw, R)) if np.allclose(R[:, 2], [0, 0, -1], atol=0.2) else R
     release = release_at(Rs)
     reach = max(HAND_MARGIN, float(np.linalg.norm((Rs @ offset)[:2])) + held_radius(env) + 0.01)
@@ -108,8 +124,8 @@ def approach_waypoints(env, point: np.ndarray, offset: np.ndarray, R: np.ndarray
         if column_free(boxes, entry_xy, release[2] + 0.04, safe_z, margin=reach):
             entry = np.array([entry_xy[0], entry_xy[1], release[2]])
             top = np.array([entry_xy[0], entry_xy[1], safe_z])
-            return [(up0, R), (top, Rs), (entry, Rs), (release, Rs)], [(entry, Rs), (top, Rs)]
-    return [(up0, R), (release, R)], []
+            return Approach([(up0, R), (top, Rs), (entry, Rs), (release, Rs)], [(entry, Rs), (top, Rs)], True)
+    return Approach([(up0, R), (release, R)], [], True)
 
 
 def reachable_route(env, route: list[np.ndarray], start: np.ndarray, xy: np.ndarray, R: np.ndarray,

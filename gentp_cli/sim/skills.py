@@ -184,16 +184,32 @@ def stopped_above(p: np.ndarray, release: np.ndarray) -> bool:
     return bool(np.hypot(d[0], d[1]) <= GUARD_XY and -PLACE_TOL <= d[2] <= GUARD_Z)
 
 
+def stopped_inside(env, target: str | None) -> bool:
+    """Is the held object's centre inside ``target``'s cavity? A place whose entry from the side
+    (into a covered cavity: the microwave's) stops on contact lets go there: the object is in, as
+    far as the arm could carry it. Without this a release point at the back of the microwave gave
+    up: in session 30's Rearrangement data (``--floor-share 0.5``) 54 of the 58 places in the back
+    half of its cavity were "blocked", in 6 of 7 such stops probed the held object was already
+    inside (``benchmarks/cavity_place_bench.py``: variants ``yaw`` and ``after``)."""
+    if target is None or env.held is None:
+        return False
+    state = gather_state(env)
+    body, held = state.bodies.get(target), state.bodies.get(env.held)
+    return body is not None and held is not None and body.cavity is not None and body.cavity.contains(held.box.centre)
+
+
 def _place(env, mover: Mover, point: np.ndarray, target: str | None) -> tuple[bool, str]:
     """Carry the held object over ``point`` and lower it until its bottom is ``RELEASE_GAP`` above
-    (or it stops on contact just above: :func:`stopped_above`), then let go."""
+    (or it stops on contact just above: :func:`stopped_above`; or, entering a covered cavity from
+    the side, stops with the object inside it: :func:`stopped_inside`), then let go."""
     if env.held is None:
         return False, "not holding"
     _, R_now = tcp(env)
-    waypoints, back = approach_waypoints(env, point, held_offset(env), R_now, RELEASE_GAP)
+    waypoints, back, side = approach_waypoints(env, point, held_offset(env), R_now, RELEASE_GAP)
     if not all(reachable(env, p, R) for p, R in waypoints):
         return False, "unreachable"
-    if not mover.path(waypoints, tol=PLACE_TOL) and not stopped_above(tcp(env)[0], waypoints[-1][0]):
+    if not mover.path(waypoints, tol=PLACE_TOL) and not stopped_above(tcp(env)[0], waypoints[-1][0]) \
+            and not (side and stopped_inside(env, target)):
         _go_home(env, mover)
         return False, "blocked"
     detach(env)
