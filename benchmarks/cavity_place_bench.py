@@ -32,10 +32,10 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from benchmarks.guard_ab import middle_pixel  # noqa: E402
 from benchmarks.results import record  # noqa: E402
+from gentp_cli.sim.skills import stopped_inside as STOPPED_INSIDE  # noqa: E402
 
 VARIANTS = {"before": (0.0, False), "yaw": (np.pi / 2, False), "after": (np.pi / 2, True)}
 OUTCOMES = ("inside", "on", "counter", "blocked", "unreachable")
-from gentp_cli.sim.skills import stopped_inside as STOPPED_INSIDE  # noqa: E402
 
 
 def set_variant(name: str) -> None:
@@ -66,9 +66,9 @@ def main() -> None:
     ap.add_argument("--pixels", type=int, default=6, help="cavity-floor pixels per episode and held role")
     a = ap.parse_args()
     from gentp_cli.data.explore import floor_pixels
-    from gentp_cli.plan.evaluate import _env
+    from gentp_cli.sim.oracle_bench import make_env
     from gentp_cli.sim.skills import execute
-    env = _env(a.task, "seen", 0.0)
+    env = make_env(a.task, "seen", held_tilt=0.0)
     counts = {v: Counter() for v in VARIANTS}
     for ep in range(a.episodes):
         env.reset(seed=ep)
