@@ -239,12 +239,19 @@ class ExploreDataConfig(ConfigMixin):
     held_tilt: float = 0.0
     """Radians the hand turns about the world x axis at the home pose while it holds an object that
     would hide under it (gen-data pretrain --held-tilt; 0: always pointing down, as before)."""
+    start_flags: float = 0.0
+    """Probability that a trajectory starts with an object's state flag already on, drawn for every
+    role whose category the kitchen's rules can change (food: Cooked, towel: Soaked; sim/effects.py).
+    A flag the rules set only late in a route is otherwise almost never seen with the skills that
+    follow it: in the small Rearrangement data the towel, once soaked, is placed 16 times (0: every
+    trajectory starts from the task's own start state, the paper)."""
 
     def validate(self) -> "ExploreDataConfig":
         """UserError for counts below one, a share outside [0, 1] or an unknown skill or target choice."""
         check_positive(self, ("trajectories", "steps", "shard_size", "image_size"))
-        if not 0.0 <= self.floor_share <= 1.0:
-            raise UserError(f"floor_share must lie in [0, 1] (got {self.floor_share})")
+        for name in ("floor_share", "start_flags"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise UserError(f"--{name.replace('_', '-')} must lie in [0, 1] (got {getattr(self, name)})")
         if self.skill_choice not in SKILL_CHOICES:
             raise UserError(f"unknown --skill-choice '{self.skill_choice}'; valid: {', '.join(SKILL_CHOICES)}")
         if self.target_choice not in TARGET_CHOICES:

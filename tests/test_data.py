@@ -206,6 +206,23 @@ def test_two_workers_give_the_same_bytes_as_one(kind, pretrain_ref, explore_ref,
 
 
 @pytest.mark.sim
+def test_start_flags_soak_the_towel_before_the_first_frame_of_the_same_scene(explore_ref, tmp_path):
+    from gentp_cli.data.reader import open_dataset
+    _generate("explore", tmp_path / "wet", TINY_EXPLORE[:3] + ["1", "--steps", "1", "--start-flags", "1"])
+    wet = next(open_dataset(tmp_path / "wet").trajectories())
+    dry = next(open_dataset(explore_ref).trajectories())
+    assert wet["start_flags"] == ["towel:soaked"] and dry["start_flags"] == []
+    soaked = wet["atoms"].index("Soaked(towel)")
+    assert wet["predicates"][0, soaked] and not dry["predicates"][0, soaked]
+    w, d = wet["states"][0], dry["states"][0]
+    np.testing.assert_allclose(w["poses"], d["poses"], atol=1e-6)         # the same scene, only the flag
+    towel = d["masks"][d["names"].index("towel")]
+    assert towel.sum() > 20 and (w["masks"][w["names"].index("towel")] == towel).all()
+    blue = lambda s: s["rgb"][towel].astype(float) @ [-0.5, -0.5, 1.0]   # the soaked colour is blue
+    assert blue(w).mean() > blue(d).mean() + 20
+    assert json.loads((tmp_path / "wet" / "manifest.json").read_text())["config"]["start_flags"] == 1.0
+
+
 @pytest.mark.sim
 def test_thompson_exploration_is_seeded_recorded_and_changes_the_data(tmp_path):
     args = ["--task", "rearrangement", "--trajectories", "2", "--steps", "4", "--shard-size", "2"]

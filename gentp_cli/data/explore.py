@@ -15,7 +15,9 @@ Beyond the paper (off by default), ``skill_choice`` thompson draws the skill fro
 far in the current symbolic context (:mod:`.skill_odds`; a skill may then follow itself); the
 counts carry over the trajectories of one shard and restart with the next, so a shard still
 depends only on its range and the config. Likewise ``target_choice`` success draws the target in
-proportion to the skill's success rate at it in that context (:mod:`.target_odds`).
+proportion to the skill's success rate at it in that context (:mod:`.target_odds`). And with
+``start_flags`` p a trajectory starts with each object's state flag (a food cooked, a towel soaked)
+already on with probability p (:func:`start_flags`; the trajectory's ``start_flags`` attribute).
 
 Trajectory ``i`` explores layout ``layouts[i % len(layouts)]`` with the seed (dataset seed, i),
 so any prefix of the dataset is balanced over layouts and shard ``k`` depends only on its range.
@@ -127,6 +129,7 @@ def run_trajectory(env, cfg: ExploreDataConfig, i: int, rebuild: bool, tick: Cal
     rng = np.random.default_rng(ss.spawn(1)[0])
     layout = cfg.layouts[i % len(cfg.layouts)]
     env.reset(seed=seed, options={"layout": layout, **({"reconfigure": True} if rebuild else {})})
+    flags_on = start_flags(env, np.random.default_rng(ss.spawn(1)[0]), cfg.start_flags) if cfg.start_flags > 0 else None
     names = list(env.task.names)
     frame = env.observe()
     points, acts, prev = [snapshot(env, frame, names, len(names))], [], None
@@ -150,7 +153,22 @@ def run_trajectory(env, cfg: ExploreDataConfig, i: int, rebuild: bool, tick: Cal
         frame = env.observe()
         points.append(snapshot(env, frame, names, len(names)))
         tick(1)
-    return {"arrays": _arrays(points, acts, names, env), "seed": seed, "layout": layout, "names": names}
+    return {"arrays": _arrays(points, acts, names, env), "seed": seed, "layout": layout, "names": names,
+            "start_flags": flags_on}
+
+
+def start_flags(env, rng: np.random.Generator, share: float) -> list[str]:
+    """Turn on, with probability ``share`` each, the flag that the kitchen's rules can set on every
+    role (``sim.effects.FLAG_OF_CATEGORY``: a food's cooked, a towel's soaked), in role order; the
+    ``role:flag`` pairs turned on. The object is recoloured as the rule itself would."""
+    from ..sim.effects import FLAG_OF_CATEGORY, set_flag
+    on = []
+    for role, inst in env.assignment.items():
+        flag = FLAG_OF_CATEGORY.get(inst.category)
+        if flag is not None and rng.random() < share:
+            set_flag(env, role, flag, True)
+            on.append(f"{role}:{flag}")
+    return on
 
 
 def _arrays(points: list[dict], acts: list[tuple], names: list[str], env) -> dict:
@@ -188,6 +206,8 @@ def generate_shard(cfg: ExploreDataConfig, split: str, start: int, stop: int, pa
             g = h5.create_group(f"traj_{i}", track_order=True)
             g.attrs.update({"episode_id": i, "seed": t["seed"], "layout": t["layout"], "task": cfg.task,
                             "skills": ",".join(SKILLS)})
+            if t["start_flags"] is not None:
+                g.attrs["start_flags"] = ",".join(t["start_flags"])
             arrays = dict(t["arrays"])
             atoms = arrays.pop("_atoms")
             put_all(g, arrays)

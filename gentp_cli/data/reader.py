@@ -159,7 +159,8 @@ def trajectory(g: h5py.Group) -> dict[str, Any]:
             "states": states, "skills": [SKILLS[int(s)] for s in arrays["actions/skill"]],
             "targets": [names[int(t)] for t in arrays["actions/target"]], "pixels": arrays["actions/pixel"],
             "points": arrays["actions/point"], "success": arrays["success"], "reasons": decode(arrays["reason"]),
-            "predicates": arrays["predicates"], "atoms": decode(g["predicates"].attrs["atoms"])}
+            "predicates": arrays["predicates"], "atoms": decode(g["predicates"].attrs["atoms"]),
+            "start_flags": [f for f in str(g.attrs.get("start_flags", "")).split(",") if f]}
 
 
 def open_dataset(root: Path, kind: str | None = None, verify: bool = True) -> Dataset:

@@ -12,6 +12,8 @@ import sapien
 
 from .. import symbols
 
+#: The flag the kitchen's rules (:func:`newly_true`) can turn on for an object of each category.
+FLAG_OF_CATEGORY = {"food": "cooked", "towel": "soaked"}
 COOKED_RGB = np.array([0.35, 0.20, 0.08])
 SOAKED_RGB = np.array([0.10, 0.22, 0.55])
 TINT = 0.75
@@ -55,12 +57,15 @@ def newly_true(env, state: symbols.SceneState) -> list[tuple[str, str]]:
     out = []
     cats = {r: i.category for r, i in env.assignment.items()}
     for role, cat in cats.items():
-        if cat == "food" and not env.flags[role]["cooked"]:
+        flag = FLAG_OF_CATEGORY.get(cat)
+        if flag is None or env.flags[role][flag]:
+            continue
+        if flag == "cooked":
             pans = [p for p, c in cats.items() if c == "pan"]
             if any(symbols.holds(state, "OnTop", (role, p)) and "stove" in state.bodies
                    and symbols.holds(state, "OnTop", (p, "stove")) for p in pans):
                 out.append((role, "cooked"))
-        if cat == "towel" and not env.flags[role]["soaked"] and "sink" in state.bodies:
+        elif flag == "soaked" and "sink" in state.bodies:
             if symbols.holds(state, "OnTop", (role, "sink")) or symbols.holds(state, "Inside", (role, "sink")):
                 out.append((role, "soaked"))
     return out

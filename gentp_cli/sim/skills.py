@@ -189,8 +189,8 @@ def stopped_inside(env, target: str | None) -> bool:
     (into a covered cavity: the microwave's) stops on contact lets go there: the object is in, as
     far as the arm could carry it. Without this a release point at the back of the microwave gave
     up: in session 30's Rearrangement data (``--floor-share 0.5``) 54 of the 58 places in the back
-    half of its cavity were "blocked", in 6 of 7 such stops probed the held object was already
-    inside (``benchmarks/cavity_place_bench.py``: variants ``yaw`` and ``after``)."""
+    half of its cavity were "blocked", and in 6 of 7 such stops traced (session 33) the held object
+    was already inside. ``benchmarks/cavity_place_bench.py`` measures the change (``yaw`` vs ``after``)."""
     if target is None or env.held is None:
         return False
     state = gather_state(env)
