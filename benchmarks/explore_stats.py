@@ -1,15 +1,16 @@
 """What an exploration dataset holds for its task's goal: successful steps, and the steps that made
-each goal literal hold.
+each goal literal hold, and the releases of an object whose state flag was on.
 
 For every dataset (``gentp gen-data explore`` output) counts the steps, the successful ones, the
 picks aimed at a fixture, for every literal of the task's goal the steps after which it holds and
 before which it did not (from the ground-truth labels), and for every prefix of the task's oracle
 plan how often its steps succeeded one after another (``gentp data inspect --plan``). Records
-``diag.explore.<task>.<label>.{steps, ok_steps, fixture_picks, goal.<literal>, goal.all, oracle.<k>}``
-where the label names the dataset's trajectories per layout (or ``--episodes``), its
-``skill_choice``, a ``target_choice`` other than uniform, a ``floor_share`` and a ``held_tilt``
-other than 0 (e.g. ``300traj-uniform``, ``30traj-thompson-success``, ``300traj-thompson-floor0.5``,
-``300traj-thompson-held-tilt1.2``). ``--task`` counts another task's goal and oracle on the same
+``diag.explore.<task>.<label>.{steps, ok_steps, fixture_picks, flagged_releases, flagged_releases_ok,
+goal.<literal>, goal.all, oracle.<k>}`` (``flagged_releases``: places and pours while holding an
+object that is Cooked or Soaked) where the label names the dataset's trajectories per layout (or
+``--episodes``), its ``skill_choice``, a ``target_choice`` other than uniform, a ``floor_share``, a
+``held_tilt`` and a ``start_flags`` other than 0 (e.g. ``300traj-uniform``, ``30traj-thompson-success``,
+``300traj-thompson-floor0.5``, ``300traj-thompson-held-tilt1.2``, ``300traj-thompson-start0.5``). ``--task`` counts another task's goal and oracle on the same
 environment's data (Cleaning's on Rearrangement's), keyed by that task.
 
     python benchmarks/explore_stats.py runs/exp200/data/explore-rearrangement [more datasets] [--episodes 90] [--task cleaning]
@@ -26,12 +27,16 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from benchmarks.results import record  # noqa: E402
+from gentp_cli.data.explore import RELEASE_SKILLS  # noqa: E402
 from gentp_cli.data.plan_coverage import plan_coverage  # noqa: E402
 from gentp_cli.data.schema import FIXTURES, SKILLS  # noqa: E402
 from gentp_cli.plan.effects import trajectory_atoms  # noqa: E402
-from gentp_cli.plan.symbolic import GoalMask  # noqa: E402
+from gentp_cli.plan.symbolic import GoalMask, atom_keys  # noqa: E402
 from gentp_cli.sim.spec import load_spec  # noqa: E402
-from gentp_cli.symbols import parse_goal  # noqa: E402
+from gentp_cli.symbols import UNARY, parse_goal  # noqa: E402
+
+#: The state flags a kitchen rule turns on (every unary predicate but InHand).
+FLAG_PREDICATES = tuple(p for p in UNARY if p != "InHand")
 
 
 def _key(literal) -> str:
@@ -50,8 +55,12 @@ def goal_events(root: Path, episodes: int | None = None, task: str | None = None
     goal = parse_goal(spec.goal, names)
     gm = GoalMask.build(goal, names)
     fixtures = [k for k, nm in enumerate(names) if nm in FIXTURES]
-    counts = {"steps": 0, "ok_steps": 0, "fixture_picks": 0, **{_key(lit): 0 for lit in goal.literals},
-              "goal.all": 0}
+    keys = atom_keys(names)
+    held_cols = [keys.index(f"InHand({nm})") for nm in names]
+    flag_cols = [[keys.index(f"{p}({nm})") for p in FLAG_PREDICATES] for nm in names]
+    release = [SKILLS.index(s) for s in RELEASE_SKILLS]
+    counts = {"steps": 0, "ok_steps": 0, "fixture_picks": 0, "flagged_releases": 0, "flagged_releases_ok": 0,
+              **{_key(lit): 0 for lit in goal.literals}, "goal.all": 0}
     for g, order, atoms in trajectory_atoms(root, names):
         if episodes is not None and int(g.attrs["episode_id"]) >= episodes:
             continue
@@ -60,6 +69,10 @@ def goal_events(root: Path, episodes: int | None = None, task: str | None = None
         counts["ok_steps"] += int(np.sum(g["success"][()]))
         picks = g["actions/skill"][()] == SKILLS.index("pick")
         counts["fixture_picks"] += int(np.sum(picks & np.isin(g["actions/target"][()], [order[k] for k in fixtures])))
+        flagged = np.isin(g["actions/skill"][()], release) & np.any(
+            [atoms[:-1, h] & atoms[:-1, f].any(1) for h, f in zip(held_cols, flag_cols)], axis=0)
+        counts["flagged_releases"] += int(flagged.sum())
+        counts["flagged_releases_ok"] += int(np.sum(flagged & g["success"][()]))
         for k, lit in enumerate(goal.literals):
             counts[_key(lit)] += int(np.sum(holds[1:, k] & ~holds[:-1, k]))
         whole = holds.all(1)
@@ -91,12 +104,15 @@ def main() -> None:
             label += f"-floor{config['floor_share']:g}"
         if config.get("held_tilt"):
             label += f"-held-tilt{config['held_tilt']:g}"
+        if config.get("start_flags"):
+            label += f"-start{config['start_flags']:g}"
         print(f"{root} ({task}, {label}): " + ", ".join(f"{k} {v}" for k, v in counts.items()))
         extra = (f" --episodes {a.episodes}" if a.episodes is not None else "") + (f" --task {a.task}" if a.task else "")
         for k, v in counts.items():
             note = ("steps after which the whole goal holds and before which it did not" if k == "goal.all"
                     else "steps after which the goal literal holds and before which it did not" if k.startswith("goal.")
-                    else f"runs of the oracle plan's first {k.split('.')[1]} steps, all succeeding"
+                    else "places and pours holding a Cooked or Soaked object (_ok: that succeeded)"
+                    if k.startswith("flagged_releases") else f"runs of the oracle plan's first {k.split('.')[1]} steps, all succeeding"
                     if k.startswith("oracle.") else None)
             record(f"diag.explore.{task}.{label}.{k}", v, "steps",
                    f"python benchmarks/explore_stats.py {root}{extra}", note)
