@@ -32,6 +32,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from benchmarks.guard_ab import middle_pixel  # noqa: E402
 from benchmarks.results import record  # noqa: E402
+from gentp_cli.sim.episode import reset_episode  # noqa: E402
 from gentp_cli.sim.skills import stopped_inside as STOPPED_INSIDE  # noqa: E402
 
 VARIANTS = {"before": (0.0, False), "yaw": (np.pi / 2, False), "after": (np.pi / 2, True)}
@@ -71,7 +72,7 @@ def main() -> None:
     env = make_env(a.task, "seen", held_tilt=0.0)
     counts = {v: Counter() for v in VARIANTS}
     for ep in range(a.episodes):
-        env.reset(seed=ep)
+        reset_episode(env, ep)
         f = env.observe()
         floor = floor_pixels(f, f.masks[a.target])
         pixels = floor[np.random.default_rng(ep).choice(len(floor), size=min(a.pixels, len(floor)), replace=False)]
@@ -79,7 +80,7 @@ def main() -> None:
             for px in pixels:
                 for v in VARIANTS:
                     set_variant(v)
-                    env.reset(seed=ep)
+                    reset_episode(env, ep)
                     f = env.observe()
                     if not execute(env, f, "pick", middle_pixel(f.masks[held] & (f.depth > 0))).success:
                         counts[v]["pick failed"] += 1

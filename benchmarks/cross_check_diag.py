@@ -22,6 +22,7 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from gentp_cli.plan.planner import encode_root, load_planner_model  # noqa: E402
+from gentp_cli.sim.episode import reset_episode  # noqa: E402
 from gentp_cli.plan.sampler import SamplerConfig  # noqa: E402
 from gentp_cli.plan.symbolic import GoalMask  # noqa: E402
 from gentp_cli.sim.oracle_bench import make_env  # noqa: E402
@@ -67,7 +68,7 @@ def main() -> None:
     table = Counter()
     for t in trials:
         env = envs.setdefault(t["objects"], make_env(task, t["objects"]))
-        env.reset(seed=t["episode"])
+        reset_episode(env, t["episode"])
         conf = follows_to_goal(lm, env.observe(), t["plan"], names, n_roles, SamplerConfig(**t["sampler"]), goal,
                                t["episode"])
         table[("success" if t["success"] else "failure", "verified" if conf > 0 else "rejected")] += 1

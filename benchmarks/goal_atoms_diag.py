@@ -19,6 +19,7 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from gentp_cli.plan.execute import execute_steps  # noqa: E402
+from gentp_cli.sim.episode import reset_episode  # noqa: E402
 from gentp_cli.plan.observe import frame_batch  # noqa: E402
 from gentp_cli.plan.planner import SearchConfig, load_planner_model, plan_from_frame, step_rows  # noqa: E402
 from gentp_cli.plan.sampler_config import SamplerConfig  # noqa: E402
@@ -53,7 +54,7 @@ def main() -> None:
     print("goal atoms:", [keys[i] for i in index])
     env = make_env(args.task, args.objects)
     for ep in range(args.episodes):
-        env.reset(seed=ep)
+        reset_episode(env, ep)
         frame = env.observe()
         res, info = plan_from_frame(lm, frame, names, goal, SamplerConfig(), SearchConfig(spec.max_plan_depth, True, 60.0),
                                     ep, n_roles=len(spec.roles))

@@ -24,6 +24,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from benchmarks.results import record  # noqa: E402
+from gentp_cli.sim.episode import reset_episode  # noqa: E402
 from gentp_cli.sim.motion import Mover, rot_axis, tcp  # noqa: E402
 from gentp_cli.sim.oracle import oracle_pixel  # noqa: E402
 from gentp_cli.sim.oracle_bench import make_env  # noqa: E402
@@ -62,7 +63,7 @@ def visible(env, name: str) -> int:
 def probe_episode(env, seed: int, target: str, poses: list[str]) -> dict | None:
     """Visible pixels of ``target`` before the pick, at home, and at each pose; None when the
     oracle pick fails."""
-    env.reset(seed=seed)
+    reset_episode(env, seed)
     frame = env.observe()
     before = int(frame.masks[target].sum())
     pixel = oracle_pixel(env, frame, "pick", target)

@@ -19,6 +19,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from benchmarks.results import record  # noqa: E402
 from gentp_cli.sim import motion  # noqa: E402
+from gentp_cli.sim.episode import reset_episode  # noqa: E402
 
 ROBOT_PREFIX = "panda"
 
@@ -63,7 +64,7 @@ def main() -> None:
     from gentp_cli.plan.evaluate import _env
     from gentp_cli.sim import skills
     env = _env(a.task, a.objects, 0.0)
-    env.reset(seed=a.episode)
+    reset_episode(env, a.episode)
     first = skills.execute(env, env.observe(), "pick", a.pick)
     print(f"pick {a.pick}: {first.reason} ({first.target})")
     log: list = []

@@ -38,7 +38,8 @@ def selected(trial: dict, which: set[str]) -> bool:
 def replay(env, trial: dict, goal) -> dict:
     """Reset the trial's episode and run its executed steps at their pixels."""
     from gentp_cli.plan.execute import execute_steps
-    env.reset(seed=trial["episode"])
+    from gentp_cli.sim.episode import reset_episode
+    reset_episode(env, trial["episode"])
     rows = [{"step": s["step"], "skill": s["skill"], "target": s["planned_target"], "pixel": s["pixel"]}
             for s in trial["execution"]]
     return execute_steps(env, rows, goal)

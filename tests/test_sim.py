@@ -177,6 +177,27 @@ def test_a_fresh_env_reproduces_a_seeded_scene(envs):
     assert shared[2:] == fresh[2:], "a new env with the same seed renders a different image"
 
 
+def _pick_and_place(env, seed: int, reset) -> np.ndarray:
+    """Episode ``seed``: pick B at its middle, place it at the stove's; every role's pose after."""
+    reset(env, seed)
+    frame = env.observe()
+    execute(env, frame, "pick", _middle(frame.masks["B"]))
+    frame = env.observe()
+    execute(env, frame, "place", _middle(frame.masks["stove"]))
+    return np.concatenate([np.asarray(p) for p in actor_poses(env).values()])
+
+
+def test_an_episode_plays_out_the_same_whatever_ran_before_it(envs):
+    from gentp_cli.sim.episode import reset_episode
+    env = envs.get("rearrangement", objects="unseen1")
+    first = _pick_and_place(env, 3, reset_episode)
+    _pick_and_place(env, 2, reset_episode)
+    np.testing.assert_array_equal(_pick_and_place(env, 3, reset_episode), first)
+    plain = lambda e, seed: e.reset(seed=seed)                      # noqa: E731 -- keeps the last scene
+    _pick_and_place(env, 2, plain)
+    assert np.abs(_pick_and_place(env, 3, plain) - first).max() > 1e-5
+
+
 # ------------------------------------------------------------------------------------- camera
 @pytest.mark.parametrize("task", ["rearrangement", "cleaning", "cooking"])
 def test_mask_pixels_backproject_into_their_bodies(envs, task):

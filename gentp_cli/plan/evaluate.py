@@ -76,6 +76,7 @@ def _env(task: str, objects: str, held_tilt: float):
 
 def run_trial(job: dict) -> dict[str, Any]:
     """One episode: reset, plan the task's goal, execute; the trial's JSON record."""
+    from ..sim.episode import reset_episode
     from ..sim.spec import load_spec
     from ..symbols import parse_goal
     from .closed_loop import execute_or_replan, rows_to_execute
@@ -86,7 +87,7 @@ def run_trial(job: dict) -> dict[str, Any]:
         _CACHE[mkey] = load_planner_model(Path(job["model"]), job["task"], len(names))
     lm = _CACHE[mkey]
     env = _env(job["task"], job["objects"], lm.held_tilt)
-    env.reset(seed=job["episode"])
+    reset_episode(env, job["episode"])
     frame = env.observe()
     narrow = bool(job.get("narrow", True))
     scfg, search = SamplerConfig(**job["sampler"]), SearchConfig(spec.max_plan_depth, job["merge"], job["time_limit"],

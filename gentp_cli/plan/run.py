@@ -76,9 +76,10 @@ def run_plan(cfg: PlanConfig) -> dict[str, Any]:
         raise UserError(f"--max-depth must be at least 1 (got {depth})")
     names = list(spec.names)
     lm = load_planner_model(cfg.model, cfg.task, len(names))
+    from ..sim.episode import reset_episode
     from ..sim.oracle_bench import make_env
     env = make_env(cfg.task, cfg.objects, cfg.layout, held_tilt=lm.held_tilt)
-    env.reset(seed=cfg.seed)
+    reset_episode(env, cfg.seed)
     out = cfg.out or Path("runs") / "plan" / f"{cfg.task}-{time.strftime('%Y%m%d-%H%M%S')}"
     search = SearchConfig(depth, cfg.merge, cfg.time_limit, cfg.beam, narrow=cfg.narrow, lookahead=cfg.narrow)
     frame = env.observe()

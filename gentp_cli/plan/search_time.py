@@ -67,6 +67,7 @@ def mean_ci(xs: list[float]) -> tuple[float, float]:
 def rollout_frames(model: Path, rollouts: int):
     """The protocol's set-up: (Rearrangement spec, its names, the loaded model, the first frames of
     the Seen episodes seeded 0 .. rollouts - 1)."""
+    from ..sim.episode import reset_episode
     from ..sim.oracle_bench import make_env
     from ..sim.spec import load_spec
     spec = load_spec("rearrangement")
@@ -75,7 +76,7 @@ def rollout_frames(model: Path, rollouts: int):
     env = make_env("rearrangement", "seen", held_tilt=lm.held_tilt)
     frames = []
     for r in range(rollouts):
-        env.reset(seed=r)
+        reset_episode(env, r)
         frames.append(env.observe())
     env.close()
     return spec, names, lm, frames

@@ -36,9 +36,19 @@ def truth(env) -> dict[str, bool]:
     return symbols.evaluate(env.symbolic_state(), env.task.names)
 
 
+def reset_episode(env, seed: int, **options) -> None:
+    """Reset for the episode ``seed`` with the scene rebuilt (``reconfigure``), so that what happens
+    in it depends on the seed and the code alone. A plain reset keeps the physics scene of the
+    episode before: the same pick and place from the same start (poses equal to 1e-7) then end up
+    to 4 mm apart after another episode ran in between, and a Rearrangement trial of the small
+    preset went from "blocked" to "nothing grasped" to a success by what ran before it in the
+    worker (thirty-fourth session). A rebuild costs ~0.19 s against ~0.12 s for a plain reset."""
+    env.reset(seed=seed, options={**options, "reconfigure": True})
+
+
 def run_oracle_episode(env, seed: int) -> Episode:
-    """Reset with ``seed`` and execute the spec's ground-truth plan."""
-    env.reset(seed=seed)
+    """Reset with ``seed`` (:func:`reset_episode`) and execute the spec's ground-truth plan."""
+    reset_episode(env, seed)
     goal = symbols.parse_goal(env.task.goal, env.task.names)
     ep = Episode(seed=seed, instances={r: i.name for r, i in env.assignment.items()},
                  layout=env.layout.name, truth_before=truth(env))

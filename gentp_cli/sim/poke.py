@@ -10,6 +10,7 @@ from .. import symbols
 from ..config import check_held_tilt
 from ..errors import UserError
 from .camera import check_pixel
+from .episode import reset_episode
 from .oracle_bench import make_env
 from .skills import SKILLS, execute
 
@@ -34,7 +35,7 @@ def run_sim_skill(task: str, steps: list[tuple[str, str]], layout, objects, seed
     env = make_env(task, objects, layout=layout, held_tilt=held_tilt)
     try:
         pixels = [parse_pixel(p, (env.image_size, env.image_size)) for _, p in steps]
-        env.reset(seed=seed)
+        reset_episode(env, seed)
         for i, ((skill, _), pixel) in enumerate(zip(steps, pixels)):
             frame = env.observe()
             _save(save, i, frame)
