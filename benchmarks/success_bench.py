@@ -97,14 +97,18 @@ def archive_search_time(root: Path, into: Path = ARCHIVE.parent / "search_time.j
 
 
 #: Eval settings beyond the paper's search whose trials are kept apart (``--partial`` is not one: every
-#: archived cell of the ``small`` preset ran with it).
-LABELLED = ("reground", "effects", "replan")
+#: archived cell of the ``small`` preset ran with it). Sampler settings are read from the trial's
+#: ``sampler``, the others from the trial itself (``retries``: any count above 0).
+LABELLED = ("reground", "effects", "target_pairs", "replan", "retries")
+SAMPLER_LABELLED = ("effects", "target_pairs")
 
 
 def settings_label(trial: dict) -> str | None:
     """The label of the eval settings ``trial`` ran with: the LABELLED ones it had on, joined by '-'
-    (``"reground-effects"``), or None for none of them."""
-    on = [k for k in LABELLED if (trial.get("sampler") or {}).get(k) or (k != "effects" and trial.get(k))]
+    (``"reground-effects"``, ``"reground-effects-target-pairs-retries"``), or None for none of them."""
+    sampler = trial.get("sampler") or {}
+    on = [k.replace("_", "-") for k in LABELLED
+          if (sampler.get(k) if k in SAMPLER_LABELLED else trial.get(k))]
     return "-".join(on) or None
 
 
@@ -175,7 +179,7 @@ def write_tables(label: str | None, archive_path: Path, root: Path) -> None:
     tables = render(all_tables(res, vs_paper=True), "markdown")
     chain = json.loads((root / "chain.json").read_text()) if (root / "chain.json").is_file() else {}
     walls = sum(s.get("wall_s", 0.0) for s in chain.get("steps", []))
-    flags = "--partial" + "".join(f" --{k}" for k in (label or "").split("-") if k)
+    flags = "--partial" + "".join(f" --{k}" for k in (k.replace("_", "-") for k in LABELLED) if k in (label or ""))
     head = [f"## Reproduction tables ({'eval with ' + flags if label else root.name})", "",
             f"Written {now_iso()[:16]} at revision {git_revision()} from `{archive_path.relative_to(REPO_ROOT)}` "
             f"(each cell's revision and date are there), last updated from `{root}` (steps run by its last "
