@@ -21,6 +21,10 @@ already on with probability p (:func:`start_flags`; the trajectory's ``start_fla
 
 Trajectory ``i`` explores layout ``layouts[i % len(layouts)]`` with the seed (dataset seed, i),
 so any prefix of the dataset is balanced over layouts and shard ``k`` depends only on its range.
+Its random draws come from that seed alone; its physics does not quite: the trajectories of one
+shard share one scene, reset but rebuilt only at the shard's start, and a plain reset carries the
+physics scene over (``sim.episode.reset_episode``, which eval uses, rebuilds it every episode). The
+bytes of a shard are the same for any number of workers, since a shard always runs whole.
 """
 
 from __future__ import annotations
