@@ -477,6 +477,7 @@ def test_shard_parts_merge_into_the_whole_dataset(explore_ref, tmp_path):
      "--pick-categories must name distinct categories of food, household, bowl, towel, pan (got food,spoon)"),
     (["gen-data", "pretrain", "--workers", "0"], "--workers must be at least 1"),
     (["gen-data", "explore", "--task", "cooking", "--held-tilt", "2"], "--held-tilt must lie in [-1.5, 1.5] radians"),
+    (["gen-data", "explore", "--task", "cooking", "--start-flags", "1.5"], "--start-flags must lie in [0, 1]"),
     (["gen-data", "pretrain", "--shard", "2/2"], "--shard '2/2'"),
     (["data", "inspect", "/nonexistent/dataset"], "does not exist"),
 ])
