@@ -29,14 +29,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from benchmarks.results import record  # noqa: E402
 from gentp_cli.data.explore import RELEASE_SKILLS  # noqa: E402
 from gentp_cli.data.plan_coverage import plan_coverage  # noqa: E402
-from gentp_cli.data.schema import FIXTURES, SKILLS  # noqa: E402
+from gentp_cli.data.schema import FIXTURES, FLAGS, SKILLS  # noqa: E402
 from gentp_cli.plan.effects import trajectory_atoms  # noqa: E402
 from gentp_cli.plan.symbolic import GoalMask, atom_keys  # noqa: E402
 from gentp_cli.sim.spec import load_spec  # noqa: E402
-from gentp_cli.symbols import UNARY, parse_goal  # noqa: E402
+from gentp_cli.symbols import parse_goal  # noqa: E402
 
-#: The state flags a kitchen rule turns on (every unary predicate but InHand).
-FLAG_PREDICATES = tuple(p for p in UNARY if p != "InHand")
+#: The predicates of the state flags a kitchen rule turns on ("cooked" -> Cooked, "soaked" -> Soaked).
+FLAG_PREDICATES = tuple(f.capitalize() for f in FLAGS)
 
 
 def _key(literal) -> str:
