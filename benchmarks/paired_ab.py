@@ -15,20 +15,12 @@ from __future__ import annotations
 import argparse
 import statistics
 import sys
-from math import comb
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from benchmarks.results import record  # noqa: E402
 from gentp_cli.plan.evaluate import current_trials, read_trials  # noqa: E402
-
-
-def sign_test(up: int, down: int) -> float:
-    """Two-sided exact sign test of ``up`` vs ``down`` flips (ties dropped)."""
-    n = up + down
-    if n == 0:
-        return 1.0
-    return min(1.0, 2 * sum(comb(n, i) for i in range(min(up, down) + 1)) / 2 ** n)
+from gentp_cli.report.stats import sign_test  # noqa: E402
 
 
 def load(folders: list[Path], method: str | None, contains: str | None) -> dict[tuple, dict]:

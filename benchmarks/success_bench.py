@@ -34,6 +34,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from benchmarks.results import HERE, load, record, write_markdown  # noqa: E402
 from gentp_cli.paths import REPO_ROOT  # noqa: E402
 from gentp_cli.provenance import atomic_write_text, git_revision, now_iso  # noqa: E402
+from gentp_cli.report.claims import check_claims  # noqa: E402
+from gentp_cli.report.claims_render import claims_markdown  # noqa: E402
 from gentp_cli.report.paper_values import paper_success  # noqa: E402
 from gentp_cli.report.render import render  # noqa: E402
 from gentp_cli.report.results import load_results  # noqa: E402
@@ -169,8 +171,10 @@ def update_label(label: str | None, folders: dict[str, list[dict]], cmd: str) ->
     return archive_path
 
 
-def write_tables(label: str | None, archive_path: Path, root: Path) -> None:
-    """Tables I-IV of one label's archive, with a head saying where they come from."""
+def write_tables(label: str | None, archive_path: Path, root: Path, trials: list[dict]) -> None:
+    """Tables I-IV of one label's archive, with a head saying where they come from, and the paper's
+    claims checked on ``trials`` (the label's trials under ``root``: the claims pair episodes, which
+    the archive's cells cannot)."""
     _, out = labelled(label)
     res = load_results([archive_path.parent])
     search_time = ARCHIVE.parent / "search_time.json"
@@ -186,7 +190,10 @@ def write_tables(label: str | None, archive_path: Path, root: Path) -> None:
             f"chain invocation: {walls / 60:.0f} min; see the issue notes for the whole run's wall time). "
             f"Its cells are the trials that ran with {'`' + flags + '`' if label else 'none of ' + ', '.join(f'`--{k}`' for k in LABELLED)}. "
             f"`[paper x]` is the paper's value for the cell.", ""]
-    atomic_write_text(out, "\n".join(head) + tables + "\n")
+    claims = claims_markdown(check_claims(trials), level=3) if trials else ""
+    if claims:
+        claims += f"\n_from the trials under `{root / 'eval'}` (`gentp report claims --results {root / 'eval'}`)_\n"
+    atomic_write_text(out, "\n".join(head) + tables + ("\n" + claims if claims else "") + "\n")
     print(f"wrote {out}")
 
 
@@ -200,7 +207,8 @@ def main() -> None:
         archive_path = update_label(label, by_label[label], cmd)
         if label is None and archive_search_time(a.root):
             print(f"archived {a.root / 'search_time' / 'search_time.json'}")
-        write_tables(label, archive_path, a.root)    # a label with no trials here keeps its tables
+        trials = [t for ts in by_label[label].values() for t in ts]
+        write_tables(label, archive_path, a.root, trials)    # a label with no trials here keeps its tables
     write_markdown(load())
 
 

@@ -33,6 +33,22 @@ def tables(results, fmt, vs_paper, out) -> None:
     run_report_tables(ReportTablesConfig(tuple(results), fmt, vs_paper, out))
 
 
+@report.command("claims")
+@_RESULTS
+@click.option("--format", "fmt", type=click.Choice(["markdown", "json"]), default="markdown",
+              show_default=True, help="Output format.")
+@click.option("--alpha", type=float, default=0.05, show_default=True,
+              help="Significance level of the paired sign test (between 0 and 1).")
+@click.option("--out", type=click.Path(path_type=Path), default=None, help="File to write (default: print).")
+def claims(results, fmt, alpha, out) -> None:
+    """The paper's four claims (hybrid beats w.o. seg; spatial grounding beats DAF on Cleaning and
+    Cooking; pretraining keeps Unseen success; sample efficiency), each checked on the trials on
+    disk: two methods paired on the same episodes, an exact sign test on the episodes they split,
+    and a verdict (holds, contradicted, not shown, not measured) with the commands that fill gaps."""
+    from .report.run import ReportClaimsConfig, run_report_claims
+    run_report_claims(ReportClaimsConfig(tuple(results), fmt, alpha, out))
+
+
 @report.command("figures")
 @_RESULTS
 @click.option("--out", type=click.Path(path_type=Path), default=None,

@@ -92,7 +92,8 @@ def test_report_keeps_an_earlier_search_time_when_this_run_does_not_time(tmp_pat
     """A chain run for other methods, or with --no-search-time, rewrites the report; Table IV's search
     times stay in it (tables and the search-time figure)."""
     def report_args() -> list[list[str]]:
-        return [[str(a) for a in s.args] for s in plan_chain(_cfg(tmp_path, **kw)) if s.kind == "report"]
+        return [[str(a) for a in s.args] for s in plan_chain(_cfg(tmp_path, **kw))
+                if s.kind == "report" and "claims" not in s.args]
     assert all(str(tmp_path / "search_time") not in args for args in report_args())
     (tmp_path / "search_time").mkdir()
     (tmp_path / "search_time" / "search_time.json").write_text("{}")

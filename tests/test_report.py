@@ -241,10 +241,59 @@ def test_fig6_from_checkpoint_per_layout(tmp_path):
     assert "skipped the search-time plot" in r.output and "gentp eval search-time" in r.output
 
 
-@pytest.mark.parametrize("cmd", ["tables", "figures"])
+@pytest.mark.parametrize("cmd", ["tables", "claims", "figures"])
 def test_bad_results_one_line_exit_2(tmp_path, cmd):
     r = CliRunner().invoke(main, ["report", cmd, "--results", str(tmp_path / "nope")])
     assert r.exit_code == 2 and "does not exist" in r.stderr and len(r.stderr.strip().splitlines()) == 1
     (tmp_path / "empty").mkdir()
     r = CliRunner().invoke(main, ["report", cmd, "--results", str(tmp_path / "empty")])
     assert r.exit_code == 2 and "no results under" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def _claims_results(tmp_path) -> Path:
+    """Rearrangement, Seen, 10 episodes: Ours succeeds in 9, Ours w.o. seg in 1 (episode 0, both);
+    Cooking, Seen: DAF succeeds in 8 of episodes 0-9, Ours in none; Ours also ran episodes 10-11,
+    which DAF did not."""
+    trials = [_trial("rearrangement", "ours", "seen", 0, ep, ep < 9) for ep in range(10)]
+    trials += [_trial("rearrangement", "ours-no-seg", "seen", 0, ep, ep == 0) for ep in range(10)]
+    trials += [_trial("cooking", "ours", "seen", 0, ep, ep >= 10) for ep in range(12)]
+    trials += [_trial("cooking", "daf", "seen", 0, ep, ep < 8) for ep in range(10)]
+    write_eval(tmp_path / "eval" / "claims", trials)
+    return tmp_path / "eval"
+
+
+def test_claims_pair_episodes_and_test_the_split(tmp_path):
+    from gentp_cli.report.claims import CONTRADICTED, HOLDS, NOT_MEASURED, check_claims
+    res = {r.key: r for r in check_claims(load_results([_claims_results(tmp_path)]).trials)}
+    rearr = res["hybrid"].comparisons[0]
+    assert (rearr.spec.task, rearr.pairs, rearr.better_only, rearr.worse_only) == ("rearrangement", 10, 8, 0)
+    assert rearr.verdict(0.05) == HOLDS and abs(rearr.p - 2 / 2 ** 8) < 1e-12
+    assert all(c.verdict(0.05) == NOT_MEASURED for c in res["hybrid"].comparisons[1:])
+    assert res["hybrid"].verdict() == HOLDS            # pooled over what was measured
+    cook = [c for c in res["grounding"].comparisons if c.spec.task == "cooking"][0]
+    assert (cook.pairs, cook.better_ok, cook.worse_ok) == (10, 0, 8)     # episodes 10-11: Ours only, unpaired
+    assert cook.verdict(0.05) == CONTRADICTED and res["grounding"].verdict() == CONTRADICTED
+    assert rearr.verdict(0.001) != HOLDS                # 8 to 0 is p = 0.0078
+    assert res["pretraining"].verdict() == NOT_MEASURED and res["sample"].verdict() == NOT_MEASURED
+    assert any("--task cleaning" in c and "rearrangement-daf" in c for c in res["grounding"].commands)
+
+
+def test_claims_cli_markdown_json_and_bad_input(tmp_path):
+    root = _claims_results(tmp_path)
+    r = _run("claims", "--results", root)
+    assert r.exit_code == 0, r.output
+    assert "### 1. The hybrid representation beats w.o. seg: holds" in r.output
+    assert "### 2. Spatial grounding beats DAF on Cleaning and Cooking: contradicted" in r.output
+    assert "| Ours vs Ours w.o. seg, Rearrangement, Seen | 10 | 0.90 | 0.10 | 8 | 0 | 0.008 | 0.65 vs 0.29 | holds |" \
+        in r.output
+    r = _run("claims", "--results", root, "--format", "json", "--out", tmp_path / "c.json")
+    assert r.exit_code == 0, r.output
+    got = {c["claim"]: c for c in json.loads((tmp_path / "c.json").read_text())}
+    assert got["grounding"]["verdict"] == "contradicted" and got["hybrid"]["pooled"]["better_only"] == 8
+    for args, msg in ((["--alpha", "1.5"], "--alpha must lie strictly between 0 and 1"),
+                      (["--out", tmp_path], "is a folder")):
+        r = _run("claims", "--results", root, *args)
+        assert r.exit_code == 2 and msg in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    write_search_time(tmp_path / "only_time")
+    r = _run("claims", "--results", tmp_path / "only_time")
+    assert r.exit_code == 2 and "need the trials.jsonl" in r.stderr and len(r.stderr.strip().splitlines()) == 1

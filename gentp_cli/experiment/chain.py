@@ -237,6 +237,8 @@ def _report_steps(cfg: ExperimentConfig) -> list[Step]:
     results = [a for r in ("eval", "search_time") for a in ("--results", cfg.root / r) if r == "eval" or timed]
     return [Step("report: tables I-IV", "report", _gentp("report", "tables", *results, "--vs-paper", "--out",
                                                           rep / "tables.md"), rep),
+            Step("report: the paper's claims", "report", _gentp("report", "claims", "--results", cfg.root / "eval",
+                                                                 "--out", rep / "claims.md"), rep),
             Step("report: figures", "report", _gentp("report", "figures", *results, "--out", rep / "figures"), rep)]
 
 

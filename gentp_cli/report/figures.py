@@ -28,6 +28,13 @@ def _checkpoint_per_layout(model: str, cache: dict[str, int | None]) -> int | No
     return cache[model]
 
 
+def trial_per_layout(trial: dict, cache: dict[str, int | None]) -> int | None:
+    """The trajectories per layout the trial's checkpoint was trained on (0: all), from the trial
+    record or the checkpoint's config.json (``cache``: model path -> value); None when unknown."""
+    n = trial.get("per_layout", _checkpoint_per_layout(str(trial.get("model", "")), cache))
+    return None if n is None else int(n)
+
+
 def layout_points(trials: list[dict]) -> dict[str, dict[int, tuple[float, float, int]]]:
     """method -> per_layout -> (mean, std over training seeds, trials) for Cooking, seen objects."""
     groups: dict[tuple[str, int], dict[Any, list[bool]]] = {}
@@ -35,7 +42,7 @@ def layout_points(trials: list[dict]) -> dict[str, dict[int, tuple[float, float,
     for t in trials:
         if t.get("task") != FIG6_TASK or t.get("objects") != FIG6_OBJECTS:
             continue
-        n = t.get("per_layout", _checkpoint_per_layout(str(t.get("model", "")), cache))
+        n = trial_per_layout(t, cache)
         if n is not None:
             groups.setdefault((t["method"], int(n)), {}).setdefault(t.get("train_seed", 0), []).append(t["success"])
     out: dict[str, dict[int, tuple[float, float, int]]] = {}

@@ -1,4 +1,5 @@
-"""``run_report_tables`` and ``run_report_figures``: read results, write tables / figures."""
+"""``run_report_tables``, ``run_report_claims`` and ``run_report_figures``: read results, write
+tables, the claims checked, figures."""
 
 from __future__ import annotations
 
@@ -10,6 +11,8 @@ import click
 from ..errors import UserError
 from ..paths import runs_dir
 from ..provenance import atomic_write_text, ensure_dir
+from .claims import check_claims
+from .claims_render import CLAIM_FORMATS, render_claims
 from .commands import layout_commands, search_time_command
 from .figures import layout_points, plot_layout, plot_search_time
 from .paper_values import METHODS
@@ -31,6 +34,20 @@ class ReportTablesConfig:
     """markdown, latex or csv."""
     vs_paper: bool = False
     """Put the paper's value beside each cell."""
+    out: Path | None = None
+    """File to write (default: print)."""
+
+
+@dataclass(frozen=True)
+class ReportClaimsConfig:
+    """`gentp report claims`."""
+
+    results: tuple[Path, ...] = ()
+    """Results folders (or parents of them); default: runs/eval."""
+    fmt: str = "markdown"
+    """markdown or json."""
+    alpha: float = 0.05
+    """Significance level of the paired sign test."""
     out: Path | None = None
     """File to write (default: print)."""
 
@@ -58,18 +75,39 @@ def _roots(results: tuple[Path, ...]) -> tuple[Path, ...]:
     return tuple(sorted(found))
 
 
+def _emit(text: str, out: Path | None, example: str) -> None:
+    """Print ``text``, or write it atomically to ``out`` (a file; ``example``: a name to suggest)."""
+    if out is None:
+        click.echo(text, nl=False)
+        return
+    if Path(out).is_dir():
+        raise UserError(f"--out {out} is a folder; give a file name, e.g. {Path(out) / example}")
+    atomic_write_text(Path(out), text)
+    click.echo(f"wrote {out}")
+
+
 def run_report_tables(cfg: ReportTablesConfig) -> str:
     """Tables I-IV from the results on disk, printed or written to ``cfg.out``; returns the text."""
     if cfg.fmt not in FORMATS:
         raise UserError(f"unknown format '{cfg.fmt}'; valid: {', '.join(FORMATS)}")
     text = render(all_tables(load_results(_roots(cfg.results)), cfg.vs_paper), cfg.fmt)
-    if cfg.out is None:
-        click.echo(text, nl=False)
-    else:
-        if Path(cfg.out).is_dir():
-            raise UserError(f"--out {cfg.out} is a folder; give a file name, e.g. {Path(cfg.out) / 'tables.md'}")
-        atomic_write_text(Path(cfg.out), text)
-        click.echo(f"wrote {cfg.out}")
+    _emit(text, cfg.out, "tables.md")
+    return text
+
+
+def run_report_claims(cfg: ReportClaimsConfig) -> str:
+    """The paper's claims checked on the trials on disk (paired sign tests), printed or written to
+    ``cfg.out``; returns the text."""
+    if cfg.fmt not in CLAIM_FORMATS:
+        raise UserError(f"unknown format '{cfg.fmt}'; valid: {', '.join(CLAIM_FORMATS)}")
+    if not 0.0 < cfg.alpha < 1.0:
+        raise UserError(f"--alpha must lie strictly between 0 and 1 (got {cfg.alpha:g})")
+    res = load_results(_roots(cfg.results))
+    if not res.trials:
+        raise UserError(f"no trials under {', '.join(map(str, cfg.results or _roots(())))}: the claims pair episodes, "
+                        "so they need the trials.jsonl that `gentp eval --out DIR` writes")
+    text = render_claims(check_claims(res.trials, cfg.alpha), cfg.fmt)
+    _emit(text, cfg.out, "claims.md" if cfg.fmt == "markdown" else "claims.json")
     return text
 
 
