@@ -13,14 +13,23 @@ from .paths import runs_dir
 PRESET_HELP = "debug (minutes, for checks), small (this 2-core machine), paper (a GPU machine)."
 
 
-def _ints(text: str | None) -> tuple[int, ...] | None:
+def _ints(text: str | None, option: str = "--seeds", example: str = "0,1,2") -> tuple[int, ...] | None:
     from .errors import UserError
     if text is None:
         return None
     try:
         return tuple(int(s) for s in text.split(",") if s.strip())
     except ValueError:
-        raise UserError(f"--seeds must be comma-separated integers, e.g. 0,1,2 (got '{text}')") from None
+        raise UserError(f"{option} must be comma-separated integers, e.g. {example} (got '{text}')") from None
+
+
+def _sizes(text: str | None) -> tuple[int, ...]:
+    """``--fig6``: positive trajectory counts per layout (empty: none)."""
+    from .errors import UserError
+    sizes = _ints(text, "--fig6", "100,200") or ()
+    if any(n < 1 for n in sizes):
+        raise UserError(f"--fig6 sizes must be positive trajectory counts per layout, e.g. 100,200 (got '{text}')")
+    return tuple(sorted(set(sizes)))
 
 
 def _names(text: str | None) -> tuple[str, ...] | None:
@@ -70,12 +79,16 @@ def experiment() -> None:
 @click.option("--held-tilt", type=float, default=0.0, show_default=True,
               help="gen-data --held-tilt of every dataset: radians the hand turns at the home pose to show a "
                    "held object that would hide under it (0: pointing down, as before).")
+@click.option("--fig6", "fig6", default=None,
+              help="Comma-separated training-data sizes for Fig. 6, trajectories per Cooking layout (e.g. "
+                   "100,200): every method x seed is also trained on that many per layout and evaluated on "
+                   "Cooking, Seen (default: none; the full-data models are the figure's 'all' point).")
 @with_backend_options
 @click.option("--no-search-time", is_flag=True, help="Skip the search-time protocol (Table IV).")
 @click.option("--dry-run", is_flag=True, help="List the steps and which are done; run nothing.")
 def reproduce(preset, root, tasks, methods, seeds, objects, trials, workers, plan_time_limit, search_rollouts,
-              search_time_limit, partial, reground, effects, target_pairs, retries, held_tilt, backend, ray_address,
-              no_search_time, dry_run) -> None:
+              search_time_limit, partial, reground, effects, target_pairs, retries, held_tilt, fig6, backend,
+              ray_address, no_search_time, dry_run) -> None:
     """Assets, datasets, pretraining, every method x seed, eval, search time and the report, in order.
 
     Rerunning skips the steps whose outputs' manifests say they are finished (and match this
@@ -91,7 +104,7 @@ def reproduce(preset, root, tasks, methods, seeds, objects, trials, workers, pla
     check_held_tilt(held_tilt)
     cfg = ExperimentConfig(preset, Path(root or runs_dir() / f"reproduce-{preset}"), workers=workers,
                            search_time=not no_search_time, backend=backend, ray_address=ray_address,
-                           held_tilt=held_tilt, **{**{k: d[k] for k in PRESET_FIELDS}, **kw})
+                           held_tilt=held_tilt, fig6=_sizes(fig6), **{**{k: d[k] for k in PRESET_FIELDS}, **kw})
     run_chain(plan_chain(cfg), cfg.root, dry_run)
     if not dry_run:
         click.echo(f"results: {cfg.root}/eval, tables: {cfg.root}/report/tables.md, figures: "

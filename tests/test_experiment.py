@@ -41,6 +41,24 @@ def test_chain_covers_the_protocol(tmp_path):
     assert names[0].startswith("assets")
 
 
+def test_fig6_sizes_train_every_method_on_cooking_subsets_and_evaluate_them_on_seen(tmp_path):
+    steps = plan_chain(_cfg(tmp_path, methods=("ours", "daf"), fig6=(100, 200), trials=10))
+    subsets = [s for s in steps if "--per-layout" in s.args]
+    assert [(s.expect["method"], s.expect["per_layout"]) for s in subsets] == \
+        [("ours", 100), ("daf", 100), ("ours", 200), ("daf", 200)]
+    assert all(s.expect["task"] == "cooking" and s.args[s.args.index("--per-layout") + 1] == str(s.expect["per_layout"])
+               for s in subsets)
+    assert subsets[0].out == model_dir(_cfg(tmp_path), "cooking", "ours", 0, 100) != model_dir(_cfg(tmp_path),
+                                                                                               "cooking", "ours", 0)
+    fig6 = [s for s in steps if s.kind == "eval" and s.out.name == "cooking-fig6"]
+    assert len(fig6) == 1 and fig6[0].args[fig6[0].args.index("--objects") + 1] == "seen"
+    assert len(fig6[0].expect["ids"]) == 4 * 10 and all(str(s.out) in fig6[0].args for s in subsets)
+    order = [s.out for s in steps]
+    assert max(order.index(s.out) for s in subsets) < order.index(fig6[0].out)
+    assert not [s for s in plan_chain(_cfg(tmp_path, tasks=("rearrangement",), fig6=(100,))) if "--per-layout" in s.args]
+    assert not [s for s in plan_chain(_cfg(tmp_path)) if "--per-layout" in s.args]      # off by default
+
+
 def test_partial_eval_is_passed_on_and_recorded_so_a_change_reruns_the_eval(tmp_path):
     for partial in (True, False):
         ev = next(s for s in plan_chain(_cfg(tmp_path, partial=partial)) if s.kind == "eval")
@@ -331,7 +349,9 @@ def test_quickstart_end_to_end_and_its_outputs_count_as_done(quickstart):
     trials = [json.loads(ln) for ln in (ev.out / "trials.jsonl").read_text().splitlines()]
     assert trials and all(t["goal"] == goal and t["spec_sha256"] == spec_digest("cooking")
                           and t["sim_sha256"] == sim_digest() and t["revision"] and t["model_sha256"]
-                          for t in trials), trials[0]
+                          and t["per_layout"] == 0 for t in trials), trials[0]
+    claims = (root / "report" / "claims.md").read_text()       # the report's claims, from these trials
+    assert "### 2. Spatial grounding beats DAF on Cleaning and Cooking: not measured" in claims
     # one model folder named relatively or absolutely is one model: `gentp eval` resumes its trials
     ids = [[j["id"] for j in trial_jobs(EvalConfig("cooking", (m,), trials=2), "Cooked(food)")]
            for m in (Path(os.path.relpath(ck)), ck.resolve())]

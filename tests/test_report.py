@@ -234,6 +234,8 @@ def test_fig6_from_checkpoint_per_layout(tmp_path):
         (ck / "config.json").write_text(json.dumps({"train": {"per_layout": n}}))
         trials += [_trial("cooking", "ours", "seen", 0, ep, bool(rate), model=str(ck)) for ep in range(2)]
     write_eval(tmp_path / "ev", trials)
+    # Table III is of the full-data model only: the subset's trials are Fig. 6's
+    assert load_results([tmp_path / "ev"]).cells[("cooking", "ours", "seen")].mean == 1.0
     r = _run("figures", "--results", tmp_path / "ev", "--out", tmp_path / "figs")
     assert r.exit_code == 0, r.output
     assert (tmp_path / "figs" / "fig6_layouts.png").stat().st_size > 1000

@@ -75,6 +75,11 @@ class ExperimentConfig:
     simulator reports failed, search again at once avoiding its pixel, this many times a trial, each
     adding a step to the budget. Ours (floor-share data, seeds 0-1) on Rearrangement: 35 -> 41 of the
     same 64 episodes (RESULTS.extra.md, thirty-first session)."""
+    fig6: tuple[int, ...] = ()
+    """Fig. 6's training-data sizes, trajectories per Cooking layout (empty: no Fig. 6 steps): every
+    method x seed is also trained on the first N trajectories of each layout (``--per-layout N``)
+    and evaluated on Cooking, Seen, into ``eval/cooking-fig6`` (the full-data models are the
+    figure's "all" point; the tables leave these models out)."""
     held_tilt: float = 0.0
     """gen-data --held-tilt of every dataset (0: the hand points down while holding, as in every
     run before; training and eval read it off the data)."""
@@ -122,9 +127,10 @@ def train_tasks(cfg: ExperimentConfig) -> list[str]:
     return out
 
 
-def model_dir(cfg: ExperimentConfig, task: str, method: str, seed: int) -> Path:
-    """Where the chain trains ``method`` (seed ``seed``) on ``task``'s exploration data."""
-    return cfg.root / "train" / f"{task}-{method}-s{seed}"
+def model_dir(cfg: ExperimentConfig, task: str, method: str, seed: int, per_layout: int = 0) -> Path:
+    """Where the chain trains ``method`` (seed ``seed``) on ``task``'s exploration data (on its
+    first ``per_layout`` trajectories per layout when > 0)."""
+    return cfg.root / "train" / f"{task}-{method}{f'-per{per_layout}' if per_layout else ''}-s{seed}"
 
 
 def _data_steps(cfg: ExperimentConfig, p: str, w: int) -> list[Step]:
@@ -159,6 +165,21 @@ def preset_hyperparameters(kind: str, preset: str) -> dict:
     return {k: v for k, v in table[preset].to_dict().items() if k not in ("threads", "device", "record", "seed")}
 
 
+def _transition_step(cfg: ExperimentConfig, p: str, task: str, method: str, seed: int, per_layout: int = 0) -> Step:
+    """Train ``method`` (seed ``seed``) on ``task``'s exploration data (``per_layout`` > 0: on the
+    first that many trajectories of each layout)."""
+    out = model_dir(cfg, task, method, seed, per_layout)
+    rep = (["--rep", _rep_dir(cfg, REPRESENTATION[method], seed)] if method in REPRESENTATION else [])
+    subset = ["--per-layout", per_layout] if per_layout else []
+    size = f", {per_layout} per layout" if per_layout else ""
+    return Step(f"train: {method} on {task} (seed {seed}{size})", "model",
+                _gentp("train", "transition", "--preset", p, "--data", cfg.root / "data" / f"explore-{task}",
+                       "--method", method, "--seed", seed, *rep, *subset, "--out", out), out,
+                {**preset_hyperparameters("transition", p), "kind": "transition", "method": method, "preset": p,
+                 "seed": seed, "task": task, **({"per_layout": per_layout} if per_layout else {})},
+                resume_flag=True)
+
+
 def _train_steps(cfg: ExperimentConfig, p: str) -> list[Step]:
     d = cfg.root / "data"
     steps = []
@@ -174,16 +195,7 @@ def _train_steps(cfg: ExperimentConfig, p: str) -> list[Step]:
                                "kind": "representation", "method": kind, "preset": p, "seed": seed},
                               resume_flag=True))
     for task in train_tasks(cfg):
-        for method in cfg.methods:
-            for seed in cfg.seeds:
-                out = model_dir(cfg, task, method, seed)
-                rep = (["--rep", _rep_dir(cfg, REPRESENTATION[method], seed)] if method in REPRESENTATION else [])
-                steps.append(Step(f"train: {method} on {task} (seed {seed})", "model",
-                                  _gentp("train", "transition", "--preset", p, "--data", d / f"explore-{task}",
-                                         "--method", method, "--seed", seed, *rep, "--out", out), out,
-                                  {**preset_hyperparameters("transition", p),
-                                   "kind": "transition", "method": method, "preset": p, "seed": seed, "task": task},
-                                  resume_flag=True))
+        steps += [_transition_step(cfg, p, task, m, s) for m in cfg.methods for s in cfg.seeds]
     return steps
 
 
@@ -194,30 +206,43 @@ def table_objects(task: str, objects: tuple[str, ...]) -> tuple[str, ...]:
 
 
 def _eval_steps(cfg: ExperimentConfig) -> list[Step]:
-    from ..plan.evaluate import trial_id          # torch: imported only when the chain is planned
     steps = []
     for task in cfg.tasks:
         objects = table_objects(task, cfg.objects)
-        if not objects:
-            continue
-        models = [model_dir(cfg, TRAIN_TASK.get(task, task), m, s) for m in cfg.methods for s in cfg.seeds]
-        out = cfg.root / "eval" / task
-        ids = [trial_id(m, ck, o, ep) for m in cfg.methods for s in cfg.seeds
-               for ck in [model_dir(cfg, TRAIN_TASK.get(task, task), m, s)] for o in objects
-               for ep in range(cfg.trials)]
-        args = ["eval", "--task", task, *[a for ck in models for a in ("--model", ck)], "--objects",
-                ",".join(objects), "--trials", cfg.trials, "--workers", cfg.workers, "--time-limit", cfg.plan_time_limit,
-                *[f"--{k.replace('_', '-')}" for k in ("partial", "reground", "effects", "target_pairs")
-                  if getattr(cfg, k)],
-                *(["--retries", cfg.retries] if cfg.retries else []), *cfg.backend_args(), "--out", out]
-        sampler = SamplerConfig(effects=cfg.effects, target_pairs=cfg.target_pairs)
-        settings = {"sampler": asdict(sampler), "merge": True, "beam": 0,
-                    "time_limit": float(cfg.plan_time_limit), "replan": False,
-                    "partial": cfg.partial, "reground": cfg.reground,
-                    "retries": cfg.retries}                                 # gentp eval's defaults but these
-        steps.append(Step(f"eval: {task} ({len(models)} model(s) x {len(objects)} object set(s) x "
-                          f"{cfg.trials} trials)", "eval", _gentp(*args), out, {"ids": ids, "settings": settings}))
+        if objects:
+            models = [(m, model_dir(cfg, TRAIN_TASK.get(task, task), m, s)) for m in cfg.methods for s in cfg.seeds]
+            steps.append(_eval_step(cfg, task, models, objects, cfg.root / "eval" / task))
     return steps
+
+
+def _fig6_steps(cfg: ExperimentConfig, p: str) -> list[Step]:
+    """With ``cfg.fig6``: every method x seed trained on each size's subset of the Cooking data, and
+    their eval on Cooking, Seen (Fig. 6; the full-data models' trials in eval/cooking are its "all")."""
+    if not cfg.fig6 or "cooking" not in cfg.tasks:
+        return []
+    trains = [_transition_step(cfg, p, "cooking", m, s, n) for n in cfg.fig6 for m in cfg.methods for s in cfg.seeds]
+    models = [(m, model_dir(cfg, "cooking", m, s, n)) for n in cfg.fig6 for m in cfg.methods for s in cfg.seeds]
+    return trains + [_eval_step(cfg, "cooking", models, ("seen",), cfg.root / "eval" / "cooking-fig6",
+                                f"Fig. 6, {','.join(map(str, cfg.fig6))} per layout")]
+
+
+def _eval_step(cfg: ExperimentConfig, task: str, models: list[tuple[str, Path]], objects: tuple[str, ...],
+               out: Path, what: str = "") -> Step:
+    """``gentp eval`` of ``models`` ((method, checkpoint) pairs) on ``task`` into ``out``."""
+    from ..plan.evaluate import trial_id          # torch: imported only when the chain is planned
+    ids = [trial_id(m, ck, o, ep) for m, ck in models for o in objects for ep in range(cfg.trials)]
+    args = ["eval", "--task", task, *[a for _, ck in models for a in ("--model", ck)], "--objects",
+            ",".join(objects), "--trials", cfg.trials, "--workers", cfg.workers, "--time-limit", cfg.plan_time_limit,
+            *[f"--{k.replace('_', '-')}" for k in ("partial", "reground", "effects", "target_pairs")
+              if getattr(cfg, k)],
+            *(["--retries", cfg.retries] if cfg.retries else []), *cfg.backend_args(), "--out", out]
+    sampler = SamplerConfig(effects=cfg.effects, target_pairs=cfg.target_pairs)
+    settings = {"sampler": asdict(sampler), "merge": True, "beam": 0,
+                "time_limit": float(cfg.plan_time_limit), "replan": False,
+                "partial": cfg.partial, "reground": cfg.reground,
+                "retries": cfg.retries}                                 # gentp eval's defaults but these
+    return Step(f"eval: {task}{f' ({what})' if what else ''} ({len(models)} model(s) x {len(objects)} object "
+                f"set(s) x {cfg.trials} trials)", "eval", _gentp(*args), out, {"ids": ids, "settings": settings})
 
 
 def _search_time_step(cfg: ExperimentConfig) -> list[Step]:
@@ -255,8 +280,8 @@ def plan_chain(cfg: ExperimentConfig) -> list[Step]:
         raise UserError("--seeds needs at least one seed, --trials and --workers at least 1")
     p, w = cfg.preset, cfg.workers
     assets = [Step("assets: object library", "assets", ("assets", "build"), assets_dir())]
-    return (assets + _data_steps(cfg, p, w) + _train_steps(cfg, p) + _eval_steps(cfg) + _search_time_step(cfg)
-            + _report_steps(cfg))
+    return (assets + _data_steps(cfg, p, w) + _train_steps(cfg, p) + _eval_steps(cfg) + _fig6_steps(cfg, p)
+            + _search_time_step(cfg) + _report_steps(cfg))
 
 
 def gentp_command(args: list[str]) -> list[str]:

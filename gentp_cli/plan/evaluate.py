@@ -120,7 +120,7 @@ def trial_id(method: str, model: Path, objects: str, episode: int) -> str:
 
 #: What a job names besides its search settings (:data:`SETTINGS`): a trial record holds these too.
 JOB_FIELDS = ("id", "task", "spec_sha256", "sim_sha256", "revision", "preset", "goal", "model", "model_sha256",
-              "method", "train_seed", "objects", "episode")
+              "method", "train_seed", "per_layout", "objects", "episode")
 
 
 def job_of_trial(trial: dict, **settings: Any) -> dict:
@@ -139,6 +139,7 @@ def trial_jobs(cfg: EvalConfig, goal: str) -> list[dict]:
     for m in (Path(given).resolve() for given in cfg.models):
         lm = load_planner_model(m, cfg.task, n)          # fail early on a foreign checkpoint
         tseed = int(lm.config.get("train", {}).get("seed", 0))
+        per_layout = int(lm.config.get("train", {}).get("per_layout", 0) or 0)
         digest = model_digest(m)
         for objs in cfg.objects:
             for t in range(cfg.trials):
@@ -146,7 +147,8 @@ def trial_jobs(cfg: EvalConfig, goal: str) -> list[dict]:
                 jobs.append({"id": trial_id(lm.method, m, objs, ep), "task": cfg.task, "spec_sha256": spec_sha,
                              "sim_sha256": sim_sha, "revision": revision,
                              "preset": lm.config.get("preset", "unknown"), "goal": goal, "model": str(m),
-                             "model_sha256": digest, "method": lm.method, "train_seed": tseed, "objects": objs,
+                             "model_sha256": digest, "method": lm.method, "train_seed": tseed,
+                             "per_layout": per_layout, "objects": objs,
                              "episode": ep, **search_settings(cfg)})
     return jobs
 

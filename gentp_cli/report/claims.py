@@ -21,8 +21,8 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 from .commands import fill_commands, layout_commands
-from .figures import trial_per_layout
 from .paper_values import MEAN_UNSEEN, METHOD_LABELS, METHODS, ROW_LABELS, UNSEEN, paper_success
+from .results import trial_per_layout
 from .stats import sign_test
 
 HOLDS, CONTRADICTED, NOT_SHOWN, NOT_MEASURED = "holds", "contradicted", "not shown", "not measured"

@@ -2,37 +2,22 @@
 matplotlib's Agg backend, each as PNG and SVG.
 
 Fig. 6's x axis is the trajectories per layout a checkpoint was trained on (``--per-layout``;
-0 = all, drawn last as "all"), read from the trial record or the checkpoint's ``config.json``.
+0 = all, drawn last as "all"), read from the trial record or the checkpoint's ``config.json``
+(:func:`~.results.trial_per_layout`).
 """
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 from typing import Any
 
 from ..provenance import atomic_write_bytes
 from .paper_values import METHOD_LABELS, METHODS, SEARCH_TIME, SEARCH_TIME_LIMIT
+from .results import trial_per_layout
 from .tables import SEARCH_ROWS, STEPS
 
 FIG6_TASK, FIG6_OBJECTS = "cooking", "seen"
-
-
-def _checkpoint_per_layout(model: str, cache: dict[str, int | None]) -> int | None:
-    if model not in cache:
-        try:
-            cache[model] = int(json.loads((Path(model) / "config.json").read_text())["train"]["per_layout"])
-        except (OSError, ValueError, KeyError, TypeError):
-            cache[model] = None
-    return cache[model]
-
-
-def trial_per_layout(trial: dict, cache: dict[str, int | None]) -> int | None:
-    """The trajectories per layout the trial's checkpoint was trained on (0: all), from the trial
-    record or the checkpoint's config.json (``cache``: model path -> value); None when unknown."""
-    n = trial.get("per_layout", _checkpoint_per_layout(str(trial.get("model", "")), cache))
-    return None if n is None else int(n)
 
 
 def layout_points(trials: list[dict]) -> dict[str, dict[int, tuple[float, float, int]]]:

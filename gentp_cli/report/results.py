@@ -2,7 +2,9 @@
 
 Each ``--results`` path may be one results folder or a parent of several (searched recursively).
 Success cells are keyed ``(task, method, objects)``; when two folders hold the same cell, the one
-with more trials wins (ties: the later path).
+with more trials wins (ties: the later path). The cells are of models trained on all the exploration
+data: trials of a checkpoint trained on a subset (``--per-layout N``, Fig. 6's points) are read for
+the figures and the claims but left out of the cells.
 """
 
 from __future__ import annotations
@@ -47,6 +49,22 @@ def _read_json(path: Path) -> Any:
         return json.loads(path.read_text())
     except (OSError, json.JSONDecodeError) as e:
         raise UserError(f"results file {path} is unreadable ({e}); rerun the command that wrote it") from None
+
+
+def _checkpoint_per_layout(model: str, cache: dict[str, int | None]) -> int | None:
+    if model not in cache:
+        try:
+            cache[model] = int(json.loads((Path(model) / "config.json").read_text())["train"]["per_layout"])
+        except (OSError, ValueError, KeyError, TypeError):
+            cache[model] = None
+    return cache[model]
+
+
+def trial_per_layout(trial: dict, cache: dict[str, int | None]) -> int | None:
+    """The trajectories per layout the trial's checkpoint was trained on (0: all), from the trial
+    record or the checkpoint's config.json (``cache``: model path -> value); None when unknown."""
+    n = trial.get("per_layout", _checkpoint_per_layout(str(trial.get("model", "")), cache))
+    return None if n is None else int(n)
 
 
 def read_trials(path: Path) -> list[dict]:
@@ -100,7 +118,8 @@ def load_results(roots: Iterable[Path]) -> Results:
         if (p.parent / TRIALS).is_file():
             from ..plan.evaluate import current_trials, summarize     # a retrained model's old trials never count
             trials = current_trials(read_trials(p.parent / TRIALS))
-            summary = summarize(trials)
+            cache: dict[str, int | None] = {}
+            summary = summarize([t for t in trials if not trial_per_layout(t, cache)])
             res.trials += [dict(t, _folder=str(p.parent)) for t in trials]
         _merge(res.cells, parse_summary(summary, str(p.parent)))
         res.sources.append(p)
