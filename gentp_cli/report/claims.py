@@ -20,14 +20,15 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Callable
 
-from .commands import fill_commands, layout_commands
+from .commands import fill_commands
 from .paper_values import MEAN_UNSEEN, METHOD_LABELS, METHODS, ROW_LABELS, UNSEEN, paper_success
 from .results import trial_per_layout
 from .stats import sign_test
 
 HOLDS, CONTRADICTED, NOT_SHOWN, NOT_MEASURED = "holds", "contradicted", "not shown", "not measured"
 SEEN = ("seen",)
-FIG6_SIZES = (20, 40, 60, 80, 100)
+#: The chain that trains and evaluates Fig. 6's points (the small preset's Cooking data: 300 per layout).
+FIG6_COMMAND = "gentp experiment reproduce --preset small --tasks cooking --fig6 100,200"
 
 
 @dataclass(frozen=True)
@@ -210,6 +211,6 @@ def check_claims(trials: list[dict], alpha: float = 0.05) -> list[ClaimResult]:
         if key == "sample" and not specs:
             res.notes = ["needs Cooking (Seen) trials of Ours and another method from checkpoints trained with "
                          "at least two --per-layout sizes"]
-            res.commands = layout_commands(("ours", "daf"), FIG6_SIZES[:2])
+            res.commands = [FIG6_COMMAND]
         out.append(res)
     return out

@@ -31,7 +31,7 @@ def _claim_md(i: int, r: ClaimResult, level: int) -> list[str]:
     if r.comparisons and pairs:
         first = r.comparisons[0].spec
         same = all(c.spec.better == first.better and c.spec.worse == first.worse for c in r.comparisons)
-        a, b = (_name(first.better), _name(first.worse)) if same else ("the better-claimed method", "the other")
+        a, b = (_name(first.better), _name(first.worse)) if same else ("the side the paper favours", "the other side")
         lines += [f"All comparisons pooled: {pairs} paired episodes; {a} alone succeeds in {a_only}, {b} alone "
                   f"in {b_only}; p = {r.p():.3f}.", ""]
     if r.comparisons:
