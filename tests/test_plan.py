@@ -443,17 +443,6 @@ def test_central_per_key_keeps_the_pixel_nearest_the_middle_of_its_state():
     assert central_per_key(groups, keys, pixels) == [1, 3, 5]
 
 
-def test_confident_central_takes_the_middle_of_the_more_confident_half():
-    """A state predicted over a roof (rows 0-3, less sure) and a cavity (rows 4-7): the plain middle
-    lies between them, the confident half's middle in the cavity; a lone row keeps itself."""
-    groups = np.array([0] * 8 + [1])
-    keys = [b"in"] * 9
-    pixels = np.array([[0, c] for c in range(4)] + [[10, c] for c in range(4)] + [[3, 3]])
-    scores = np.array([0.6, 0.6, 0.61, 0.6, 0.9, 0.92, 0.91, 0.9, 0.5])
-    assert central_per_key(groups, keys, pixels) == [1, 8]           # the mean (5, 1.5): a roof row first
-    assert central_per_key(groups, keys, pixels, scores) == [5, 8]   # of rows 4-7, mean (10, 1.5)
-
-
 def test_central_per_key_equals_the_per_state_loop_with_ties():
     """The vectorized choice equals the plain loop (mean pixel of each (group, key), nearest row, the
     first on ties, in order of first appearance) on random rows with many ties."""

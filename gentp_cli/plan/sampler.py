@@ -9,9 +9,7 @@ predicted symbolic state (``pixelwise=True``: keep every parameter).
   or with ``pixel_choice="central"`` the one nearest the middle of the parameters that predict
   that state: the farthest from where the predicted outcome changes, so the most robust to the
   map's coarseness and to execution error (a place at a sink's far rim is unreachable, one at a
-  stove's edge drops the object off it); ``"confident-central"``: the one nearest the middle of
-  the more confident half of them (a region predicted too broadly -- a microwave's roof with its
-  cavity -- has its middle where the model is surer). After :meth:`_Base.require_goal` (``SamplerConfig.goal_central``)
+  stove's edge drops the object off it). After :meth:`_Base.require_goal` (``SamplerConfig.goal_central``)
   the rows of a (skill, target) whose state satisfies the goal count as one state for that choice.
 * :class:`GroundedSampler` (Ours): the parameters are the cells of the skill-effect map where the
   predicted target mask f_seg(x_target) > ``threshold`` (every cell without f_seg). To bound the
@@ -95,36 +93,19 @@ def best_per_key(groups: np.ndarray, keys: Sequence[bytes], scores: np.ndarray) 
     return list(best.values())
 
 
-def central_per_key(groups: np.ndarray, keys: Sequence[bytes], pixels: np.ndarray,
-                    scores: np.ndarray | None = None) -> list[int]:
+def central_per_key(groups: np.ndarray, keys: Sequence[bytes], pixels: np.ndarray) -> list[int]:
     """Rows (P,) with group ids, state keys and pixels (P, 2) -> for every (group, key), in order of
-    first appearance, the row whose pixel is nearest the mean pixel of the rows sharing it. With
-    ``scores`` (P,) only the rows scoring at least the median of their (group, key) take part (the
-    middle of the confident half)."""
+    first appearance, the row whose pixel is nearest the mean pixel of the rows sharing it."""
     codes: dict[tuple[int, bytes], int] = {}
     ids = np.array([codes.setdefault(gk, len(codes)) for gk in zip(groups.tolist(), keys)], dtype=np.int64)
     if len(ids) == 0:
         return []
-    if scores is not None:
-        keep = confident_half(ids, np.asarray(scores, dtype=np.float64))
-        rows = np.flatnonzero(keep)
-        return rows[central_per_key(groups[keep], [keys[i] for i in rows], pixels[keep])].tolist()
     p = pixels.astype(np.float64)
     count = np.bincount(ids, minlength=len(codes))
     mean = np.stack([np.bincount(ids, p[:, d], len(codes)) for d in range(p.shape[1])], axis=1) / count[:, None]
     dist = ((p - mean[ids]) ** 2).sum(axis=1)
     order = np.lexsort((np.arange(len(ids)), dist, ids))          # by (group, key), nearest, first
     return order[np.r_[True, ids[order][1:] != ids[order][:-1]]].tolist()
-
-
-def confident_half(ids: np.ndarray, scores: np.ndarray) -> np.ndarray:
-    """Rows (P,) with group codes and scores -> (P,) bool: does the row score at least the median of
-    its code's rows (every code keeps one row or more)."""
-    keep = np.zeros(len(ids), dtype=bool)
-    for c in np.unique(ids):
-        rows = ids == c
-        keep[rows] = scores[rows] >= np.median(scores[rows])
-    return keep
 
 
 class _Base:
@@ -171,8 +152,7 @@ class _Base:
 
     def require_goal(self, goal: GoalMask) -> None:
         """Keep one candidate per (skill, target) for all the rows whose state satisfies ``goal``, at
-        their central pixel (``SamplerConfig.goal_central``; with ``pixel_choice`` "central" or
-        "confident-central" only)."""
+        their central pixel (``SamplerConfig.goal_central``; with ``pixel_choice="central"`` only)."""
         self.goal = goal
 
     def require(self, invariants: Invariants) -> None:
@@ -434,10 +414,9 @@ class _Base:
         for a, b in zip(starts.tolist(), ends.tolist()):
             if self.cfg.pixelwise:
                 rows = range(a, b)
-            elif self.cfg.pixel_choice in ("central", "confident-central"):
-                confident = score[a:b] if self.cfg.pixel_choice == "confident-central" else None
+            elif self.cfg.pixel_choice == "central":
                 rows = [a + i for i in central_per_key(groups[a:b], self._goal_keys(truth[a:b], keys[a:b]),
-                                                       pixels[a:b], confident)]
+                                                       pixels[a:b])]
             else:
                 rows = [a + i for i in best_per_key(groups[a:b], keys[a:b], score[a:b])]
             out[int(node_of[a])] = [self._candidate(x_next, logits, groups, params, keys, truth, score, conf,

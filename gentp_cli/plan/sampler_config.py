@@ -31,11 +31,10 @@ class SamplerConfig:
     snap: float = 2.0
     """Map cells (see ``observed_masks``) within which a predicted mask's centre counts as unmoved."""
     pixel_choice: str = "central"
-    """Which parameter stands for a predicted state: "confidence" (the paper: the most confident),
-    "central" (the one nearest the middle of those predicting that state, see plan/sampler.py) or
-    "confident-central" (the one nearest the middle of the more confident half of them)."""
+    """Which parameter stands for a predicted state: "confidence" (the paper: the most confident) or
+    "central" (the one nearest the middle of those predicting that state, see plan/sampler.py)."""
     goal_central: bool = True
-    """With ``pixel_choice`` "central" or "confident-central": of a (skill, target)'s candidates whose predicted state satisfies
+    """With ``pixel_choice="central"``: of a (skill, target)'s candidates whose predicted state satisfies
     the goal, keep one, at the pixel nearest the middle of all of them, instead of one per predicted
     state. A goal state is terminal, so atoms beyond the goal only split its pixels into regions
     (e.g. ``Cooked(A)`` predicted at a stove's rim), and the most confident region's middle can lie
