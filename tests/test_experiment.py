@@ -351,7 +351,8 @@ def test_quickstart_end_to_end_and_its_outputs_count_as_done(quickstart):
                           and t["sim_sha256"] == sim_digest() and t["revision"] and t["model_sha256"]
                           and t["per_layout"] == 0 for t in trials), trials[0]
     claims = (root / "report" / "claims.md").read_text()       # the report's claims, from these trials
-    assert "### 2. Spatial grounding beats DAF on Cleaning and Cooking: not measured" in claims
+    assert "### 2. Spatial grounding beats DAF on Cleaning and Cooking: not measured (pooled; comparisons: " \
+        "2 not measured)" in claims
     # one model folder named relatively or absolutely is one model: `gentp eval` resumes its trials
     ids = [[j["id"] for j in trial_jobs(EvalConfig("cooking", (m,), trials=2), "Cooked(food)")]
            for m in (Path(os.path.relpath(ck)), ck.resolve())]

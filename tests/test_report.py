@@ -284,14 +284,17 @@ def test_claims_cli_markdown_json_and_bad_input(tmp_path):
     root = _claims_results(tmp_path)
     r = _run("claims", "--results", root)
     assert r.exit_code == 0, r.output
-    assert "### 1. The hybrid representation beats w.o. seg: holds" in r.output
-    assert "### 2. Spatial grounding beats DAF on Cleaning and Cooking: contradicted" in r.output
+    assert "### 1. The hybrid representation beats w.o. seg: holds (pooled; comparisons: 1 holds, 4 not measured)" \
+        in r.output
+    assert "### 2. Spatial grounding beats DAF on Cleaning and Cooking: contradicted (pooled; comparisons: " \
+        "1 contradicted, 1 not measured)" in r.output
     assert "| Ours vs Ours w.o. seg, Rearrangement, Seen | 10 | 0.90 | 0.10 | 8 | 0 | 0.008 | 0.65 vs 0.29 | holds |" \
         in r.output
     r = _run("claims", "--results", root, "--format", "json", "--out", tmp_path / "c.json")
     assert r.exit_code == 0, r.output
     got = {c["claim"]: c for c in json.loads((tmp_path / "c.json").read_text())}
     assert got["grounding"]["verdict"] == "contradicted" and got["hybrid"]["pooled"]["better_only"] == 8
+    assert got["hybrid"]["comparison_verdicts"] == {"holds": 1, "not measured": 4}
     for args, msg in ((["--alpha", "1.5"], "--alpha must lie strictly between 0 and 1"),
                       (["--out", tmp_path], "is a folder")):
         r = _run("claims", "--results", root, *args)

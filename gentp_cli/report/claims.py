@@ -11,6 +11,9 @@ neither is better. A comparison, and a claim over all its comparisons' pairs poo
 * ``not shown``: neither (too few episodes, or no real difference);
 * ``not measured``: no episode ran with both (the command that would run it is listed).
 
+A claim's headline is the pooled verdict with a tally of its comparisons' own (pooling gains
+power, but can hide a comparison that does not hold: the paper claims each).
+
 Comparisons use the checkpoints trained on all the data (``--per-layout 0``), except the fourth
 claim's, which compare the methods at each training-data size of Fig. 6 (Cooking, Seen).
 """
@@ -26,6 +29,7 @@ from .results import trial_per_layout
 from .stats import sign_test
 
 HOLDS, CONTRADICTED, NOT_SHOWN, NOT_MEASURED = "holds", "contradicted", "not shown", "not measured"
+VERDICTS = (HOLDS, CONTRADICTED, NOT_SHOWN, NOT_MEASURED)
 SEEN = ("seen",)
 #: The chain that trains and evaluates Fig. 6's points (the small preset's Cooking data: 300 per layout).
 FIG6_COMMAND = "gentp experiment reproduce --preset small --tasks cooking --fig6 100,200"
@@ -99,6 +103,17 @@ class ClaimResult:
 
     def verdict(self) -> str:
         return verdict(*self.pooled(), self.alpha)
+
+    def tally(self) -> dict[str, int]:
+        """How many of the comparisons, each on its own, got each verdict (in the order of VERDICTS)."""
+        got = [c.verdict(self.alpha) for c in self.comparisons]
+        return {v: got.count(v) for v in VERDICTS if v in got}
+
+    def headline(self) -> str:
+        """The pooled verdict and the comparisons' own: "holds (pooled; comparisons: 1 holds, 1 not shown)"."""
+        if not self.comparisons:
+            return NOT_MEASURED
+        return f"{self.verdict()} (pooled; comparisons: {', '.join(f'{n} {v}' for v, n in self.tally().items())})"
 
 
 def verdict(pairs: int, better_only: int, worse_only: int, alpha: float) -> str:

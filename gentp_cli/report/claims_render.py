@@ -27,7 +27,7 @@ def _row(c: Comparison, alpha: float) -> str:
 
 def _claim_md(i: int, r: ClaimResult, level: int) -> list[str]:
     pairs, a_only, b_only = r.pooled()
-    lines = [f"{'#' * level} {i}. {r.title}: {r.verdict()}", "", f"> {r.paper}", ""]
+    lines = [f"{'#' * level} {i}. {r.title}: {r.headline()}", "", f"> {r.paper}", ""]
     if r.comparisons and pairs:
         first = r.comparisons[0].spec
         same = all(c.spec.better == first.better and c.spec.worse == first.worse for c in r.comparisons)
@@ -70,7 +70,8 @@ def claims_json(results: list[ClaimResult]) -> str:
     out = []
     for r in results:
         pairs, a_only, b_only = r.pooled()
-        out.append({"claim": r.key, "title": r.title, "paper": r.paper, "verdict": r.verdict(), "alpha": r.alpha,
+        out.append({"claim": r.key, "title": r.title, "paper": r.paper, "verdict": r.verdict(), "comparison_verdicts": r.tally(),
+                    "alpha": r.alpha,
                     "pooled": {"pairs": pairs, "better_only": a_only, "worse_only": b_only},
                     "comparisons": [_comparison_dict(c, r.alpha) for c in r.comparisons],
                     "notes": r.notes, "commands": r.commands})
