@@ -1,7 +1,8 @@
 """The experiment chain: which steps the paper's protocol needs, and running them in order.
 
 :func:`plan_chain` turns an :class:`ExperimentConfig` into steps (assets, datasets, pretraining,
-every method x seed x training task, eval per task, search time, report); :func:`run_chain` runs
+every method x seed x training task, eval per task, Fig. 6's subset models and their eval with
+``fig6``, search time, report); :func:`run_chain` runs
 the unfinished ones as ``gentp`` subprocesses (each its own process: memory is returned, a crash
 stops the chain with the failing command line) and skips finished ones (:func:`~.steps.is_done`).
 Its log is ``<root>/chain.json`` (per step: done/ran/failed, wall time, command).
