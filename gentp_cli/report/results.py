@@ -63,7 +63,7 @@ def _checkpoint_per_layout(model: str, cache: dict[str, int | None]) -> int | No
 def trial_per_layout(trial: dict, cache: dict[str, int | None]) -> int | None:
     """The trajectories per layout the trial's checkpoint was trained on (0: all), from the trial
     record or the checkpoint's config.json (``cache``: model path -> value); None when unknown."""
-    n = trial.get("per_layout", _checkpoint_per_layout(str(trial.get("model", "")), cache))
+    n = trial["per_layout"] if "per_layout" in trial else _checkpoint_per_layout(str(trial.get("model", "")), cache)
     return None if n is None else int(n)
 
 
@@ -117,10 +117,11 @@ def load_results(roots: Iterable[Path]) -> Results:
         summary = _read_json(p)
         if (p.parent / TRIALS).is_file():
             from ..plan.evaluate import current_trials, summarize     # a retrained model's old trials never count
-            trials = current_trials(read_trials(p.parent / TRIALS))
-            cache: dict[str, int | None] = {}
-            summary = summarize([t for t in trials if not trial_per_layout(t, cache)])
-            res.trials += [dict(t, _folder=str(p.parent)) for t in trials]
+            cache: dict[str, int | None] = {}             # trials of older gentp: read off the checkpoint
+            trials = [dict(t, per_layout=trial_per_layout(t, cache), _folder=str(p.parent))
+                      for t in current_trials(read_trials(p.parent / TRIALS))]
+            summary = summarize([t for t in trials if not t["per_layout"]])
+            res.trials += trials
         _merge(res.cells, parse_summary(summary, str(p.parent)))
         res.sources.append(p)
     for p in _files(roots, SEARCH_TIME):

@@ -102,9 +102,10 @@ def run_report_claims(cfg: ReportClaimsConfig) -> str:
         raise UserError(f"unknown format '{cfg.fmt}'; valid: {', '.join(CLAIM_FORMATS)}")
     if not 0.0 < cfg.alpha < 1.0:
         raise UserError(f"--alpha must lie strictly between 0 and 1 (got {cfg.alpha:g})")
-    res = load_results(_roots(cfg.results))
+    roots = _roots(cfg.results)
+    res = load_results(roots)
     if not res.trials:
-        raise UserError(f"no trials under {', '.join(map(str, cfg.results or _roots(())))}: the claims pair episodes, "
+        raise UserError(f"no trials under {', '.join(map(str, roots))}: the claims pair episodes, "
                         "so they need the trials.jsonl that `gentp eval --out DIR` writes")
     text = render_claims(check_claims(res.trials, cfg.alpha), cfg.fmt)
     _emit(text, cfg.out, "claims.md" if cfg.fmt == "markdown" else "claims.json")
