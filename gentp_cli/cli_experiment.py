@@ -76,6 +76,10 @@ def experiment() -> None:
               help="Eval with --retries N: after a skill the simulator reports failed, search again at once "
                    "avoiding its pixel, N times a trial at most (beyond the paper; default: 1 for debug/small, "
                    "0 for paper).")
+@click.option("--observed-masks/--predicted-masks", default=None,
+              help="Eval with Ours' candidate pixels from the observed segmentation where it still holds, or "
+                   "with --predicted-masks from f_seg everywhere (the paper); Ours w.o. seg gets the whole map "
+                   "either way (beyond the paper; default: observed for debug/small, predicted for paper).")
 @click.option("--held-tilt", type=float, default=0.0, show_default=True,
               help="gen-data --held-tilt of every dataset: radians the hand turns at the home pose to show a "
                    "held object that would hide under it (0: pointing down, as before).")
@@ -87,7 +91,7 @@ def experiment() -> None:
 @click.option("--no-search-time", is_flag=True, help="Skip the search-time protocol (Table IV).")
 @click.option("--dry-run", is_flag=True, help="List the steps and which are done; run nothing.")
 def reproduce(preset, root, tasks, methods, seeds, objects, trials, workers, plan_time_limit, search_rollouts,
-              search_time_limit, partial, reground, effects, target_pairs, retries, held_tilt, fig6, backend,
+              search_time_limit, partial, reground, effects, target_pairs, retries, observed_masks, held_tilt, fig6, backend,
               ray_address, no_search_time, dry_run) -> None:
     """Assets, datasets, pretraining, every method x seed, eval, search time and the report, in order.
 
@@ -100,7 +104,7 @@ def reproduce(preset, root, tasks, methods, seeds, objects, trials, workers, pla
                             ("search_rollouts", search_rollouts),
                             ("search_time_limit", search_time_limit), ("partial", partial),
                             ("reground", reground), ("effects", effects), ("target_pairs", target_pairs),
-                            ("retries", retries)) if v is not None}
+                            ("retries", retries), ("observed_masks", observed_masks)) if v is not None}
     check_held_tilt(held_tilt)
     cfg = ExperimentConfig(preset, Path(root or runs_dir() / f"reproduce-{preset}"), workers=workers,
                            search_time=not no_search_time, backend=backend, ray_address=ray_address,

@@ -55,7 +55,8 @@ def _search_options(f):
         click.option("--predicted-masks", is_flag=True,
                      help="Ours: take every candidate pixel from the predicted masks f_seg, as in the paper (by "
                           "default the observed segmentation gives them where it still holds: every object in "
-                          "the frame planned from, fixtures at every depth)."),
+                          "the frame planned from, fixtures at every depth; never for a model without f_seg, as Ours "
+                          "w.o. seg, whose candidates are the whole map)."),
         click.option("--no-static-fixtures", is_flag=True,
                      help="Let the model change atoms between two fixtures, e.g. OnTop(sink, counter). By "
                           "default they keep their observed values: no skill moves a fixture, and a predicted "

@@ -96,6 +96,18 @@ def test_retries_eval_is_passed_on_and_is_a_setting_of_its_own(tmp_path):
     assert [EXPERIMENT_PRESETS[p]["retries"] for p in ("debug", "small", "paper")] == [1, 1, 0]
 
 
+def test_predicted_masks_for_the_paper_preset_are_passed_on_and_are_a_setting_of_their_own(tmp_path):
+    from gentp_cli.experiment.chain import EXPERIMENT_PRESETS
+    from gentp_cli.plan.evaluate import same_settings
+    paper = next(s for s in plan_chain(_cfg(tmp_path)) if s.kind == "eval")     # the dataclass default: f_seg
+    small = next(s for s in plan_chain(_cfg(tmp_path, observed_masks=True)) if s.kind == "eval")
+    assert "--predicted-masks" in paper.args and "--predicted-masks" not in small.args
+    assert paper.expect["settings"]["sampler"]["observed_masks"] is False
+    trial = {**small.expect["settings"], "narrow": True}
+    assert same_settings(trial, small.expect["settings"]) and not same_settings(trial, paper.expect["settings"])
+    assert [EXPERIMENT_PRESETS[p]["observed_masks"] for p in ("debug", "small", "paper")] == [True, True, False]
+
+
 def test_eval_step_expects_the_ids_gentp_eval_writes_under_a_relative_root(tmp_path, monkeypatch):
     """gentp eval names a model by its absolute folder; a chain rooted at a relative path must
     expect those ids, or its eval step would never count as done."""

@@ -744,6 +744,25 @@ def test_observed_masks_give_the_root_cells_and_the_fixture_cells_at_every_depth
     assert not all(masks["A"][r, c] for r, c in deeper["A"])      # the untrained f_seg is not A's mask
 
 
+def test_a_model_without_f_seg_gets_no_observed_masks_its_candidates_stay_the_whole_map():
+    """Ours w.o. seg: the observed masks would hand it the segmentation the ablation removes, so
+    observe() leaves its candidates as the paper's, every cell of the map, at the root and for fixtures."""
+    from gentp_cli.models.representation import Representation
+    from gentp_cli.models.transition import GroundedTransition
+    from gentp_cli.train.config import ModelConfig, TransitionConfig
+    torch.manual_seed(0)
+    no_seg = GroundedTransition(Representation(ModelConfig(seg=False)), TransitionConfig()).eval()
+    names, masks, frame = _four_name_frame(slice(8, 16), slice(8, 16))
+    root = _random_node(no_seg, 3)
+    s = GroundedSampler(no_seg, 4, ("pick",), SamplerConfig(max_pixels=4096, threshold=0.0, pixelwise=True))
+    s.observe(root, frame, names, n_roles=2)
+    per_target: dict[str, set] = {}
+    for c in s.expand(root):
+        per_target.setdefault(names[c.target], set()).add(tuple(c.param))
+    assert set(per_target) == set(names)
+    assert all(len(p) == no_seg.cfg.map_size ** 2 for p in per_target.values())   # every cell, on the mask or not
+
+
 def test_the_root_leaves_out_a_failed_pairs_pixels_near_where_it_failed(untrained):
     """avoid_at_root: at the root node only, a (skill, target)'s candidates within the radius of its
     failed pixel go (other pairs and other nodes keep theirs); when all would go, all stay."""

@@ -76,6 +76,12 @@ class ExperimentConfig:
     simulator reports failed, search again at once avoiding its pixel, this many times a trial, each
     adding a step to the budget. Ours (floor-share data, seeds 0-1) on Rearrangement: 35 -> 41 of the
     same 64 episodes (RESULTS.extra.md, thirty-first session)."""
+    observed_masks: bool = False
+    """Eval with the observed segmentation as Ours' candidate pixels where it still holds (gentp eval's
+    default; beyond the paper; on in the debug and small presets). Off passes ``--predicted-masks``:
+    f_seg gives every candidate, as in the paper. Ours w.o. seg never gets them (plan/sampler.py).
+    Ours, seed 0, paired on 40 episodes: Rearrangement 17 with them vs 24 without, Cooking 19 vs 16
+    (RESULTS.extra.md, thirty-sixth session)."""
     fig6: tuple[int, ...] = ()
     """Fig. 6's training-data sizes, trajectories per Cooking layout (empty: no Fig. 6 steps): every
     method x seed is also trained on the first N trajectories of each layout (``--per-layout N``)
@@ -98,18 +104,18 @@ class ExperimentConfig:
 EXPERIMENT_PRESETS = {
     "debug": {"seeds": (0,), "trials": 2, "search_rollouts": 2, "search_time_limit": 60.0, "plan_time_limit": 60.0,
               "partial": True, "reground": True, "effects": True, "target_pairs": True,
-              "retries": 1},
+              "retries": 1, "observed_masks": True},
     "small": {"seeds": (0,), "trials": 10, "search_rollouts": 10, "search_time_limit": 120.0,
               "plan_time_limit": 60.0, "partial": True, "reground": True, "effects": True, "target_pairs": True,
-              "retries": 1},
+              "retries": 1, "observed_masks": True},
     "paper": {"seeds": (0, 1, 2), "trials": 30, "search_rollouts": 20, "search_time_limit": 1000.0,
               "plan_time_limit": 1000.0, "partial": False, "reground": False, "effects": False,
-              "target_pairs": False, "retries": 0},
+              "target_pairs": False, "retries": 0, "observed_masks": False},
 }
 
 
 PRESET_FIELDS = ("seeds", "trials", "search_rollouts", "search_time_limit", "plan_time_limit", "partial",
-                 "reground", "effects", "target_pairs", "retries")
+                 "reground", "effects", "target_pairs", "retries", "observed_masks")
 
 
 def _gentp(*args: object) -> tuple[str, ...]:
@@ -236,8 +242,9 @@ def _eval_step(cfg: ExperimentConfig, task: str, models: list[tuple[str, Path]],
             ",".join(objects), "--trials", cfg.trials, "--workers", cfg.workers, "--time-limit", cfg.plan_time_limit,
             *[f"--{k.replace('_', '-')}" for k in ("partial", "reground", "effects", "target_pairs")
               if getattr(cfg, k)],
-            *(["--retries", cfg.retries] if cfg.retries else []), *cfg.backend_args(), "--out", out]
-    sampler = SamplerConfig(effects=cfg.effects, target_pairs=cfg.target_pairs)
+            *(["--retries", cfg.retries] if cfg.retries else []),
+            *([] if cfg.observed_masks else ["--predicted-masks"]), *cfg.backend_args(), "--out", out]
+    sampler = SamplerConfig(effects=cfg.effects, target_pairs=cfg.target_pairs, observed_masks=cfg.observed_masks)
     settings = {"sampler": asdict(sampler), "merge": True, "beam": 0,
                 "time_limit": float(cfg.plan_time_limit), "replan": False,
                 "partial": cfg.partial, "reground": cfg.reground,

@@ -18,7 +18,8 @@ predicted symbolic state (``pixelwise=True``: keep every parameter).
   probable cell is used, so a weak mask never silently drops a target. Score = symbolic confidence.
   With :meth:`GroundedSampler.observe` (``SamplerConfig.observed_masks``) the cells come from the
   observed segmentation instead where it is known to hold: every name at the root, fixtures at
-  every depth, and an object whose predicted mask is centred where it was observed.
+  every depth, and an object whose predicted mask is centred where it was observed (a model
+  without f_seg gets no observed masks: they would stand in for the f_seg it lacks).
   Symbols are decoded on the task's n slots only (the binary heads cost n^2 pairs, not K^2).
 * Atoms between two fixtures are decoded as in the observed state when :meth:`_Base.hold_static`
   was called (``SamplerConfig.static_fixtures``, both samplers alike).
@@ -482,7 +483,15 @@ class GroundedSampler(_Base):
     def observe(self, root: torch.Tensor, frame, names: Sequence[str], n_roles: int | None) -> None:
         """Use ``frame``'s masks for the state ``root`` (the object expanded first), for the fixtures
         (names after the first ``n_roles``) at every node, and for an object at any node whose
-        predicted mask is centred within ``SamplerConfig.snap`` cells of its observed one."""
+        predicted mask is centred within ``SamplerConfig.snap`` cells of its observed one.
+
+        A model without f_seg (Ours w.o. seg) is left as it is: the observed masks stand in for
+        f_seg's predictions, and giving them to a model that has none would hand it the segmentation
+        the ablation takes away (its candidates stay the whole map, as in the paper). With them, Ours
+        w.o. seg on Rearrangement went from 0 to 29 of 40 successes, above Ours (RESULTS.extra.md,
+        thirty-sixth session)."""
+        if self.model.rep.seg is None:
+            return
         self.root = root
         self.seen_levels = [observed_cell_levels(frame.masks[nm] & (frame.depth > 0), self.model.cfg.map_size)
                             for nm in names[: self.n]]

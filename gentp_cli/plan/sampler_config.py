@@ -23,7 +23,8 @@ class SamplerConfig:
     never move), an object whose predicted mask is centred within ``snap`` cells of where it was
     observed (the model says it has not moved) -- instead of the predicted mask f_seg; cells wholly
     inside the mask first, so that a pixel does not land on the neighbour of a small object or on a
-    container's rim."""
+    container's rim. A model without f_seg (Ours w.o. seg) never gets them: its candidates are the
+    whole map, as in the paper."""
     occlusion: bool = False
     """Ours, with the observed masks: leave out of an unmoved object's observed cells those under the
     predicted mask of an object the node has moved and does not hold (B placed on A: a pick at A's
