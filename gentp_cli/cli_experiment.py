@@ -91,8 +91,8 @@ def experiment() -> None:
 @click.option("--no-search-time", is_flag=True, help="Skip the search-time protocol (Table IV).")
 @click.option("--dry-run", is_flag=True, help="List the steps and which are done; run nothing.")
 def reproduce(preset, root, tasks, methods, seeds, objects, trials, workers, plan_time_limit, search_rollouts,
-              search_time_limit, partial, reground, effects, target_pairs, retries, observed_masks, held_tilt, fig6, backend,
-              ray_address, no_search_time, dry_run) -> None:
+              search_time_limit, partial, reground, effects, target_pairs, retries, observed_masks, held_tilt, fig6,
+              backend, ray_address, no_search_time, dry_run) -> None:
     """Assets, datasets, pretraining, every method x seed, eval, search time and the report, in order.
 
     Rerunning skips the steps whose outputs' manifests say they are finished (and match this

@@ -487,9 +487,9 @@ class GroundedSampler(_Base):
 
         A model without f_seg (Ours w.o. seg) is left as it is: the observed masks stand in for
         f_seg's predictions, and giving them to a model that has none would hand it the segmentation
-        the ablation takes away (its candidates stay the whole map, as in the paper). With them, Ours
-        w.o. seg on Rearrangement went from 0 to 29 of 40 successes, above Ours (RESULTS.extra.md,
-        thirty-sixth session)."""
+        the ablation takes away (its candidates stay the whole map, as in the paper). With them Ours
+        w.o. seg succeeded in 29 of 40 Rearrangement episodes, more than Ours, without them in none
+        (RESULTS.extra.md, thirty-sixth session)."""
         if self.model.rep.seg is None:
             return
         self.root = root
