@@ -36,6 +36,7 @@ from gentp_cli.paths import REPO_ROOT  # noqa: E402
 from gentp_cli.provenance import atomic_write_text, git_revision, now_iso  # noqa: E402
 from gentp_cli.report.claims import check_claims  # noqa: E402
 from gentp_cli.report.claims_render import claims_markdown  # noqa: E402
+from gentp_cli.report.protocol import settings_notes  # noqa: E402
 from gentp_cli.report.paper_values import paper_success  # noqa: E402
 from gentp_cli.report.render import render  # noqa: E402
 from gentp_cli.report.results import load_results  # noqa: E402
@@ -190,7 +191,7 @@ def write_tables(label: str | None, archive_path: Path, root: Path, trials: list
             f"chain invocation: {walls / 60:.0f} min; see the issue notes for the whole run's wall time). "
             f"Its cells are the trials that ran with {'`' + flags + '`' if label else 'none of ' + ', '.join(f'`--{k}`' for k in LABELLED)}. "
             f"`[paper x]` is the paper's value for the cell.", ""]
-    claims = claims_markdown(check_claims(trials), level=3) if trials else ""
+    claims = claims_markdown(check_claims(trials), level=3, search=settings_notes(trials)) if trials else ""
     if claims:
         claims += f"\n_from the trials under `{root / 'eval'}` (`gentp report claims --results {root / 'eval'}`)_\n"
     atomic_write_text(out, "\n".join(head) + tables + ("\n" + claims if claims else "") + "\n")

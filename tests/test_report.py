@@ -302,3 +302,28 @@ def test_claims_cli_markdown_json_and_bad_input(tmp_path):
     write_search_time(tmp_path / "only_time")
     r = _run("claims", "--results", tmp_path / "only_time")
     assert r.exit_code == 2 and "need the trials.jsonl" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_reports_say_how_their_trials_searched_and_split_mixed_settings(tmp_path):
+    """Tables and claims name the settings beyond the paper that their trials ran with: one line when
+    all agree, one per setting with its count when they do not (a mixed cell compares more than methods)."""
+    from gentp_cli.report.protocol import describe, settings_notes
+    paper = {"sampler": {"pixel_choice": "confidence", "observed_masks": False, "static_fixtures": False,
+                         "invariants": False, "preconditions": False, "frame": False}, "merge": False,
+             "time_limit": 1000.0, "retries": 0}
+    ours = {"sampler": {"pixel_choice": "central", "observed_masks": True, "effects": True}, "merge": True,
+            "time_limit": 60.0, "partial": True, "retries": 1}
+    assert describe(paper) == "time limit 1000 s; beyond the paper: none"
+    assert describe(ours) == ("time limit 60 s; beyond the paper: merged states, central pixels, observed masks "
+                              "(Ours), --effects, --partial, --retries 1")
+    assert describe({}) == "settings not recorded"
+    trials = [dict(_trial("rearrangement", "ours", "seen", 0, ep, True), **(ours if ep < 3 else paper))
+              for ep in range(4)]
+    assert settings_notes(trials) == ["search (3 of 4 trials): " + describe(ours),
+                                      "search (1 of 4 trials): " + describe(paper)]
+    assert settings_notes(trials[:3]) == ["search (all 3 trials): " + describe(ours)]
+    write_eval(tmp_path / "eval" / "r", trials)
+    r = _run("tables", "--results", tmp_path / "eval")
+    assert r.exit_code == 0 and "_search (3 of 4 trials): time limit 60 s; beyond the paper: merged states" in r.output
+    r = _run("claims", "--results", tmp_path / "eval")
+    assert r.exit_code == 0 and "_search (1 of 4 trials): time limit 1000 s; beyond the paper: none_" in r.output

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from typing import Any
+from typing import Any, Sequence
 
 from .claims import ClaimResult, Comparison
 from .paper_values import METHOD_LABELS
@@ -44,14 +44,16 @@ def _claim_md(i: int, r: ClaimResult, level: int) -> list[str]:
     return lines
 
 
-def claims_markdown(results: list[ClaimResult], level: int = 2) -> str:
-    """The claims as one Markdown section headed at ``level`` (its claims one level below)."""
+def claims_markdown(results: list[ClaimResult], level: int = 2, search: Sequence[str] = ()) -> str:
+    """The claims as one Markdown section headed at ``level`` (its claims one level below); ``search``:
+    lines saying how the trials searched (:func:`gentp_cli.report.protocol.settings_notes`)."""
     alpha = results[0].alpha if results else 0.05
     lines = [f"{'#' * level} The paper's claims on these results", "",
              "Two methods are paired on the same episodes (task, object set, episode seed, training seed); the "
              "exact two-sided sign test runs on the episodes that one of them succeeds in and the other fails. "
              f"holds / contradicted: the split favours the claim / the other side with p < {alpha:g}; not shown: "
              "neither; not measured: no episode ran with both. A, B: success rates on the paired episodes.", ""]
+    lines += [f"_{n}_" for n in search] + ([""] if search else [])
     for i, r in enumerate(results, 1):
         lines += _claim_md(i, r, level + 1)
     return "\n".join(lines).rstrip() + "\n"
@@ -78,6 +80,6 @@ def claims_json(results: list[ClaimResult]) -> str:
     return json.dumps(out, indent=2) + "\n"
 
 
-def render_claims(results: list[ClaimResult], fmt: str) -> str:
-    """Markdown or JSON (one of :data:`CLAIM_FORMATS`)."""
-    return claims_markdown(results) if fmt == "markdown" else claims_json(results)
+def render_claims(results: list[ClaimResult], fmt: str, search: Sequence[str] = ()) -> str:
+    """Markdown (with the ``search`` lines) or JSON (one of :data:`CLAIM_FORMATS`)."""
+    return claims_markdown(results, search=search) if fmt == "markdown" else claims_json(results)

@@ -16,6 +16,7 @@ from .claims_render import CLAIM_FORMATS, render_claims
 from .commands import layout_commands, search_time_command
 from .figures import layout_points, plot_layout, plot_search_time
 from .paper_values import METHODS
+from .protocol import settings_notes
 from .render import FORMATS, render
 from .results import load_results
 from .tables import STEPS, all_tables
@@ -107,7 +108,7 @@ def run_report_claims(cfg: ReportClaimsConfig) -> str:
     if not res.trials:
         raise UserError(f"no trials under {', '.join(map(str, roots))}: the claims pair episodes, "
                         "so they need the trials.jsonl that `gentp eval --out DIR` writes")
-    text = render_claims(check_claims(res.trials, cfg.alpha), cfg.fmt)
+    text = render_claims(check_claims(res.trials, cfg.alpha), cfg.fmt, settings_notes(res.trials))
     _emit(text, cfg.out, "claims.md" if cfg.fmt == "markdown" else "claims.json")
     return text
 

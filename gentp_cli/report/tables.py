@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 from .commands import fill_commands, search_time_command
 from .paper_values import (MEAN_UNSEEN, METHOD_LABELS, METHODS, ROW_LABELS, SEARCH_TIME, SEARCH_TIME_LIMIT,
                            UNSEEN, paper_success)
+from .protocol import settings_notes
 from .results import Cell, Results
 
 MISSING = "—"
@@ -71,6 +72,7 @@ def success_table(res: Results, ident: str, task: str, title: str, corner: str, 
     notes = ["cell: success rate, mean ± std over training seeds (trials)"]
     if any(r == MEAN_UNSEEN for r in rows):
         notes.append("Mean unseen: mean of Unseen 1-3 (std: root mean square of theirs)")
+    notes += settings_notes(t for t in res.trials if t.get("task") == task and not t.get("per_layout"))
     if pooled:
         notes.append(f"{POOLED}: a training seed pools the trials of several model folders (same method and seed, "
                      "other data or settings); eval them into separate folders to compare")
