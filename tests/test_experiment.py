@@ -10,7 +10,8 @@ from pathlib import Path
 import pytest
 
 from conftest import assert_user_error, run_gentp
-from gentp_cli.experiment.chain import ExperimentConfig, model_dir, plan_chain, preset_hyperparameters, run_chain
+from gentp_cli.experiment.chain import (METHODS, ExperimentConfig, model_dir, plan_chain, preset_hyperparameters,
+                                        run_chain)
 from gentp_cli.experiment.quickstart import quickstart_config
 from gentp_cli.experiment.steps import Step, is_done, is_stale
 from gentp_cli.plan.evaluate import EvalConfig, current_trials, trial_jobs
@@ -39,6 +40,27 @@ def test_chain_covers_the_protocol(tmp_path):
     assert order.index("data") < order.index("model") < order.index("eval") < order.index("search_time") \
         < order.index("report")
     assert names[0].startswith("assets")
+
+
+def test_chain_runs_seed_by_seed_and_evaluates_a_task_as_soon_as_its_models_are_trained(tmp_path):
+    """A multi-seed run fills whole tables one seed at a time: seed s's Rearrangement and Cleaning
+    evals follow its Rearrangement models, before its Cooking models and before seed s+1 starts; each
+    eval expects only that seed's trials, in the task's one results folder."""
+    steps = plan_chain(_cfg(tmp_path, seeds=(0, 1), trials=10))
+    at = {s.name: i for i, s in enumerate(steps)}
+    names = list(at)
+
+    def first(prefix):
+        return next(i for i, n in enumerate(names) if n.startswith(prefix))
+    for seed in (0, 1):
+        rearr = [at[f"train: {m} on rearrangement (seed {seed})"] for m in METHODS]
+        cook = [at[f"train: {m} on cooking (seed {seed})"] for m in METHODS]
+        ev = {t: first(f"eval: {t} (seed {seed})") for t in ("rearrangement", "cleaning", "cooking")}
+        assert max(rearr) < ev["rearrangement"] < ev["cleaning"] < min(cook) <= max(cook) < ev["cooking"]
+        step = steps[ev["cooking"]]
+        assert step.out == tmp_path / "eval" / "cooking" and len(step.expect["ids"]) == 5 * 4 * 10
+        assert all(f"-s{seed}" in a for a in step.args if "/train/" in a)
+    assert first("eval: cooking (seed 0)") < first("train: representation hybrid (seed 1)")
 
 
 def test_fig6_sizes_train_every_method_on_cooking_subsets_and_evaluate_them_on_seen(tmp_path):

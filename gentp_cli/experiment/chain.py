@@ -1,9 +1,9 @@
 """The experiment chain: which steps the paper's protocol needs, and running them in order.
 
-:func:`plan_chain` turns an :class:`ExperimentConfig` into steps (assets, datasets, pretraining,
-every method x seed x training task, eval per task, Fig. 6's subset models and their eval with
-``fig6``, search time, report); :func:`run_chain` runs
-the unfinished ones as ``gentp`` subprocesses (each its own process: memory is returned, a crash
+:func:`plan_chain` turns an :class:`ExperimentConfig` into steps (assets, datasets; then seed by
+seed its pretraining and, per training task, every method's model followed at once by the evals of
+the tasks planned with them; Fig. 6's subset models and their eval with ``fig6``, search time,
+report); :func:`run_chain` runs the unfinished ones as ``gentp`` subprocesses (each its own process: memory is returned, a crash
 stops the chain with the failing command line) and skips finished ones (:func:`~.steps.is_done`).
 Its log is ``<root>/chain.json`` (per step: done/ran/failed, wall time, command).
 """
@@ -187,22 +187,33 @@ def _transition_step(cfg: ExperimentConfig, p: str, task: str, method: str, seed
                 resume_flag=True)
 
 
-def _train_steps(cfg: ExperimentConfig, p: str) -> list[Step]:
+def _rep_steps(cfg: ExperimentConfig, p: str, seed: int) -> list[Step]:
+    """The representations the methods start from, pretrained with ``seed``."""
     d = cfg.root / "data"
     steps = []
-    reps = sorted({REPRESENTATION[m] for m in cfg.methods if m in REPRESENTATION})
+    for kind in sorted({REPRESENTATION[m] for m in cfg.methods if m in REPRESENTATION}):
+        out = _rep_dir(cfg, kind, seed)
+        steps.append(Step(f"train: representation {kind} (seed {seed})", "model",
+                          _gentp("train", "pretrain", "--preset", p, "--data", d / "pretrain", "--unseen",
+                                 d / "pretrain-unseen1", "--seed", seed, "--out", out,
+                                 *(["--no-seg"] if kind == "no-seg" else [])), out,
+                          {**preset_hyperparameters("pretrain", p),
+                           "kind": "representation", "method": kind, "preset": p, "seed": seed},
+                          resume_flag=True))
+    return steps
+
+
+def _seed_steps(cfg: ExperimentConfig, p: str) -> list[Step]:
+    """Seed by seed: its representations, then per training task every method's model and at once
+    the evals of the tasks planned with them (Cleaning with Rearrangement's), so that a long run
+    fills whole tables one seed at a time instead of evaluating nothing until every seed is trained.
+    The evals of one task share a results folder (``eval/<task>``), each seed adding its trials."""
+    steps = []
     for seed in cfg.seeds:
-        for kind in reps:
-            out = _rep_dir(cfg, kind, seed)
-            steps.append(Step(f"train: representation {kind} (seed {seed})", "model",
-                              _gentp("train", "pretrain", "--preset", p, "--data", d / "pretrain", "--unseen",
-                                     d / "pretrain-unseen1", "--seed", seed, "--out", out,
-                                     *(["--no-seg"] if kind == "no-seg" else [])), out,
-                              {**preset_hyperparameters("pretrain", p),
-                               "kind": "representation", "method": kind, "preset": p, "seed": seed},
-                              resume_flag=True))
-    for task in train_tasks(cfg):
-        steps += [_transition_step(cfg, p, task, m, s) for m in cfg.methods for s in cfg.seeds]
+        steps += _rep_steps(cfg, p, seed)
+        for data_task in train_tasks(cfg):
+            steps += [_transition_step(cfg, p, data_task, m, seed) for m in cfg.methods]
+            steps += _eval_steps(cfg, seed, [t for t in cfg.tasks if TRAIN_TASK.get(t, t) == data_task])
     return steps
 
 
@@ -212,13 +223,14 @@ def table_objects(task: str, objects: tuple[str, ...]) -> tuple[str, ...]:
     return tuple(o for o in objects if o in rows)
 
 
-def _eval_steps(cfg: ExperimentConfig) -> list[Step]:
+def _eval_steps(cfg: ExperimentConfig, seed: int, tasks: list[str]) -> list[Step]:
+    """The eval of every method's ``seed`` model on each of ``tasks`` (their tables' object sets)."""
     steps = []
-    for task in cfg.tasks:
+    for task in tasks:
         objects = table_objects(task, cfg.objects)
         if objects:
-            models = [(m, model_dir(cfg, TRAIN_TASK.get(task, task), m, s)) for m in cfg.methods for s in cfg.seeds]
-            steps.append(_eval_step(cfg, task, models, objects, cfg.root / "eval" / task))
+            models = [(m, model_dir(cfg, TRAIN_TASK.get(task, task), m, seed)) for m in cfg.methods]
+            steps.append(_eval_step(cfg, task, models, objects, cfg.root / "eval" / task, f"seed {seed}"))
     return steps
 
 
@@ -288,7 +300,7 @@ def plan_chain(cfg: ExperimentConfig) -> list[Step]:
         raise UserError("--seeds needs at least one seed, --trials and --workers at least 1")
     p, w = cfg.preset, cfg.workers
     assets = [Step("assets: object library", "assets", ("assets", "build"), assets_dir())]
-    return (assets + _data_steps(cfg, p, w) + _train_steps(cfg, p) + _eval_steps(cfg) + _fig6_steps(cfg, p)
+    return (assets + _data_steps(cfg, p, w) + _seed_steps(cfg, p) + _fig6_steps(cfg, p)
             + _search_time_step(cfg) + _report_steps(cfg))
 
 
