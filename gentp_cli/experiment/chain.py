@@ -3,8 +3,9 @@
 :func:`plan_chain` turns an :class:`ExperimentConfig` into steps (assets, datasets; then seed by
 seed its pretraining and, per training task, every method's model followed at once by the evals of
 the tasks planned with them; Fig. 6's subset models and their eval with ``fig6``, search time,
-report); :func:`run_chain` runs the unfinished ones as ``gentp`` subprocesses (each its own process: memory is returned, a crash
-stops the chain with the failing command line) and skips finished ones (:func:`~.steps.is_done`).
+report); :func:`run_chain` runs the unfinished ones as ``gentp`` subprocesses (each its own process:
+memory is returned, a crash stops the chain with the failing command line) and skips finished ones
+(:func:`~.steps.is_done`).
 Its log is ``<root>/chain.json`` (per step: done/ran/failed, wall time, command).
 """
 
