@@ -223,10 +223,17 @@ ADDED_SAMPLER_SETTINGS = {"effects": False, "frame": False, "occlusion": False, 
 ADDED_SETTINGS = {"partial": False, "narrow": True, "reground": False, "retries": 0}
 
 
+def recorded_settings(trial: dict) -> dict:
+    """``trial`` with the settings added since it was recorded filled in with the values it ran with
+    (unchanged for a trial from before any setting was recorded: it has no ``sampler``)."""
+    if not isinstance(trial.get("sampler"), dict):
+        return trial
+    return {**ADDED_SETTINGS, **trial, "sampler": {**ADDED_SAMPLER_SETTINGS, **trial["sampler"]}}
+
+
 def same_settings(trial: dict, settings: dict[str, Any]) -> bool:
     """Did ``trial`` search with ``settings``? A trial from before the settings were recorded did not."""
-    if isinstance(trial.get("sampler"), dict):
-        trial = {**ADDED_SETTINGS, **trial, "sampler": {**ADDED_SAMPLER_SETTINGS, **trial["sampler"]}}
+    trial = recorded_settings(trial)
     settings = {**ADDED_SETTINGS, **settings}
     return all(trial.get(k) == settings[k] for k in SETTINGS)
 

@@ -34,12 +34,13 @@ BEYOND_PAPER: tuple[tuple[str | None, str, Any, str], ...] = (
 def describe(trial: dict) -> str:
     """One trial's search settings -> ``"time limit 60 s; beyond the paper: merged states, ..."``
     (``"settings not recorded"`` for a trial from before they were)."""
-    sampler = trial.get("sampler")
-    if not isinstance(sampler, dict):
+    from ..plan.evaluate import recorded_settings     # torch: imported when trials are read, as in load_results
+    if not isinstance(trial.get("sampler"), dict):
         return "settings not recorded"
+    trial = recorded_settings(trial)
     on = []
     for where, key, paper, label in BEYOND_PAPER:
-        value = (sampler if where else trial).get(key, paper)
+        value = (trial["sampler"] if where else trial).get(key, paper)
         if value != paper:
             on.append(label)
     for key, label in (("retries", "--retries"), ("beam", "--beam")):
