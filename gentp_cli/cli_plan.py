@@ -130,7 +130,9 @@ _retries_option = click.option(
 @click.option("--task", required=True, help="Task spec (rearrangement, cleaning, cooking).")
 @click.option("--goal", required=True, help="Conjunction of predicates, e.g. 'Cooked(food) & OnTop(food, bowl)'.")
 @click.option("--model", type=click.Path(path_type=Path), required=True, help="Transition checkpoint folder.")
-@click.option("--objects", default="seen", show_default=True, help="Object set: seen, unseen1, unseen2, unseen3.")
+@click.option("--objects", default="seen", show_default=True,
+              help="Object set: seen, unseen1, unseen2, unseen3, or explored (the instances of the model's "
+                   "exploration data, in their roles there).")
 @click.option("--layout", default=None, help="Layout name or 1-based number.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Episode seed.")
 @click.option("--max-depth", type=int, default=None, help="Most skills in the plan (default: the task's).")
@@ -168,7 +170,9 @@ def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, p
 @click.option("--task", default=None, help="Task spec (rearrangement, cleaning, cooking).")
 @click.option("--model", "models", multiple=True, type=click.Path(path_type=Path),
               help="Transition checkpoint (repeat: one per method and training seed).")
-@click.option("--objects", default="seen", show_default=True, help="Comma-separated object sets.")
+@click.option("--objects", default="seen", show_default=True,
+              help="Comma-separated object sets: seen, unseen1, unseen2, unseen3, explored (the instances of "
+                   "each model's exploration data, in their roles there).")
 @click.option("--trials", type=int, default=30, show_default=True, help="Episodes per (model, object set).")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the first episode.")
 @click.option("--out", type=click.Path(path_type=Path), default=None, help="Results folder (resumable).")

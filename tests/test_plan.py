@@ -1340,3 +1340,24 @@ def test_a_batch_of_nodes_expands_as_each_node_alone(untrained):
         assert [(c.skill, c.target, c.param, c.key) for c in a] == [(c.skill, c.target, c.param, c.key) for c in b]
         assert np.allclose([c.confidence for c in a], [c.confidence for c in b], atol=1e-5)
     assert one.evaluations == many.evaluations and many.forward_passes < one.forward_passes
+
+
+def test_the_explored_object_set_is_the_models_exploration_instances_and_bad_sets_name_the_valid_ones(
+        built_assets, tmp_path):
+    """``--objects explored`` fills the roles with the instances the model's exploration data used
+    (in their order there); without that data, or for an unknown set, one UserError naming what is valid."""
+    from types import SimpleNamespace
+
+    from gentp_cli.errors import UserError
+    from gentp_cli.plan.object_sets import episode_objects
+    data = tmp_path / "explore"
+    data.mkdir()
+    (data / "manifest.json").write_text(json.dumps({"config": {"objects": ["household_can_00", "household_box_00",
+                                                                          "towel_0"]}}))
+    lm = SimpleNamespace(data_root=data, path=tmp_path / "model", config={"data": {"root": str(data)}})
+    assert episode_objects("explored", lm) == ["household_can_00", "household_box_00", "towel_0"]
+    assert episode_objects("unseen2", lm) == "unseen2"
+    with pytest.raises(UserError, match="exploration data of .* on disk"):
+        episode_objects("explored", SimpleNamespace(data_root=None, path=tmp_path / "model", config={}))
+    with pytest.raises(UserError, match="unknown object set 'unseen9'.*seen.*unseen1.*explored"):
+        episode_objects("unseen9", lm)

@@ -125,6 +125,37 @@ def test_cached_embeddings_give_the_same_losses_as_encoding(data, reps):
     assert np.all(trajs.window_states(win, 2)[:, 1] == trajs.window_states(win, 2)[:, 0] + 1)
 
 
+@pytest.mark.parametrize("method", ["ours-no-pre", "daf-no-pre"])
+def test_from_scratch_decoders_learn_from_observed_frames_only_not_from_the_alignment(method, data):
+    """Sec. III-C aligns predicted states through *frozen* f_syb and f_seg. Trained from scratch
+    (w.o. pre), the decoders must still take no gradient from the rollout's alignment losses, only
+    from the observed frames' own labels, while the rollout trains the transition and the encoder;
+    when they did, Ours w.o. pre read InHand with F1 0.00 on its own training frames."""
+    from gentp_cli.train.frames import load_trajectories, open_checked
+    from gentp_cli.train.transition import build_model, build_representation, rollout_loss
+    rep, _ = build_representation(method, None, MC)
+    model = build_model(method, rep, TC)
+    trajs = load_trajectories(open_checked(data["explore"], "explore"), rep.cfg.input_size, rep.cfg.max_objects)
+    frames, acts = trajs.window_batch(trajs.windows(2)[:3], 2, "cpu")
+    out = rollout_loss(model, frames, acts, TC, False)
+    decoders = [p for m in (rep.symbols, rep.seg) if m is not None for p in m.parameters()]
+    transition = [p for n, p in model.named_parameters() if not n.startswith("rep.")]
+
+    def grads(loss):
+        model.zero_grad()
+        loss.backward(retain_graph=True)
+        return [p.grad.abs().sum().item() if p.grad is not None else 0.0 for p in decoders], \
+            [p.grad is not None and p.grad.abs().sum().item() > 0 for p in rep.encoder.parameters()], \
+            [p.grad is not None and p.grad.abs().sum().item() > 0 for p in transition]
+
+    dec, enc, trans = grads(out["loss"] - out["rep"])             # the rollout's terms alone
+    assert max(dec) == 0.0, "the alignment losses trained f_syb / f_seg"
+    assert any(enc) and any(trans)
+    dec, _, _ = grads(out["rep"])                                  # the observed frames' labels
+    assert max(dec) > 0.0
+    assert all(p.requires_grad for p in decoders)                  # unfrozen again after the rollout
+
+
 def _cli(args):
     from gentp_cli.cli import main
     from gentp_cli.cli_train import register

@@ -7,6 +7,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
+
 import torch
 from torch import nn
 
@@ -71,6 +74,23 @@ class Representation(nn.Module):
         if valid.any():
             out[valid] = self.seg(x[valid].unsqueeze(0))[0]
         return out
+
+    @contextmanager
+    def decoders_frozen(self) -> Iterator[None]:
+        """Inside, f_syb and f_seg take no gradient, while what they decode still passes one back to
+        the embeddings: the alignment of predicted states trains the transition (and a trained-along
+        encoder), never the decoders (Sec. III-C, "we freeze the decoder networks f_syb and f_seg").
+        A no-op for a frozen representation; for one trained from scratch (w.o. pre) the decoders learn
+        only from the observed frames, else they learn to read the predicted states and unlearn the
+        encoder's (Ours w.o. pre read InHand with F1 0.00 on its own training frames)."""
+        params = [p for m in (self.symbols, self.seg) if m is not None for p in m.parameters() if p.requires_grad]
+        for p in params:
+            p.requires_grad_(False)
+        try:
+            yield
+        finally:
+            for p in params:
+                p.requires_grad_(True)
 
     def forward(self, batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
         """All outputs: x (B,K,D), unary (B,K,U), binary (B,K,K,Bn) and, with f_seg, mask (B,K,S,S)."""

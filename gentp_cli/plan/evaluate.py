@@ -26,6 +26,7 @@ from ..backend import Backend, ray_map
 from ..errors import UserError
 from ..provenance import atomic_write_text, git_revision, now_iso, read_jsonl, write_json
 from ..train.checkpoint import model_digest
+from .object_sets import EXPLORED, check_object_set, episode_objects, explored_instances
 from .planner import SearchConfig, load_planner_model, plan_from_frame, step_rows
 from .sampler import SamplerConfig
 
@@ -66,7 +67,7 @@ class EvalConfig:
 _CACHE: dict[str, Any] = {}
 
 
-def _env(task: str, objects: str, held_tilt: float):
+def _env(task: str, objects: str | list[str], held_tilt: float):
     key = f"env/{task}/{objects}/{held_tilt}"
     if key not in _CACHE:
         from ..sim.oracle_bench import make_env
@@ -86,7 +87,7 @@ def run_trial(job: dict) -> dict[str, Any]:
     if mkey not in _CACHE:
         _CACHE[mkey] = load_planner_model(Path(job["model"]), job["task"], len(names))
     lm = _CACHE[mkey]
-    env = _env(job["task"], job["objects"], lm.held_tilt)
+    env = _env(job["task"], episode_objects(job["objects"], lm), lm.held_tilt)
     reset_episode(env, job["episode"])
     frame = env.observe()
     narrow = bool(job.get("narrow", True))
@@ -135,9 +136,13 @@ def trial_jobs(cfg: EvalConfig, goal: str) -> list[dict]:
     from ..sim.spec import load_spec, spec_digest
     n = len(load_spec(cfg.task).names)
     spec_sha, sim_sha, revision = spec_digest(cfg.task), sim_digest(), git_revision()
+    for objs in cfg.objects:
+        check_object_set(objs)
     jobs = []
     for m in (Path(given).resolve() for given in cfg.models):
         lm = load_planner_model(m, cfg.task, n)          # fail early on a foreign checkpoint
+        if EXPLORED in cfg.objects:
+            explored_instances(lm)                       # ... and on one whose exploration data is not here
         tseed = int(lm.config.get("train", {}).get("seed", 0))
         per_layout = int(lm.config.get("train", {}).get("per_layout", 0) or 0)
         digest = model_digest(m)

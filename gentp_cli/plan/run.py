@@ -13,6 +13,7 @@ from ..errors import UserError
 from ..provenance import git_revision, now_iso, write_json
 from ..sim.spec import check_goal
 from .closed_loop import execute_or_replan, rows_to_execute
+from .object_sets import check_object_set, episode_objects
 from .planner import SearchConfig, load_planner_model, plan_from_frame, step_rows
 from .sampler import SamplerConfig
 
@@ -31,7 +32,7 @@ class PlanConfig:
     model: Path
     """Transition checkpoint folder (gentp train transition), any of the five methods."""
     objects: str = "seen"
-    """Object set (seen, unseen1, unseen2, unseen3)."""
+    """Object set (seen, unseen1, unseen2, unseen3) or explored (the instances of the model's exploration data)."""
     layout: str | None = None
     """Layout name or 1-based number (default: drawn by the episode)."""
     seed: int = 0
@@ -70,6 +71,7 @@ def warn_coverage(spec: TaskSpec) -> None:
 def run_plan(cfg: PlanConfig) -> dict[str, Any]:
     """Validate, load, observe, search, print and write (and optionally execute) one plan."""
     spec, goal = check_goal(cfg.task, cfg.goal)
+    check_object_set(cfg.objects)
     warn_coverage(spec)
     depth = spec.max_plan_depth if cfg.max_depth is None else cfg.max_depth
     if depth < 1:
@@ -78,7 +80,7 @@ def run_plan(cfg: PlanConfig) -> dict[str, Any]:
     lm = load_planner_model(cfg.model, cfg.task, len(names))
     from ..sim.episode import reset_episode
     from ..sim.oracle_bench import make_env
-    env = make_env(cfg.task, cfg.objects, cfg.layout, held_tilt=lm.held_tilt)
+    env = make_env(cfg.task, episode_objects(cfg.objects, lm), cfg.layout, held_tilt=lm.held_tilt)
     reset_episode(env, cfg.seed)
     out = cfg.out or Path("runs") / "plan" / f"{cfg.task}-{time.strftime('%Y%m%d-%H%M%S')}"
     search = SearchConfig(depth, cfg.merge, cfg.time_limit, cfg.beam, narrow=cfg.narrow, lookahead=cfg.narrow)

@@ -105,8 +105,24 @@ def rollout_loss(model, frames: list[dict], acts: dict[str, torch.Tensor], cfg: 
     if not frozen:
         w = cfg.seg_weight if rep.seg is not None else 0.0
         out["rep"] = sum(representation_loss(rep, f, w, x)["loss"] for f, x in zip(frames, xs)) / len(frames)
-    x = xs[0]
     terms = {"reg": 0.0, "syb": 0.0, "chg": 0.0, "seg": 0.0, "feas": 0.0}
+    with rep.decoders_frozen():
+        _rollout_terms(model, frames, acts, cfg, xs, terms)
+    L = len(frames) - 1
+    for k, v in terms.items():
+        if torch.is_tensor(v):
+            out[k] = v / L
+    out["loss"] = (cfg.reg_weight * out["reg"] + cfg.syb_weight * out["syb"] + cfg.seg_weight * out.get("seg", 0.0)
+                   + cfg.change_weight * out.get("chg", 0.0) + cfg.feas_weight * out.get("feas", 0.0)
+                   + out.get("rep", 0.0))
+    return out
+
+
+def _rollout_terms(model, frames: list[dict], acts: dict[str, torch.Tensor], cfg: TransitionConfig,
+                   xs: list[torch.Tensor], terms: dict) -> None:
+    """Roll the window out from xs[0] (W, K, D), adding each step's L_reg, predicate, changed-atom,
+    mask and (DAF) feasibility loss into ``terms``."""
+    rep, x = model.rep, xs[0]
     for t in range(len(frames) - 1):
         sk, tg, prm, nxt = acts["skill"][:, t], acts["target"][:, t], _param(model, acts, t), frames[t + 1]
         if isinstance(model, DAFModel):
@@ -120,14 +136,6 @@ def rollout_loss(model, frames: list[dict], acts: dict[str, torch.Tensor], cfg: 
             terms["chg"] = terms["chg"] + change_loss(*symbols, frames[t], nxt)
         if rep.seg is not None and not isinstance(model, DAFModel):
             terms["seg"] = terms["seg"] + seg_loss(rep.decode_mask(x, nxt["valid"]), nxt["masks"], nxt["valid"])
-    L = len(frames) - 1
-    for k, v in terms.items():
-        if torch.is_tensor(v):
-            out[k] = v / L
-    out["loss"] = (cfg.reg_weight * out["reg"] + cfg.syb_weight * out["syb"] + cfg.seg_weight * out.get("seg", 0.0)
-                   + cfg.change_weight * out.get("chg", 0.0) + cfg.feas_weight * out.get("feas", 0.0)
-                   + out.get("rep", 0.0))
-    return out
 
 
 @torch.no_grad()
