@@ -106,6 +106,18 @@ def test_success_table_layout(results):
     assert not any("-ours " in c or "-ours-seed" in c for c in t.commands)
 
 
+def test_an_object_set_beyond_the_papers_rows_gets_a_row_of_its_own_and_no_fill_command(results):
+    """Trials on a set the paper has no row for (``--objects explored``) are shown, not dropped, and a
+    method without them is not asked to run them."""
+    write_eval(results / "eval" / "explored", [_trial("rearrangement", "daf", "explored", 0, ep, ep == 0)
+                                               for ep in range(4)])
+    t = success_table(load_results([results]), "I", "rearrangement", "R", "Switching",
+                      ("seen", "unseen1", "unseen2", "unseen3", "mean-unseen"))
+    assert [r[0] for r in t.rows][-2:] == ["Mean unseen", "Explored (beyond the paper)"]
+    assert dict(zip(METHODS, t.rows[-1][1])) == {**{m: "—" for m in METHODS}, "daf": "0.25 ± 0.00 (4)"}
+    assert not any("explored" in c for c in t.commands)
+
+
 def test_the_success_archive_keeps_cells_no_run_on_disk_backs_and_takes_larger_ones(results, tmp_path):
     """benchmarks/success_bench.py: a cell lost with runs/ stays in the committed archive; a cell on disk
     with at least as many trials replaces it; the tables read both."""

@@ -9,7 +9,7 @@ METHOD_LABELS = {"daf-no-pre": "DAF w.o. pre", "daf": "DAF", "ours-no-seg": "Our
 UNSEEN = ("unseen1", "unseen2", "unseen3")
 MEAN_UNSEEN = "mean-unseen"
 ROW_LABELS = {"seen": "Seen", "unseen1": "Unseen 1", "unseen2": "Unseen 2", "unseen3": "Unseen 3",
-              MEAN_UNSEEN: "Mean unseen"}
+              MEAN_UNSEEN: "Mean unseen", "explored": "Explored"}
 
 #: task -> object row -> success rate per method (in :data:`METHODS` order).
 SUCCESS = {

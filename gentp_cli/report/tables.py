@@ -48,6 +48,11 @@ def mean_unseen(cells: dict, task: str, method: str) -> Cell | None:
                 sum(c.trials for c in cs), min(c.seeds for c in cs), pooled=any(c.pooled for c in cs))
 
 
+def beyond_rows(res: Results, task: str, rows: tuple[str, ...]) -> tuple[str, ...]:
+    """The object sets ``task`` was evaluated on besides the table's ``rows`` (e.g. ``explored``), by name."""
+    return tuple(sorted({o for (t, _, o) in res.cells if t == task} - set(rows)))
+
+
 def success_text(cell: Cell | None, paper: float | None, vs_paper: bool) -> str:
     """``mean ± std (n)``, ``—`` when missing; with ``vs_paper`` `` [paper 0.47]`` after it."""
     text = MISSING if cell is None else f"{cell.mean:.2f} ± {cell.std:.2f} ({cell.trials}){POOLED * cell.pooled}"
@@ -69,6 +74,9 @@ def success_table(res: Results, ident: str, task: str, title: str, corner: str, 
             pooled |= cell is not None and cell.pooled
             texts.append(success_text(cell, paper_success(task, r, m), vs_paper))
         out_rows.append((ROW_LABELS[r], texts))
+    for r in beyond_rows(res, task, rows):
+        out_rows.append((f"{ROW_LABELS.get(r, r)} (beyond the paper)",
+                         [success_text(res.cells.get((task, m, r)), None, vs_paper) for m in METHODS]))
     notes = ["cell: success rate, mean ± std over training seeds (trials)"]
     if any(r == MEAN_UNSEEN for r in rows):
         notes.append("Mean unseen: mean of Unseen 1-3 (std: root mean square of theirs)")
