@@ -10,7 +10,8 @@ Methods (:data:`~gentp_cli.train.config.METHODS`):
   effect map is unmasked, as there is no f_seg).
 * ``ours-no-pre``: the same model with f_enc, f_syb and f_seg trained from scratch on the
   exploration frames (their labels and masks), jointly with the transition; L_reg's target is
-  detached so the embedding cannot collapse.
+  detached so the embedding cannot collapse, and the alignment passes through f_syb and f_seg
+  without training them (:meth:`~gentp_cli.models.representation.Representation.decoders_frozen`).
 * ``daf`` / ``daf-no-pre``: :class:`~gentp_cli.models.daf.DAFModel` (skill, target and 3D point
   as a vector; dynamics MLP + feasibility head), aligned through f_syb only, on the frozen
   representation / trained from scratch (encoder and f_syb).
