@@ -61,6 +61,12 @@ def test_chain_runs_seed_by_seed_and_evaluates_a_task_as_soon_as_its_models_are_
         assert step.out == tmp_path / "eval" / "cooking" and len(step.expect["ids"]) == 5 * 4 * 10
         assert all(f"-s{seed}" in a for a in step.args if "/train/" in a)
     assert first("eval: cooking (seed 0)") < first("train: representation hybrid (seed 1)")
+    # each task's exploration data once, right before the first models trained on it: Rearrangement's
+    # table does not wait for Cooking's data
+    explore = {t: [i for i, n in enumerate(names) if n == f"data: exploration ({t})"] for t in ("rearrangement", "cooking")}
+    assert [len(v) for v in explore.values()] == [1, 1]
+    assert first("train: representation") < explore["rearrangement"][0] < first("train: ours on rearrangement (seed 0)")
+    assert first("eval: cleaning (seed 0)") < explore["cooking"][0] < first("train: ours on cooking (seed 0)")
 
 
 def test_fig6_sizes_train_every_method_on_cooking_subsets_and_evaluate_them_on_seen(tmp_path):

@@ -141,24 +141,29 @@ def model_dir(cfg: ExperimentConfig, task: str, method: str, seed: int, per_layo
     return cfg.root / "train" / f"{task}-{method}{f'-per{per_layout}' if per_layout else ''}-s{seed}"
 
 
-def _data_steps(cfg: ExperimentConfig, p: str, w: int) -> list[Step]:
+def _pretrain_data_steps(cfg: ExperimentConfig, p: str, w: int) -> list[Step]:
+    """The pretraining frames (Seen, and Unseen 1 for validation) every representation is trained on."""
     d = cfg.root / "data"
     tilt = ("--held-tilt", cfg.held_tilt) if cfg.held_tilt else ()
-    steps = [Step("data: pretraining frames (seen)", "data", _gentp("gen-data", "pretrain", "--preset", p, "--out",
-                  d / "pretrain", "--workers", w, "--no-preview", *tilt, *cfg.backend_args()), d / "pretrain",
-                  {"kind": "pretrain", "preset": p, "held_tilt": cfg.held_tilt}, resume_flag=True),
-             Step("data: pretraining frames (unseen1, validation)", "data",
-                  _gentp("gen-data", "pretrain", "--preset", p, "--objects", "unseen1", "--train-frames", 0, "--out",
-                         d / "pretrain-unseen1", "--workers", w, "--no-preview", *tilt, *cfg.backend_args()),
-                  d / "pretrain-unseen1",
-                  {"kind": "pretrain", "preset": p, "objects": "unseen1", "held_tilt": cfg.held_tilt}, resume_flag=True)]
-    for t in train_tasks(cfg):
-        steps.append(Step(f"data: exploration ({t})", "data", _gentp("gen-data", "explore", "--preset", p, "--task", t,
-                          "--out", d / f"explore-{t}", "--workers", w, "--no-preview", *tilt, *cfg.backend_args()),
-                          d / f"explore-{t}",
-                          {"kind": "explore", "preset": p, "task": t, "spec_sha256": spec_digest(t),
-                           "held_tilt": cfg.held_tilt}, resume_flag=True))
-    return steps
+    return [Step("data: pretraining frames (seen)", "data", _gentp("gen-data", "pretrain", "--preset", p, "--out",
+                 d / "pretrain", "--workers", w, "--no-preview", *tilt, *cfg.backend_args()), d / "pretrain",
+                 {"kind": "pretrain", "preset": p, "held_tilt": cfg.held_tilt}, resume_flag=True),
+            Step("data: pretraining frames (unseen1, validation)", "data",
+                 _gentp("gen-data", "pretrain", "--preset", p, "--objects", "unseen1", "--train-frames", 0, "--out",
+                        d / "pretrain-unseen1", "--workers", w, "--no-preview", *tilt, *cfg.backend_args()),
+                 d / "pretrain-unseen1",
+                 {"kind": "pretrain", "preset": p, "objects": "unseen1", "held_tilt": cfg.held_tilt}, resume_flag=True)]
+
+
+def _explore_step(cfg: ExperimentConfig, p: str, w: int, task: str) -> Step:
+    """The exploration dataset of ``task`` (random skills) its transition models are trained on."""
+    d = cfg.root / "data"
+    tilt = ("--held-tilt", cfg.held_tilt) if cfg.held_tilt else ()
+    return Step(f"data: exploration ({task})", "data", _gentp("gen-data", "explore", "--preset", p, "--task", task,
+                "--out", d / f"explore-{task}", "--workers", w, "--no-preview", *tilt, *cfg.backend_args()),
+                d / f"explore-{task}",
+                {"kind": "explore", "preset": p, "task": task, "spec_sha256": spec_digest(task),
+                 "held_tilt": cfg.held_tilt}, resume_flag=True)
 
 
 def _rep_dir(cfg: ExperimentConfig, kind: str, seed: int) -> Path:
@@ -204,15 +209,18 @@ def _rep_steps(cfg: ExperimentConfig, p: str, seed: int) -> list[Step]:
     return steps
 
 
-def _seed_steps(cfg: ExperimentConfig, p: str) -> list[Step]:
+def _seed_steps(cfg: ExperimentConfig, p: str, w: int) -> list[Step]:
     """Seed by seed: its representations, then per training task every method's model and at once
     the evals of the tasks planned with them (Cleaning with Rearrangement's), so that a long run
     fills whole tables one seed at a time instead of evaluating nothing until every seed is trained.
+    A task's exploration data comes right before the first models trained on it, so that the first
+    task's table does not wait for the other tasks' data.
     The evals of one task share a results folder (``eval/<task>``), each seed adding its trials."""
     steps = []
-    for seed in cfg.seeds:
+    for i, seed in enumerate(cfg.seeds):
         steps += _rep_steps(cfg, p, seed)
         for data_task in train_tasks(cfg):
+            steps += [_explore_step(cfg, p, w, data_task)] if i == 0 else []
             steps += [_transition_step(cfg, p, data_task, m, seed) for m in cfg.methods]
             steps += _eval_steps(cfg, seed, [t for t in cfg.tasks if TRAIN_TASK.get(t, t) == data_task])
     return steps
@@ -301,7 +309,7 @@ def plan_chain(cfg: ExperimentConfig) -> list[Step]:
         raise UserError("--seeds needs at least one seed, --trials and --workers at least 1")
     p, w = cfg.preset, cfg.workers
     assets = [Step("assets: object library", "assets", ("assets", "build"), assets_dir())]
-    return (assets + _data_steps(cfg, p, w) + _seed_steps(cfg, p) + _fig6_steps(cfg, p)
+    return (assets + _pretrain_data_steps(cfg, p, w) + _seed_steps(cfg, p, w) + _fig6_steps(cfg, p)
             + _search_time_step(cfg) + _report_steps(cfg))
 
 
