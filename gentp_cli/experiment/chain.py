@@ -141,10 +141,14 @@ def model_dir(cfg: ExperimentConfig, task: str, method: str, seed: int, per_layo
     return cfg.root / "train" / f"{task}-{method}{f'-per{per_layout}' if per_layout else ''}-s{seed}"
 
 
+def _tilt_args(cfg: ExperimentConfig) -> tuple:
+    """``--held-tilt`` for the data commands when the run sets one."""
+    return ("--held-tilt", cfg.held_tilt) if cfg.held_tilt else ()
+
+
 def _pretrain_data_steps(cfg: ExperimentConfig, p: str, w: int) -> list[Step]:
     """The pretraining frames (Seen, and Unseen 1 for validation) every representation is trained on."""
-    d = cfg.root / "data"
-    tilt = ("--held-tilt", cfg.held_tilt) if cfg.held_tilt else ()
+    d, tilt = cfg.root / "data", _tilt_args(cfg)
     return [Step("data: pretraining frames (seen)", "data", _gentp("gen-data", "pretrain", "--preset", p, "--out",
                  d / "pretrain", "--workers", w, "--no-preview", *tilt, *cfg.backend_args()), d / "pretrain",
                  {"kind": "pretrain", "preset": p, "held_tilt": cfg.held_tilt}, resume_flag=True),
@@ -157,8 +161,7 @@ def _pretrain_data_steps(cfg: ExperimentConfig, p: str, w: int) -> list[Step]:
 
 def _explore_step(cfg: ExperimentConfig, p: str, w: int, task: str) -> Step:
     """The exploration dataset of ``task`` (random skills) its transition models are trained on."""
-    d = cfg.root / "data"
-    tilt = ("--held-tilt", cfg.held_tilt) if cfg.held_tilt else ()
+    d, tilt = cfg.root / "data", _tilt_args(cfg)
     return Step(f"data: exploration ({task})", "data", _gentp("gen-data", "explore", "--preset", p, "--task", task,
                 "--out", d / f"explore-{task}", "--workers", w, "--no-preview", *tilt, *cfg.backend_args()),
                 d / f"explore-{task}",

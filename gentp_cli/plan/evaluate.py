@@ -87,7 +87,10 @@ def run_trial(job: dict) -> dict[str, Any]:
     if mkey not in _CACHE:
         _CACHE[mkey] = load_planner_model(Path(job["model"]), job["task"], len(names))
     lm = _CACHE[mkey]
-    env = _env(job["task"], episode_objects(job["objects"], lm), lm.held_tilt)
+    okey = f"objects/{job['model']}/{job['objects']}"          # read once per worker, not every trial
+    if okey not in _CACHE:
+        _CACHE[okey] = episode_objects(job["objects"], lm)
+    env = _env(job["task"], _CACHE[okey], lm.held_tilt)
     reset_episode(env, job["episode"])
     frame = env.observe()
     narrow = bool(job.get("narrow", True))
