@@ -157,6 +157,11 @@ class PretrainDataConfig(ConfigMixin):
     """Chance that an object goes into a bowl or the pan of its scene (when one is there and it fits)."""
     p_stack: float = 0.12
     """Chance that an object is stacked on another object (a towel, box, ...) instead."""
+    p_roof: float = 0.5
+    """Chance that an object going to a fixture with a roof over its cavity (the microwave) goes on
+    the roof, not inside: exploration places objects there (314 of the small Rearrangement data's
+    object-microwave states, OnTop and not Inside) and a representation pretrained without any (3 of
+    12,668 pairs) read 25 of 41 such places as Inside and 12 as on nothing (thirty-ninth session)."""
     p_state: float = 0.5
     """Chance that a food is Cooked and that a towel is Soaked."""
     p_in_hand: float = 0.15
@@ -185,7 +190,7 @@ class PretrainDataConfig(ConfigMixin):
         if self.shard_size % self.frames_per_scene:
             raise UserError(f"--shard-size ({self.shard_size}) must be a multiple of --frames-per-scene "
                             f"({self.frames_per_scene})")
-        check_fraction(self, ("p_container", "p_stack", "p_state", "p_in_hand"))
+        check_fraction(self, ("p_container", "p_stack", "p_roof", "p_state", "p_in_hand"))
         _check_pick_categories(self.pick_categories)
         check_held_tilt(self.held_tilt)
         if self.p_container + self.p_stack > 1.0:

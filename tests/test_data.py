@@ -278,6 +278,42 @@ def test_pretraining_holds_only_the_pick_categories_and_holds_a_container(built_
     assert held and set(held) <= {"bowl", "pan"}, held
 
 
+def test_pretraining_scenes_put_objects_on_the_microwaves_roof_only_with_p_roof(built_assets):
+    """The microwave's roof is a surface a place reaches (exploration: 314 states of the small
+    Rearrangement data); a scene puts objects there with --p-roof, never on another fixture's top."""
+    from gentp_cli.data.scenes import draw_layout, draw_scene
+    from gentp_cli.objects.library import load_library
+    library = load_library()
+
+    def tops(p_roof: float) -> list[str]:
+        cfg = PretrainDataConfig(p_roof=p_roof, objects_per_scene=(6, 6))
+        out = []
+        for k in range(12):
+            scene = draw_scene(library, cfg, np.random.default_rng(k))
+            out += [pl.on for pl in draw_layout(scene, cfg, np.random.default_rng(100 + k)).place.values() if pl.top]
+        return out
+    assert tops(0.0) == []
+    assert tops(1.0) and set(tops(1.0)) == {"microwave"}
+
+
+@pytest.mark.sim
+def test_an_object_on_the_microwaves_roof_is_labelled_on_top_and_not_inside(built_assets, tmp_path):
+    from gentp_cli.data.reader import open_dataset
+    out = tmp_path / "roof"
+    _generate("pretrain", out, ["--train-frames", "4", "--val-frames", "0", "--shard-size", "4",
+                                "--frames-per-scene", "4", "--objects-per-scene", "6,6", "--p-roof", "1.0",
+                                "--p-container", "0", "--p-stack", "0", "--p-in-hand", "0"])
+    on_roof = 0
+    for s in open_dataset(out).frames("train"):
+        mw = s["names"].index("microwave")
+        for i, cat in enumerate(s["categories"]):
+            if cat != "fixture":
+                on, inside = s["binary"][i, mw]
+                assert not (inside and s["boxes"][i][0][2] > 0.4), f"{s['names'][i]} on the roof read as inside"
+                on_roof += int(on and not inside)
+    assert on_roof > 0
+
+
 def test_a_killed_run_resumes_to_the_uninterrupted_dataset(pretrain_ref, tmp_path):
     out = tmp_path / "killed"
     proc = subprocess.Popen([sys.executable, "-m", "gentp_cli.cli_data", "gen-data", "pretrain", *TINY_PRETRAIN,

@@ -202,6 +202,25 @@ def test_held_tilt_data_is_a_step_of_its_own_and_old_data_counts_as_untilted(tmp
     assert not is_done(Step("d", "data", ("gen-data",), tmp_path / "old", {**expect, "held_tilt": 1.2}))
 
 
+def test_pretraining_frames_of_other_scene_settings_are_stale_and_old_ones_had_no_roof(tmp_path):
+    """The chain's pretraining step expects the preset's whole scene config: frames written before
+    --p-roof (nothing on the microwave's roof) are set aside and regenerated, the preset's are done."""
+    from gentp_cli.experiment.chain import pretrain_data_config
+    steps = plan_chain(_cfg(tmp_path, tasks=("cooking",), methods=("ours",), search_time=False))
+    step = next(s for s in steps if s.kind == "data" and s.out.name == "pretrain")
+    cfg = pretrain_data_config("small")
+    for name, config in (("now", cfg), ("old", {k: v for k, v in cfg.items() if k != "p_roof"})):
+        out = step.out.with_name(name)
+        (out / "train").mkdir(parents=True)
+        (out / "train" / "shard_00000.h5").write_bytes(b"x" * 10)
+        (out / "manifest.json").write_text(json.dumps({"kind": "pretrain", "preset": "small", "complete": True,
+                                                       "config": config,
+                                                       "shards": [{"file": "train/shard_00000.h5", "bytes": 10}]}))
+    now, old = (Step(step.name, "data", step.args, step.out.with_name(n), step.expect) for n in ("now", "old"))
+    assert cfg["p_roof"] > 0 and is_done(now) and not is_stale(now)
+    assert not is_done(old) and is_stale(old)
+
+
 def test_model_step_checks_checksums_and_config(tmp_path):
     out = tmp_path / "m"
     out.mkdir()

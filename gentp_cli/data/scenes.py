@@ -3,8 +3,8 @@
 A :class:`Scene` is a random subset of an object set's instances (roles ``food0``, ``bowl1``,
 ...) in one of the kitchen's fixture arrangements, all five fixtures present. Each frame of a
 scene draws a fresh :class:`~gentp_cli.sim.spec.Layout`: every object goes on a random fixture
-(counter, into the sink or the microwave, on the stove's burner or the table), into a bowl or
-the pan of the scene, or on top of another object; positions avoid overlaps on the same base.
+(counter, into the sink or the microwave, on the microwave's roof, on the stove's burner or the
+table), into a bowl or the pan of the scene, or on top of another object; positions avoid overlaps on the same base.
 Physics settles the rest, and the labels are read from the settled state, so a stack that
 topples is labelled as it lies.
 """
@@ -18,7 +18,7 @@ import numpy as np
 
 from ..config import PretrainDataConfig
 from ..objects.library import Instance, Library
-from ..sim.fixtures import FixtureGeometry, fixture_geometry
+from ..sim.fixtures import FixtureGeometry, fixture_geometry, roof
 from ..sim.spec import FIXTURE_TYPES, ROLE_CATEGORIES, Layout, Placement, TaskSpec
 from ..sim.state import object_cavity
 from .coverage import COUNTER_REGION
@@ -105,17 +105,28 @@ def _fixture_range(geom: FixtureGeometry, r: float):
     return _xy_range(lo, hi, min(r, 0.35 * (hi[0] - lo[0])))
 
 
+def _roof_range(geom: FixtureGeometry, r: float):
+    """Fixture-frame xy range for the centre of an object of radius ``r`` on the roof over ``geom``'s cavity."""
+    lo, hi = roof(geom)
+    return _xy_range(lo, hi, min(r, 0.35 * (hi[0] - lo[0])))
+
+
 def _footprint(geom: FixtureGeometry, xy) -> tuple[np.ndarray, np.ndarray]:
     lo = np.min([np.subtract(p.center, p.half) for p in geom.parts], axis=0)[:2] + xy
     hi = np.max([np.add(p.center, p.half) for p in geom.parts], axis=0)[:2] + xy
     return lo, hi
 
 
+def _surface(base: str, top: bool) -> str:
+    """The key objects on one surface share: a fixture's roof is not its cavity."""
+    return f"{base}/roof" if top else base
+
+
 class _Planner:
     """Where each object of one frame goes; keeps footprints apart per base."""
 
-    def __init__(self, scene: Scene, rng: np.random.Generator):
-        self.scene, self.rng = scene, rng
+    def __init__(self, scene: Scene, rng: np.random.Generator, p_roof: float = 0.0):
+        self.scene, self.rng, self.p_roof = scene, rng, p_roof
         self.fixtures = ARRANGEMENTS[scene.arrangement]
         self.geoms = {n: fixture_geometry(n) for n in FIXTURE_TYPES}
         self.occupied: dict[str, list[tuple[float, float, float]]] = {}   # base -> (x, y, r) world
@@ -132,28 +143,31 @@ class _Planner:
                 return False
         return True
 
-    def _commit(self, role: str, base: str, x: float, y: float, at: tuple[float, float]) -> None:
+    def _commit(self, role: str, base: str, x: float, y: float, at: tuple[float, float], top: bool = False) -> None:
         yaw = float(self.rng.uniform(-math.pi, math.pi))
         self.place[role] = Placement(on=base, at=(float(at[0]), float(at[1])), region=((0.0, 0.0), (0.0, 0.0)),
-                                     yaw=(yaw, yaw))
-        self.occupied.setdefault(base, []).append((x, y, radius(self.scene.instances[role])))
+                                     yaw=(yaw, yaw), top=top)
+        self.occupied.setdefault(_surface(base, top), []).append((x, y, radius(self.scene.instances[role])))
         self.world[role] = (x, y, yaw)
 
     def on_fixture(self, role: str) -> bool:
-        """Put ``role`` on a random fixture that can take it; False when none can."""
+        """Put ``role`` on a random fixture that can take it -- on the roof over a fixture's cavity
+        (the microwave's) with chance ``p_roof``, else inside it; False when none can."""
         r = radius(self.scene.instances[role])
         for base in self.rng.permutation(FIXTURE_TYPES).tolist():
+            top = roof(self.geoms[base]) is not None and bool(self.rng.random() < self.p_roof)
             if base == "counter":
                 rng_xy, origin = COUNTER_REGION, np.zeros(2)
             else:
-                rng_xy, origin = _fixture_range(self.geoms[base], r), np.asarray(self.fixtures[base])
+                span = _roof_range if top else _fixture_range
+                rng_xy, origin = span(self.geoms[base], r), np.asarray(self.fixtures[base])
             if rng_xy is None:
                 continue
             for _ in range(TRIES):
                 dx, dy = self.rng.uniform(*rng_xy[0]), self.rng.uniform(*rng_xy[1])
                 x, y = origin[0] + dx, origin[1] + dy
-                if self._free(base, x, y, r) and (base != "counter" or self._clear_of_fixtures(x, y, r)):
-                    self._commit(role, base, x, y, (dx, dy))
+                if self._free(_surface(base, top), x, y, r) and (base != "counter" or self._clear_of_fixtures(x, y, r)):
+                    self._commit(role, base, x, y, (dx, dy), top)
                     return True
         return False
 
@@ -192,7 +206,7 @@ class _Planner:
 
 def draw_layout(scene: Scene, cfg: PretrainDataConfig, rng: np.random.Generator) -> Layout:
     """A fresh placement of the scene's objects (containers first, then the rest in random order)."""
-    plan = _Planner(scene, rng)
+    plan = _Planner(scene, rng, cfg.p_roof)
     roles = list(scene.instances)
     containers = [r for r in roles if scene.instances[r].category in CONTAINERS]
     others = [r for r in roles if r not in containers]

@@ -98,7 +98,7 @@ def manifest_config(kind: str, cfg: Any) -> dict[str, Any]:
 #: before had: a manifest without the field is the same dataset as one with that value.
 ADDED_CONFIG = {"explore": {"skill_choice": "uniform", "target_choice": "uniform", "held_tilt": 0.0,
                             "start_flags": 0.0},
-                "pretrain": {"pick_categories": ["food", "household", "towel"], "held_tilt": 0.0}}
+                "pretrain": {"pick_categories": ["food", "household", "towel"], "held_tilt": 0.0, "p_roof": 0.0}}
 
 
 def prepare(kind: str, cfg: Any, preset: str, opts: RunOptions) -> Manifest:

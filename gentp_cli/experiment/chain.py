@@ -146,17 +146,26 @@ def _tilt_args(cfg: ExperimentConfig) -> tuple:
     return ("--held-tilt", cfg.held_tilt) if cfg.held_tilt else ()
 
 
+def pretrain_data_config(preset: str, **overrides) -> dict:
+    """The config fields a finished pretraining dataset of ``preset`` must have (with ``overrides``),
+    so that a preset's scene settings changing (e.g. ``p_roof``) makes the frames stale."""
+    from ..config import PRETRAIN_PRESETS
+    return {**PRETRAIN_PRESETS[preset].to_dict(), **overrides}
+
+
 def _pretrain_data_steps(cfg: ExperimentConfig, p: str, w: int) -> list[Step]:
     """The pretraining frames (Seen, and Unseen 1 for validation) every representation is trained on."""
     d, tilt = cfg.root / "data", _tilt_args(cfg)
     return [Step("data: pretraining frames (seen)", "data", _gentp("gen-data", "pretrain", "--preset", p, "--out",
                  d / "pretrain", "--workers", w, "--no-preview", *tilt, *cfg.backend_args()), d / "pretrain",
-                 {"kind": "pretrain", "preset": p, "held_tilt": cfg.held_tilt}, resume_flag=True),
+                 {**pretrain_data_config(p, held_tilt=cfg.held_tilt), "kind": "pretrain", "preset": p},
+                 resume_flag=True),
             Step("data: pretraining frames (unseen1, validation)", "data",
                  _gentp("gen-data", "pretrain", "--preset", p, "--objects", "unseen1", "--train-frames", 0, "--out",
                         d / "pretrain-unseen1", "--workers", w, "--no-preview", *tilt, *cfg.backend_args()),
                  d / "pretrain-unseen1",
-                 {"kind": "pretrain", "preset": p, "objects": "unseen1", "held_tilt": cfg.held_tilt}, resume_flag=True)]
+                 {**pretrain_data_config(p, held_tilt=cfg.held_tilt, objects="unseen1", train_frames=0),
+                  "kind": "pretrain", "preset": p}, resume_flag=True)]
 
 
 def _explore_step(cfg: ExperimentConfig, p: str, w: int, task: str) -> Step:

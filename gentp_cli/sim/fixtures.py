@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 Vec3 = tuple[float, float, float]
 
 
@@ -85,6 +87,20 @@ def microwave(w: float = 0.26, d: float = 0.34, h: float = 0.46, t: float = 0.02
 def table(w: float = 0.26, d: float = 0.26, h: float = 0.025) -> FixtureGeometry:
     """A low wooden table top (a board on short legs, modelled as one slab)."""
     return FixtureGeometry("table", (Part((0, 0, h / 2), (w / 2, d / 2, h / 2), WOOD),))
+
+
+def roof(geom: FixtureGeometry) -> tuple[Vec3, Vec3] | None:
+    """The top face (lo, hi) of the part that covers ``geom``'s cavity from above (the microwave's
+    roof: a surface a place can put an object on), or None (no cavity, or an open one: the sink)."""
+    if geom.cavity is None:
+        return None
+    clo, chi = geom.cavity
+    eps = 1e-6
+    for p in geom.parts:
+        lo, hi = np.subtract(p.center, p.half), np.add(p.center, p.half)
+        if lo[2] >= chi[2] - eps and all(lo[i] <= clo[i] + eps and hi[i] >= chi[i] - eps for i in (0, 1)):
+            return (float(lo[0]), float(lo[1]), float(hi[2])), (float(hi[0]), float(hi[1]), float(hi[2]))
+    return None
 
 
 BUILDERS = {"counter": counter, "sink": sink, "stove": stove, "microwave": microwave, "table": table}

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from .fixtures import FixtureGeometry
+from .fixtures import FixtureGeometry, roof
 from .spec import Layout, TaskSpec
 
 CLEARANCE = 0.004     # drop height above the supporting surface
@@ -14,8 +14,14 @@ CONTAINER_FLOOR = 0.012  # height of a bowl's or pan's inner floor above its bot
 MAX_TRIES = 60
 
 
-def surface_height(geom: FixtureGeometry) -> float:
-    """Height (fixture frame) an object placed on this fixture rests at."""
+def surface_height(geom: FixtureGeometry, top: bool = False) -> float:
+    """Height (fixture frame) an object placed on this fixture rests at (``top``: on the roof over
+    its cavity; ValueError for a fixture without one)."""
+    if top:
+        face = roof(geom)
+        if face is None:
+            raise ValueError(f"{geom.name} has no roof to put an object on")
+        return face[1][2]
     if geom.cavity is not None:
         return geom.cavity[0][2]
     if geom.support is not None:
@@ -66,7 +72,7 @@ def sample_layout(spec: TaskSpec, layout: Layout, assignment: dict, geoms: dict[
             z0 = bz + (CONTAINER_FLOOR if base.category in ("bowl", "pan") else base.extents[2])
         else:
             bx, by = (0.0, 0.0) if pl.on == "counter" else layout.fixtures[pl.on]
-            z0 = surface_height(geoms[pl.on])
+            z0 = surface_height(geoms[pl.on], pl.top)
         ax, ay = pl.at or (0.0, 0.0)
         for _ in range(MAX_TRIES):
             x = bx + ax + rng.uniform(*pl.region[0])

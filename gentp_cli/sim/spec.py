@@ -32,6 +32,8 @@ class Placement:
     at: tuple[float, float] | None = None
     region: tuple[tuple[float, float], tuple[float, float]] = ((0.0, 0.0), (0.0, 0.0))
     yaw: tuple[float, float] = (-math.pi, math.pi)
+    top: bool = False
+    """On the roof over the fixture's cavity (the microwave's: :func:`~.fixtures.roof`), not inside it."""
 
 
 @dataclass(frozen=True)
