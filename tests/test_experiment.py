@@ -289,6 +289,34 @@ def test_data_of_an_older_spec_and_models_on_regenerated_data_are_stale(tmp_path
     assert not is_done(step) and is_stale(step)
 
 
+def _on_rep(out: Path, rep: Path, digest: str | None) -> None:
+    """Make the model in ``out`` say it was trained on the representation in ``rep`` (with its weights'
+    checksum ``digest``, or none: a checkpoint written before the checksum was recorded)."""
+    c = json.loads((out / "config.json").read_text())
+    c["representation"] = {"path": str(rep), "method": "hybrid", **({"model_sha256": digest} if digest else {})}
+    (out / "config.json").write_text(json.dumps(c))
+    files = {n: sha256_file(out / n) for n in ("model.safetensors", "config.json")}
+    (out / "manifest.json").write_text(json.dumps({"files": files}))
+
+
+def test_models_on_a_representation_retrained_since_are_stale(tmp_path):
+    """A transition model is redone when the frozen representation under it is retrained (e.g. on
+    regenerated pretraining frames), by its recorded checksum or, written before it, by age."""
+    rep = tmp_path / "rep"
+    files = _model(rep, {"seed": 0})
+    new, old = tmp_path / "new", tmp_path / "old"
+    for out, digest in ((new, files["model.safetensors"]), (old, None)):
+        _model(out, {"seed": 0})
+        _on_rep(out, rep, digest)
+    steps = [Step("t", "model", (), out, {"method": "ours", "seed": 0}) for out in (new, old)]
+    assert all(is_done(s) and not is_stale(s) for s in steps)
+    (rep / "model.safetensors").write_bytes(b"retrained")
+    (rep / "manifest.json").write_text(json.dumps({"files": {"model.safetensors": sha256_file(rep / "model.safetensors")}}))
+    t = (old / "model.safetensors").stat().st_mtime
+    os.utime(rep / "model.safetensors", (t + 10, t + 10))
+    assert all(not is_done(s) and is_stale(s) for s in steps)
+
+
 def test_search_time_is_redone_for_a_retrained_model(tmp_path):
     files = _model(tmp_path / "m", {"seed": 0})
     out = tmp_path / "st"

@@ -13,6 +13,7 @@ from click.testing import CliRunner
 from safetensors.torch import load_file
 
 from gentp_cli.paths import REPO_ROOT
+from gentp_cli.provenance import sha256_file
 from gentp_cli.train.config import METHODS, MODEL_PRESETS, PRETRAIN_PRESETS, TRANSITION_PRESETS
 from gentp_cli.train.pretrain import PretrainRun, run_pretrain
 from gentp_cli.train.transition import TransitionRun, run_transition
@@ -97,7 +98,8 @@ def test_transition_methods_train_and_frozen_stays_frozen(method, data, reps, tm
     assert 0.0 <= best["pred_acc_1step"] <= 1.0 and 0.0 <= best["pred_acc_multistep"] <= 1.0
     cfg = json.loads((tmp_path / method / "config.json").read_text())
     assert cfg["method"] == method and cfg["frozen_representation"] == (rep is not None)
-    if rep is not None:
+    if rep is not None:          # the representation's weights, so that retraining it makes this stale
+        assert cfg["representation"]["model_sha256"] == sha256_file(rep / "model.safetensors")
         before = load_file(rep / "model.safetensors")
         after = load_file(tmp_path / method / "model.safetensors")
         for k, v in before.items():

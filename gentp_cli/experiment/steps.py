@@ -90,7 +90,8 @@ def _model_done(step: Step) -> bool:
     for name, digest in (m.get("files") or {}).items():
         if not (step.out / name).is_file() or sha256_file(step.out / name) != digest:
             return False
-    return bool(m.get("files")) and _config_matches(flat, step.expect) and not _data_changed(flat)
+    return bool(m.get("files")) and _config_matches(flat, step.expect) and not _data_changed(flat) \
+        and not _rep_changed(flat, step.out)
 
 
 def _data_changed(flat: dict) -> bool:
@@ -102,15 +103,34 @@ def _data_changed(flat: dict) -> bool:
     return bool(want) and data_content_sha256(Path(ref.get("root", ""))) != want
 
 
+def _rep_changed(flat: dict, out: Path) -> bool:
+    """Was the frozen representation a checkpoint in ``out`` was trained on retrained since? By the
+    checksum of its weights the checkpoint recorded; for one written before the checksum, by the
+    representation's weights being newer than the checkpoint's (a representation retrained on new
+    pretraining frames left the Rearrangement models of the thirty-ninth session counted as done)."""
+    ref = flat.get("representation") if isinstance(flat.get("representation"), dict) else None
+    if not ref:
+        return False
+    from ..train.checkpoint import MODEL, model_digest
+    rep = Path(ref.get("path", ""))
+    if ref.get("model_sha256"):
+        return model_digest(rep) != ref["model_sha256"]
+    mine = [p.stat().st_mtime for p in (out / MODEL, out / "last" / MODEL) if p.is_file()]
+    if not mine:
+        return False
+    return not (rep / MODEL).is_file() or (rep / MODEL).stat().st_mtime > max(mine)
+
+
 def is_stale(step: Step) -> bool:
     """Does ``step.out`` hold a dataset or run (finished or not) made with other settings than the
-    step asks for, or a model trained on data regenerated since?
+    step asks for, or a model trained on data regenerated or on a representation retrained since?
 
     Such an output can neither be skipped nor resumed (e.g. after a preset's hyperparameters or a
     task spec changed)."""
     if step.kind == "model":
         flat = _flat_config(step.out)
-        return flat is not None and (not _config_matches(flat, step.expect) or _data_changed(flat))
+        return flat is not None and (not _config_matches(flat, step.expect) or _data_changed(flat)
+                                     or _rep_changed(flat, step.out))
     if step.kind == "data":
         m = _json(step.out / "manifest.json")
         return isinstance(m, dict) and not _manifest_matches(m, step.expect)

@@ -38,7 +38,7 @@ from ..errors import UserError
 from ..models.daf import DAFModel
 from ..models.representation import Representation
 from ..models.transition import GroundedTransition
-from .checkpoint import MODEL, data_ref, held_tilt_of, load_model, read_config, vocabulary
+from .checkpoint import MODEL, data_ref, held_tilt_of, load_model, model_digest, read_config, vocabulary
 from .config import ModelConfig, TransitionConfig, check_method
 from .device import setup_device
 from .frames import TrajectorySet, encode_states, load_trajectories, open_checked
@@ -210,7 +210,8 @@ def run_transition(model_cfg: ModelConfig, cfg: TransitionConfig, run: Transitio
     opt = torch.optim.Adam([p for p in model.parameters() if p.requires_grad], lr=cfg.lr)
     config = {"kind": "transition", "method": run.method, "preset": run.preset, "model": rep.cfg.to_dict(),
               "train": cfg.to_dict(), "vocabulary": vocabulary(), "data": data_ref(run.data),
-              "representation": {"path": str(run.rep), "method": rep_cfg["method"]} if rep_cfg else None,
+              "representation": {"path": str(run.rep), "method": rep_cfg["method"],
+                                 "model_sha256": model_digest(Path(run.rep))} if rep_cfg else None,
               "val_trajectories": [int(i) for i in val_ids], "frozen_representation": frozen,
               "task": _data_task(run.data)}
     recorder = _recorder(cfg.record and is_main(), run.out)
