@@ -86,7 +86,8 @@ def main() -> None:
     torch.set_num_threads(1)
     cfg, model, trajs = load_checkpoint(a.model)
     ds = open_checked(Path(cfg["data"]["root"]), "explore")
-    names = [list(tr["states"][0]["names"]) for tr in ds.trajectories(per_layout=cfg["train"].get("per_layout", 0) or None)]
+    per_layout = cfg["train"].get("per_layout", 0) or None
+    names = [list(tr["states"][0]["names"]) for tr in ds.trajectories(per_layout=per_layout)]
     out = place_outcomes(model, trajs, names)
     label = a.label or f"{cfg['method']}-s{cfg['train']['seed']}"
     cmd = f"python benchmarks/roof_place_diag.py {a.model}" + (f" --label {a.label}" if a.label else "")

@@ -311,7 +311,8 @@ def test_models_on_a_representation_retrained_since_are_stale(tmp_path):
     steps = [Step("t", "model", (), out, {"method": "ours", "seed": 0}) for out in (new, old)]
     assert all(is_done(s) and not is_stale(s) for s in steps)
     (rep / "model.safetensors").write_bytes(b"retrained")
-    (rep / "manifest.json").write_text(json.dumps({"files": {"model.safetensors": sha256_file(rep / "model.safetensors")}}))
+    digest = sha256_file(rep / "model.safetensors")
+    (rep / "manifest.json").write_text(json.dumps({"files": {"model.safetensors": digest}}))
     t = (old / "model.safetensors").stat().st_mtime
     os.utime(rep / "model.safetensors", (t + 10, t + 10))
     assert all(not is_done(s) and is_stale(s) for s in steps)

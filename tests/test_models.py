@@ -271,3 +271,20 @@ def test_change_loss_reads_only_the_atoms_a_step_changes():
     assert change_loss(unary, binary, prev, nxt).item() == pytest.approx(np.log(2), rel=1e-4)
     wrong[0, 2] = 50.0                                                    # unchanged atoms are not read
     assert change_loss(wrong, binary, prev, nxt).item() == pytest.approx(change_loss(-right, binary, prev, nxt).item())
+
+
+def test_false_changes_add_the_atoms_predicted_to_change_that_did_not():
+    """A place on the microwave's roof leaves Inside false: predicting it true costs nothing in the
+    changed-atom term unless --false-changes puts the atoms the model changes wrongly in it."""
+    frames = _toy_frames()
+    prev = frames.batch(torch.tensor([0]))
+    nxt = {**prev, "unary": prev["unary"].clone(), "binary": prev["binary"].clone()}    # nothing changes
+
+    def agreeing(labels: torch.Tensor) -> torch.Tensor:                 # logits that predict no change
+        return torch.where(labels > 0, 8.0, -8.0)
+    unary, binary = agreeing(prev["unary"]), agreeing(prev["binary"])
+    assert change_loss(unary, binary, prev, nxt, false_changes=True).item() < 1e-3
+    i = tuple(torch.nonzero(prev["binary"][0] == 0)[0].tolist())
+    binary[(0, *i)] = 8.0                                               # predicts a change that did not happen
+    assert change_loss(unary, binary, prev, nxt).item() == 0.0
+    assert change_loss(unary, binary, prev, nxt, false_changes=True).item() > 7.0

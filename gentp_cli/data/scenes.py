@@ -4,9 +4,9 @@ A :class:`Scene` is a random subset of an object set's instances (roles ``food0`
 ...) in one of the kitchen's fixture arrangements, all five fixtures present. Each frame of a
 scene draws a fresh :class:`~gentp_cli.sim.spec.Layout`: every object goes on a random fixture
 (counter, into the sink or the microwave, on the microwave's roof, on the stove's burner or the
-table), into a bowl or the pan of the scene, or on top of another object; positions avoid overlaps on the same base.
-Physics settles the rest, and the labels are read from the settled state, so a stack that
-topples is labelled as it lies.
+table), into a bowl or the pan of the scene, or on top of another object; positions avoid
+overlaps on the same base. Physics settles the rest, and the labels are read from the settled
+state, so a stack that topples is labelled as it lies.
 """
 
 from __future__ import annotations

@@ -116,6 +116,11 @@ class TransitionConfig(ConfigMixin):
     """Weight of the predicate alignment through f_syb."""
     change_weight: float = 0.0
     """Weight of the extra predicate alignment on the atoms the step changes (0: off, the paper's loss)."""
+    false_changes: bool = False
+    """The changed-atom term also covers the atoms the model predicts the step changes and it did
+    not (with their unchanged label), so that it does not only reward predicting a change: without
+    it Ours predicted Inside for 46 of 57 places on the microwave's roof of its Rearrangement data
+    (benchmarks/roof_place_diag.py; thirty-ninth session)."""
     seg_weight: float = 1.0
     """Weight of the mask alignment through f_seg (methods with a segmentation head)."""
     feas_weight: float = 1.0

@@ -32,17 +32,24 @@ def symbol_loss(unary: torch.Tensor, binary: torch.Tensor, batch: dict[str, torc
 
 
 def change_loss(unary: torch.Tensor, binary: torch.Tensor, prev: dict[str, torch.Tensor],
-                nxt: dict[str, torch.Tensor]) -> torch.Tensor:
-    """BCE of the predicted next state on the atoms whose label the step changes (both labelled).
+                nxt: dict[str, torch.Tensor], false_changes: bool = False) -> torch.Tensor:
+    """BCE of the predicted next state on the atoms whose label the step changes (both labelled),
+    and with ``false_changes`` on those the prediction changes and the step did not.
 
     unary (B,K,U), binary (B,K,K,Bn) logits; ``prev`` / ``nxt``: the step's two frame batches.
     Random exploration changes a few atoms per step among hundreds, so the plain alignment is
     minimised by predicting "nothing changes"; this term weighs every changed atom equally and
-    is 0 for a batch without any change."""
+    is 0 for a batch without any change (or predicted change)."""
     valid = prev["valid"] & nxt["valid"]
-    keep_u = valid.unsqueeze(-1) & (prev["unary"] >= 0) & (nxt["unary"] >= 0) & (prev["unary"] != nxt["unary"])
-    keep_b = (pair_mask(valid).unsqueeze(-1) & (prev["binary"] >= 0) & (nxt["binary"] >= 0)
-              & (prev["binary"] != nxt["binary"]))
+
+    def kept(logits: torch.Tensor, a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+        changed = a != b
+        if false_changes:
+            changed = changed | ((logits.detach() > 0).to(a.dtype) != a)
+        return (a >= 0) & (b >= 0) & changed
+
+    keep_u = valid.unsqueeze(-1) & kept(unary, prev["unary"], nxt["unary"])
+    keep_b = pair_mask(valid).unsqueeze(-1) & kept(binary, prev["binary"], nxt["binary"])
     logits = torch.cat([unary[keep_u], binary[keep_b]])
     labels = torch.cat([nxt["unary"][keep_u], nxt["binary"][keep_b]]).float()
     if len(logits) == 0:

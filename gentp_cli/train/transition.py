@@ -134,7 +134,7 @@ def _rollout_terms(model, frames: list[dict], acts: dict[str, torch.Tensor], cfg
         symbols = rep.decode_symbols(x)
         terms["syb"] = terms["syb"] + symbol_loss(*symbols, nxt)
         if cfg.change_weight > 0:
-            terms["chg"] = terms["chg"] + change_loss(*symbols, frames[t], nxt)
+            terms["chg"] = terms["chg"] + change_loss(*symbols, frames[t], nxt, cfg.false_changes)
         if rep.seg is not None and not isinstance(model, DAFModel):
             terms["seg"] = terms["seg"] + seg_loss(rep.decode_mask(x, nxt["valid"]), nxt["masks"], nxt["valid"])
 
