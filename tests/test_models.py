@@ -283,8 +283,12 @@ def test_false_changes_add_the_atoms_predicted_to_change_that_did_not():
     def agreeing(labels: torch.Tensor) -> torch.Tensor:                 # logits that predict no change
         return torch.where(labels > 0, 8.0, -8.0)
     unary, binary = agreeing(prev["unary"]), agreeing(prev["binary"])
-    assert change_loss(unary, binary, prev, nxt, false_changes=True).item() < 1e-3
-    i = tuple(torch.nonzero(prev["binary"][0] == 0)[0].tolist())
+    assert change_loss(unary, binary, prev, nxt, false_changes=1.0).item() < 1e-3
+    i, j = (tuple(k.tolist()) for k in torch.nonzero(prev["binary"][0] == 0)[:2])
     binary[(0, *i)] = 8.0                                               # predicts a change that did not happen
     assert change_loss(unary, binary, prev, nxt).item() == 0.0
-    assert change_loss(unary, binary, prev, nxt, false_changes=True).item() > 7.0
+    assert change_loss(unary, binary, prev, nxt, false_changes=1.0).item() > 7.0
+    nxt["binary"][(0, *j)] = 1 - prev["binary"][(0, *j)]                 # a real change, predicted right
+    binary[(0, *j)] = 8.0 if nxt["binary"][(0, *j)] == 1 else -8.0
+    full, light = (change_loss(unary, binary, prev, nxt, false_changes=w).item() for w in (1.0, 0.25))
+    assert full == pytest.approx(8.0 / 2, rel=1e-2) and light == pytest.approx(0.25 * 8.0 / 1.25, rel=1e-2)

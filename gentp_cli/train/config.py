@@ -116,11 +116,12 @@ class TransitionConfig(ConfigMixin):
     """Weight of the predicate alignment through f_syb."""
     change_weight: float = 0.0
     """Weight of the extra predicate alignment on the atoms the step changes (0: off, the paper's loss)."""
-    false_changes: bool = False
-    """The changed-atom term also covers the atoms the model predicts the step changes and it did
-    not (with their unchanged label), so that it does not only reward predicting a change: without
-    it Ours predicted Inside for 46 of 57 places on the microwave's roof of its Rearrangement data
-    (benchmarks/roof_place_diag.py; thirty-ninth session)."""
+    false_changes: float = 0.0
+    """Weight, beside the changed atoms' 1, of the atoms the model predicts the step changes and it
+    did not (with their unchanged label) in the changed-atom term, which otherwise only rewards
+    predicting a change (0: off): without it Ours predicted Inside for 46 of 57 places on the
+    microwave's roof of its Rearrangement data, with 1 for 4 (benchmarks/roof_place_diag.py;
+    thirty-ninth session)."""
     seg_weight: float = 1.0
     """Weight of the mask alignment through f_seg (methods with a segmentation head)."""
     feas_weight: float = 1.0

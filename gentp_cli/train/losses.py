@@ -32,9 +32,10 @@ def symbol_loss(unary: torch.Tensor, binary: torch.Tensor, batch: dict[str, torc
 
 
 def change_loss(unary: torch.Tensor, binary: torch.Tensor, prev: dict[str, torch.Tensor],
-                nxt: dict[str, torch.Tensor], false_changes: bool = False) -> torch.Tensor:
+                nxt: dict[str, torch.Tensor], false_changes: float = 0.0) -> torch.Tensor:
     """BCE of the predicted next state on the atoms whose label the step changes (both labelled),
-    and with ``false_changes`` on those the prediction changes and the step did not.
+    and, weighing ``false_changes`` each against their 1, on those the prediction changes and the
+    step did not.
 
     unary (B,K,U), binary (B,K,K,Bn) logits; ``prev`` / ``nxt``: the step's two frame batches.
     Random exploration changes a few atoms per step among hundreds, so the plain alignment is
@@ -42,19 +43,23 @@ def change_loss(unary: torch.Tensor, binary: torch.Tensor, prev: dict[str, torch
     is 0 for a batch without any change (or predicted change)."""
     valid = prev["valid"] & nxt["valid"]
 
-    def kept(logits: torch.Tensor, a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
-        changed = a != b
-        if false_changes:
-            changed = changed | ((logits.detach() > 0).to(a.dtype) != a)
-        return (a >= 0) & (b >= 0) & changed
+    def weights(logits: torch.Tensor, a: torch.Tensor, b: torch.Tensor, slots: torch.Tensor) -> torch.Tensor:
+        known = slots & (a >= 0) & (b >= 0)
+        w = (known & (a != b)).float()
+        if false_changes > 0:
+            wrong = known & (a == b) & ((logits.detach() > 0).to(a.dtype) != a)
+            w = w + false_changes * wrong.float()
+        return w
 
-    keep_u = valid.unsqueeze(-1) & kept(unary, prev["unary"], nxt["unary"])
-    keep_b = pair_mask(valid).unsqueeze(-1) & kept(binary, prev["binary"], nxt["binary"])
+    wu = weights(unary, prev["unary"], nxt["unary"], valid.unsqueeze(-1))
+    wb = weights(binary, prev["binary"], nxt["binary"], pair_mask(valid).unsqueeze(-1))
+    keep_u, keep_b = wu > 0, wb > 0
     logits = torch.cat([unary[keep_u], binary[keep_b]])
     labels = torch.cat([nxt["unary"][keep_u], nxt["binary"][keep_b]]).float()
     if len(logits) == 0:
         return unary.sum() * 0
-    return F.binary_cross_entropy_with_logits(logits, labels)
+    w = torch.cat([wu[keep_u], wb[keep_b]])
+    return (F.binary_cross_entropy_with_logits(logits, labels, reduction="none") * w).sum() / w.sum()
 
 
 def seg_loss(logits: torch.Tensor, target: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
