@@ -252,6 +252,8 @@ def test_a_model_of_older_preset_settings_is_set_aside_and_retrained(tmp_path):
     expect = {**hp, "kind": "transition", "method": "ours", "preset": "small", "seed": 0, "task": "cooking"}
     _model(tmp_path / "new", {**hp, "seed": 0, "threads": 1})
     assert is_done(Step("t", "model", (), tmp_path / "new", expect))      # run-only fields do not matter
+    _model(tmp_path / "before", {**{k: v for k, v in hp.items() if k != "false_changes"}, "seed": 0})
+    assert is_done(Step("t", "model", (), tmp_path / "before", expect))   # trained before the field existed
     old = tmp_path / "old"
     _model(old, {**hp, "seed": 0, "lr": hp["lr"] * 2})                    # the preset has changed since
     step = Step("t", "model", ("no-such-command", "--out", str(old)), old, expect, resume_flag=True)

@@ -76,8 +76,12 @@ def _config_matches(flat: dict, expect: dict) -> bool:
 
 def _flat_config(out: Path) -> dict | None:
     """A checkpoint folder's config.json with its training fields lifted to the top (None if absent)."""
+    from ..train.config import ADDED_TRAIN_FIELDS
     c = _json(out / "config.json")
-    return {**(c.get("train") or {}), **c} if isinstance(c, dict) else None
+    if not isinstance(c, dict):
+        return None
+    added = ADDED_TRAIN_FIELDS if c.get("kind") == "transition" else {}
+    return {**added, **(c.get("train") or {}), **c}
 
 
 def _model_done(step: Step) -> bool:

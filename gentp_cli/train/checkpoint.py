@@ -28,6 +28,7 @@ from ..data.schema import SKILLS
 from ..errors import UserError
 from ..provenance import atomic_write_bytes, git_revision, now_iso, sha256_file, write_json
 from ..symbols import BINARY, UNARY
+from .config import ADDED_TRAIN_FIELDS
 
 MODEL = "model.safetensors"
 CONFIG = "config.json"
@@ -166,6 +167,9 @@ def load_last(out: Path, model: torch.nn.Module, opt: torch.optim.Optimizer,
     for c in (saved, now):                     # more epochs may be asked for; where it runs is free
         for k in RUN_ONLY:
             c.get("train", {}).pop(k, None)
+    for k, v in ADDED_TRAIN_FIELDS.items():    # a field added since the run started: its old value
+        if k in now.get("train", {}) and isinstance(saved.get("train"), dict):
+            saved["train"].setdefault(k, v)
     diff = sorted(k for k in set(saved) | set(now) if saved.get(k) != now.get(k) and k != "data")
     was, is_ = (saved.get("data") or {}).get("content_sha256"), (now.get("data") or {}).get("content_sha256")
     if was and is_ and was != is_:

@@ -176,6 +176,11 @@ PRETRAIN_PRESETS: dict[str, PretrainConfig] = {
     "paper": PretrainConfig(epochs=60, batch_size=32, lr=3e-4, weight_decay=1e-5),
 }
 
+#: Training fields added since checkpoints were first written, with the value every earlier run had:
+#: a checkpoint's config without the field is the same run as one with that value (the chain's
+#: finished-step check and ``--resume`` read it so).
+ADDED_TRAIN_FIELDS: dict[str, object] = {"false_changes": 0.0}
+
 #: debug and small weigh the predicate alignment 10x and add the changed-atom term: with the paper's
 #: weights and 60 exploration trajectories per layout the models learn "nothing changes" (changed
 #: atoms predicted: Cooking Ours 0.43 -> 0.88 with them, see benchmarks/RESULTS.md). They also feed
