@@ -102,13 +102,17 @@ def _fixture_range(geom: FixtureGeometry, r: float):
     else:                                            # table: centre on the top
         lo = np.min([np.subtract(p.center, p.half) for p in geom.parts], axis=0)
         hi = np.max([np.add(p.center, p.half) for p in geom.parts], axis=0)
+    return _top_range(lo, hi, r)
+
+
+def _top_range(lo, hi, r: float):
+    """The xy range for the centre of an object of radius ``r`` standing on the top face (lo, hi)."""
     return _xy_range(lo, hi, min(r, 0.35 * (hi[0] - lo[0])))
 
 
 def _roof_range(geom: FixtureGeometry, r: float):
     """Fixture-frame xy range for the centre of an object of radius ``r`` on the roof over ``geom``'s cavity."""
-    lo, hi = roof(geom)
-    return _xy_range(lo, hi, min(r, 0.35 * (hi[0] - lo[0])))
+    return _top_range(*roof(geom), r)
 
 
 def _footprint(geom: FixtureGeometry, xy) -> tuple[np.ndarray, np.ndarray]:
