@@ -460,6 +460,57 @@ def test_central_per_key_equals_the_per_state_loop_with_ties():
     assert central_per_key(np.zeros(0, dtype=int), [], np.zeros((0, 2))) == []
 
 
+
+def _roof_and_floor() -> tuple[np.ndarray, np.ndarray]:
+    """A 4-column grid of candidate pixels over two surfaces, as the microwave's roof (image rows 0-12,
+    z 0.45) above its cavity floor (rows 16-28, z 0.02), 4 cm apart in x and y on each: (P, 2) pixels,
+    (P, 3) world points."""
+    pixels = np.array([[r, c] for r in range(0, 29, 4) for c in range(0, 13, 4)])
+    z = np.where(pixels[:, 0] <= 12, 0.45, 0.02)
+    points = np.stack([pixels[:, 1] * 0.01, pixels[:, 0] * 0.01, z], axis=1)
+    return pixels, points
+
+
+def test_region_keeps_the_middle_of_the_surface_the_most_confident_pixel_is_on():
+    from gentp_cli.plan.regions import region_central_per_key
+    pixels, points = _roof_and_floor()
+    groups, keys = np.zeros(len(pixels), dtype=int), [b"goal"] * len(pixels)
+    # central: the middle of both surfaces is the roof's front edge (row 12 or 16), not on either's middle
+    assert pixels[central_per_key(groups, keys, pixels)[0]][0] in (12, 16)
+    for best, rows in ((30, range(16, 29)), (3, range(0, 13))):           # the floor's / the roof's
+        scores = np.full(len(pixels), 0.9)
+        scores[best] = 0.95
+        [i] = region_central_per_key(groups, keys, pixels, points, scores)
+        assert pixels[i][0] in rows and pixels[i][0] in (4, 8, 20, 24)    # inside that surface, not its edge
+
+
+def test_region_on_one_surface_is_the_central_pixel_and_unknown_points_stand_alone():
+    from gentp_cli.plan.regions import linked_components, region_central_per_key
+    pixels, points = _roof_and_floor()
+    flat = points.copy()
+    flat[:, 2] = 0.02                                                      # one surface
+    groups = np.array([0] * 20 + [1] * (len(pixels) - 20))
+    keys = [b"a" if c < 8 else b"b" for c in pixels[:, 1]]                 # two bands of columns
+    scores = np.random.default_rng(0).random(len(pixels))
+    assert region_central_per_key(groups, keys, pixels, flat, scores) == central_per_key(groups, keys, pixels)
+    labels = linked_components(np.array([[0, 0, 0], [0.01, 0, 0], [np.nan, 0, 0], [1, 1, 1.0]]), 0.02)
+    assert labels.tolist() == [0, 0, 2, 3]
+
+
+def test_a_sampler_sees_the_world_point_of_every_pixel_of_the_frame(untrained):
+    from gentp_cli.sim.camera import Frame
+    depth = np.full((8, 8), 0.6, np.float32)
+    depth[2, 3] = 0.0                                                      # no surface seen there
+    K = np.array([[10.0, 0, 4], [0, 10.0, 4], [0, 0, 1]])
+    extrinsic = np.array([[1.0, 0, 0, 0], [0, -1, 0, 0], [0, 0, -1, 1]])   # 1 m above, looking down
+    frame = Frame(np.zeros((8, 8, 3), np.uint8), depth, np.zeros((8, 8), np.int32), K, extrinsic, {})
+    s = GroundedSampler(untrained, 4, ("pick",), SamplerConfig(pixel_choice="region"))
+    assert s.points_at(np.array([[1, 1]])) is None                         # region falls back to central
+    s.see(frame)
+    pts = s.points_at(np.array([[1, 1], [5, 6], [2, 3]]))
+    assert np.allclose(pts[:2], [frame.pixel_to_world((1, 1)), frame.pixel_to_world((5, 6))])
+    assert np.allclose(pts[:2, 2], 0.4) and np.isnan(pts[2]).all()
+
 # ---------------------------------------------------------------------------- symbolic decoding
 def test_flatten_matches_the_atom_order_and_goal_mask():
     names = ["food", "bowl", "stove"]

@@ -170,6 +170,8 @@ def encode_root(lm: LoadedModel, frame, names: Sequence[str], scfg: SamplerConfi
     logits = flatten(*lm.model.decode_symbols(x), n)
     truth, conf = truth_and_confidence(logits)
     sampler = make_sampler(lm, n, scfg, frame, names, seed)
+    if scfg.pixel_choice == "region":
+        sampler.see(frame)
     if scfg.observed_masks and isinstance(sampler, GroundedSampler):
         sampler.observe(x, frame, names, n_roles)
     if scfg.static_fixtures and n_roles is not None:

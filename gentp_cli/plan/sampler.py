@@ -65,6 +65,7 @@ from .frame import carried_names, pair_masks
 from .invariants import Invariants
 from .preconditions import Preconditions
 from .reach import coverable
+from .regions import region_central_per_key
 from .sampler_config import SamplerConfig
 from .search import Candidate
 from .symbolic import GoalMask, atom_arguments, flatten, held_names_index, state_keys, truth_and_confidence
@@ -129,6 +130,23 @@ class _Base:
         self.avoid_node: torch.Tensor | None = None
         self.avoided: dict[tuple[int, int], np.ndarray] = {}
         self.avoid_radius = 0.0
+        self.cloud: np.ndarray | None = None
+
+    def see(self, frame) -> None:
+        """Keep ``frame``'s world point at every pixel (H, W, 3; NaN where the depth is 0): the
+        ``region`` pixel choice links candidates by them (plan/regions.py)."""
+        h, w = frame.depth.shape
+        rc = np.stack(np.meshgrid(np.arange(h), np.arange(w), indexing="ij"), axis=-1).reshape(-1, 2)
+        d = frame.depth.reshape(-1)
+        pts = backproject(rc, d, frame.K, frame.extrinsic)
+        pts[~(d > 0)] = np.nan
+        self.cloud = pts.reshape(h, w, 3)
+
+    def points_at(self, pixels: np.ndarray) -> np.ndarray | None:
+        """(P, 2) pixels of the frame given to :meth:`see` -> their world points (P, 3); None without it."""
+        if self.cloud is None:
+            return None
+        return self.cloud[pixels[:, 0], pixels[:, 1]]
 
     def avoid_at_root(self, root: torch.Tensor, failed: Sequence[tuple[str, int, Sequence[int]]],
                       radius: float) -> None:
@@ -396,9 +414,10 @@ class _Base:
 
     def _finish(self, x_next: torch.Tensor, groups: np.ndarray, params: np.ndarray, extra_score: np.ndarray | None,
                 pixels: np.ndarray, carry: tuple[torch.Tensor, torch.Tensor] | None, node_of: np.ndarray,
-                n_nodes: int) -> list[list[Candidate]]:
+                n_nodes: int, points: np.ndarray | None = None) -> list[list[Candidate]]:
         """The (P,) rows of a batch of ``n_nodes`` nodes -> each node's candidates. ``params`` (P, k):
-        each row's skill parameter (a candidate's ``param`` is its row as a tuple). ``carry`` says
+        each row's skill parameter (a candidate's ``param`` is its row as a tuple); ``points`` (P, 3)
+        their world points (the ``region`` pixel choice; without them it is ``central``). ``carry`` says
         what each row copies from its node (:meth:`carry`), ``node_of`` (P,) its node's index, sorted
         (a node's rows are contiguous)."""
         logits = self.next_logits(x_next, carry)
@@ -415,7 +434,10 @@ class _Base:
         for a, b in zip(starts.tolist(), ends.tolist()):
             if self.cfg.pixelwise:
                 rows = range(a, b)
-            elif self.cfg.pixel_choice == "central":
+            elif self.cfg.pixel_choice == "region" and points is not None:
+                rows = [a + i for i in region_central_per_key(groups[a:b], self._goal_keys(truth[a:b], keys[a:b]),
+                                                              pixels[a:b], points[a:b], score[a:b])]
+            elif self.cfg.pixel_choice in ("central", "region"):
                 rows = [a + i for i in central_per_key(groups[a:b], self._goal_keys(truth[a:b], keys[a:b]),
                                                        pixels[a:b])]
             else:
@@ -587,7 +609,7 @@ class GroundedSampler(_Base):
         self._count(len(g))
         pixels = map_to_pixel(c, m.cfg.map_size).numpy()
         return self._finish(x_next, g.numpy(), pixels, None, pixels,
-                            self.carry(parents, truth, node_of, g), node_of.numpy(), len(nodes))
+                            self.carry(parents, truth, node_of, g), node_of.numpy(), len(nodes), self.points_at(pixels))
 
     def _target_masks(self, X: torch.Tensor, targets: list[list[int]]) -> torch.Tensor:
         """X (N, n, D) and each node's target slots -> f_seg's probabilities (N, n, h*w) on those
@@ -677,4 +699,4 @@ class DAFSampler(_Base):
         self._count(len(g))
         carry = self.carry(parent, truth, torch.zeros(len(g), dtype=torch.long), gt)
         return self._finish(torch.cat(outs), g, pts, torch.cat(feas).numpy().astype(np.float64), pix,
-                            carry, np.zeros(len(g), dtype=np.int64), 1)[0]
+                            carry, np.zeros(len(g), dtype=np.int64), 1, pts.astype(np.float64))[0]

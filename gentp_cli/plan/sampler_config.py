@@ -32,8 +32,10 @@ class SamplerConfig:
     snap: float = 2.0
     """Map cells (see ``observed_masks``) within which a predicted mask's centre counts as unmoved."""
     pixel_choice: str = "central"
-    """Which parameter stands for a predicted state: "confidence" (the paper: the most confident) or
-    "central" (the one nearest the middle of those predicting that state, see plan/sampler.py)."""
+    """Which parameter stands for a predicted state: "confidence" (the paper: the most confident),
+    "central" (the one nearest the middle of those predicting that state, see plan/sampler.py) or
+    "region" (the one nearest the middle of the patch, linked in 3D, holding the most confident;
+    plan/regions.py)."""
     goal_central: bool = True
     """With ``pixel_choice="central"``: of a (skill, target)'s candidates whose predicted state satisfies
     the goal, keep one, at the pixel nearest the middle of all of them, instead of one per predicted

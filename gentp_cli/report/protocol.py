@@ -42,7 +42,7 @@ def describe(trial: dict) -> str:
     for where, key, paper, label in BEYOND_PAPER:
         value = (trial["sampler"] if where else trial).get(key, paper)
         if value != paper:
-            on.append(label)
+            on.append(f"{value} pixels" if key == "pixel_choice" else label)
     for key, label in (("retries", "--retries"), ("beam", "--beam")):
         if trial.get(key):
             on.append(f"{label} {trial[key]}")
