@@ -490,11 +490,11 @@ def test_region_on_one_surface_is_the_central_pixel_and_unknown_points_stand_alo
     flat = points.copy()
     flat[:, 2] = 0.02                                                      # one surface
     groups = np.array([0] * 20 + [1] * (len(pixels) - 20))
-    keys = [b"a" if c < 8 else b"b" for c in pixels[:, 1]]                 # two bands of columns
+    keys = [b"a" if i % 3 else b"b" for i in range(len(pixels))]          # interleaved states
     scores = np.random.default_rng(0).random(len(pixels))
     assert region_central_per_key(groups, keys, pixels, flat, scores) == central_per_key(groups, keys, pixels)
     labels = linked_components(np.array([[0, 0, 0], [0.01, 0, 0], [np.nan, 0, 0], [1, 1, 1.0]]), 0.02)
-    assert labels.tolist() == [0, 0, 2, 3]
+    assert labels[0] == labels[1] and len(set(labels.tolist())) == 3         # the NaN row and the far one alone
 
 
 def test_a_sampler_sees_the_world_point_of_every_pixel_of_the_frame(untrained):

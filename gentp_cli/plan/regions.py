@@ -4,12 +4,14 @@ The ``central`` choice keeps, for a (skill, target) and a predicted state, the p
 mean pixel of all those predicting that state. When they lie on two surfaces -- the microwave's roof
 and its cavity floor, both predicted to put the towel Inside -- that mean falls between them, and the
 parameter nearest it is on the edge between (the roof's front edge, 43 cm above the floor; the towel
-fell off in 9 of 10 Cleaning trials, RESULTS.extra.md, fortieth session). ``region`` first splits the
-rows of a state into patches linked in 3D -- two rows are neighbours when their world points lie within
-``link`` times the (skill, target)'s median nearest-neighbour distance, so a depth step between
-neighbouring pixels separates them -- then keeps the patch holding the most confident row (the
-paper's choice) and, of it, the row nearest its mean pixel (robust to the map's coarseness, like
-``central``). A state whose rows form one patch gets the ``central`` pixel.
+fell off in 9 of 10 Cleaning trials, RESULTS.extra.md, fortieth session). ``region`` first splits a
+(skill, target)'s rows -- of every state, so that they sample its surfaces densely -- into patches
+linked in 3D: two rows are neighbours when their world points lie within ``link`` times the 90th
+percentile of the distances from a row to its nearest other one -- a depth step between neighbouring
+pixels separates them, while the gaps of randomly drawn parameters (DAF's) do not. Of a state's
+rows it then keeps those on the patch of its most confident row (the paper's choice) and, of them,
+the row nearest their mean pixel (robust to the map's coarseness, like ``central``). A state whose
+rows lie on one patch gets the ``central`` pixel.
 """
 
 from __future__ import annotations
@@ -18,37 +20,60 @@ from typing import Sequence
 
 import numpy as np
 
-#: Neighbours lie within this many times the median nearest-neighbour distance of their (skill, target).
+#: Neighbours lie within this many times the 90th percentile nearest-neighbour distance of their (skill, target).
 LINK = 2.0
+QUANTILE = 0.9
 
 
-def nearest_neighbour_scale(points: np.ndarray) -> float:
-    """(P, 3) points (rows with a NaN ignored) -> the median distance from a point to its nearest
-    other one (0.0 when fewer than two points are known)."""
-    p = points[np.isfinite(points).all(axis=1)]
-    if len(p) < 2:
-        return 0.0
-    d = np.linalg.norm(p[:, None] - p[None], axis=-1)
+def _squared_distances(points: np.ndarray) -> np.ndarray:
+    """(P, 3) points -> (P, P) squared distances (inf on the diagonal and for a row with a NaN)."""
+    known = np.isfinite(points).all(axis=1)
+    p = np.where(known[:, None], points, 0.0)
+    sq = (p * p).sum(axis=1)
+    d = np.maximum(sq[:, None] + sq[None] - 2.0 * (p @ p.T), 0.0)
+    d[~known] = np.inf
+    d[:, ~known] = np.inf
     np.fill_diagonal(d, np.inf)
-    return float(np.median(d.min(axis=1)))
+    return d
+
+
+def _scale(d: np.ndarray, quantile: float) -> float:
+    """(P, P) squared distances -> the ``quantile`` (nearest rank) of the nearest-neighbour distances."""
+    nn = np.sort(d.min(axis=1))
+    nn = nn[np.isfinite(nn)]
+    return float(np.sqrt(nn[int(round(quantile * (len(nn) - 1)))])) if len(nn) else 0.0
+
+
+def nearest_neighbour_scale(points: np.ndarray, quantile: float = QUANTILE) -> float:
+    """(P, 3) points (rows with a NaN ignored) -> the ``quantile`` (nearest rank) of the distances from
+    a point to its nearest other one (0.0 when fewer than two points are known)."""
+    return _scale(_squared_distances(points), quantile)
+
+
+def _components(d: np.ndarray, radius: float) -> np.ndarray:
+    """(P, P) squared distances -> (P,) labels, each the smallest row index in its component."""
+    reach = (d <= radius * radius).astype(np.float32)
+    np.fill_diagonal(reach, 1.0)
+    while True:                                     # transitive closure by repeated squaring
+        nxt = (reach @ reach > 0).astype(np.float32)
+        if np.array_equal(nxt, reach):
+            return reach.argmax(axis=1)             # the first row each one reaches
+        reach = nxt
 
 
 def linked_components(points: np.ndarray, radius: float) -> np.ndarray:
     """(P, 3) points -> (P,) component labels (each the smallest row index in its component): rows
     within ``radius`` of each other are linked, transitively (single linkage); a row with a NaN
-    coordinate is alone."""
-    n = len(points)
-    known = np.isfinite(points).all(axis=1)
-    d = np.linalg.norm(np.where(known[:, None], points, 0.0)[:, None] - np.where(known[:, None], points, 0.0)[None],
-                       axis=-1)
-    adj = (d <= radius) & known[:, None] & known[None]
-    np.fill_diagonal(adj, True)
-    labels = np.arange(n)
-    while True:                                       # each pass spreads the smallest label one link
-        nxt = np.where(adj, labels[None], n).min(axis=1)
-        if np.array_equal(nxt, labels):
-            return labels
-        labels = nxt
+    coordinate is alone. By repeated squaring of the adjacency: log2 of the longest chain of links
+    matrix products (P is a (skill, target)'s few dozen parameters)."""
+    return _components(_squared_distances(points), radius)
+
+
+def surface_patches(points: np.ndarray, link: float = LINK, quantile: float = QUANTILE) -> np.ndarray:
+    """(P, 3) world points of one (skill, target)'s rows -> (P,) patch labels: linked within ``link``
+    times the ``quantile`` nearest-neighbour distance."""
+    d = _squared_distances(points)
+    return _components(d, link * _scale(d, quantile))
 
 
 def nearest_mean(pixels: np.ndarray) -> int:
@@ -61,19 +86,18 @@ def region_central_per_key(groups: np.ndarray, keys: Sequence[bytes], pixels: np
                            scores: np.ndarray, link: float = LINK) -> list[int]:
     """Rows (P,) with group ids, state keys, pixels (P, 2), world points (P, 3) (NaN: unknown) and
     scores -> for every (group, key), in order of first appearance, the row nearest the mean pixel of
-    the patch (rows of that key linked in 3D, :func:`linked_components`) holding its most confident
-    row."""
+    that key's rows on the patch (:func:`linked_components` over the group's rows) of its most
+    confident row."""
     order: dict[tuple[int, bytes], list[int]] = {}
     for i, gk in enumerate(zip(groups.tolist(), keys)):
         order.setdefault(gk, []).append(i)
-    radius: dict[int, float] = {}
+    patch = np.zeros(len(groups), dtype=np.int64)
+    for g in np.unique(groups):
+        rows = np.flatnonzero(groups == g)
+        patch[rows] = surface_patches(points[rows], link)
     out = []
-    for (g, _), rows in order.items():
+    for rows in order.values():
         idx = np.asarray(rows)
-        if len(idx) > 2:
-            if g not in radius:
-                radius[g] = link * nearest_neighbour_scale(points[groups == g])
-            labels = linked_components(points[idx], radius[g])
-            idx = idx[labels == labels[int(np.argmax(scores[idx]))]]
+        idx = idx[patch[idx] == patch[idx[int(np.argmax(scores[idx]))]]]
         out.append(int(idx[nearest_mean(pixels[idx])]))
     return out
