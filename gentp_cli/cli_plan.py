@@ -48,13 +48,14 @@ def _search_options(f):
                      help="Keep only N nodes of each search level: those satisfying most of the goal's literals, "
                           "then the most confident (0: all, the paper's breadth-first search); faster, but "
                           "a plan through a pruned node is not found."),
-        click.option("--pixel-choice", type=click.Choice(["central", "confidence", "region"]), default="central",
+        click.option("--pixel-choice", type=click.Choice(["region", "central", "confidence"]), default="region",
                      show_default=True,
-                     help="Which pixel stands for a predicted state: the one nearest the middle of the pixels "
-                          "that predict it (robust to execution error), the most confident (the paper), or "
-                          "region: the middle of the surface patch (pixels linked in 3D through the depth) "
-                          "holding the most confident one, so that a state predicted on two surfaces, such as "
-                          "a microwave's roof and its floor, is not placed at the edge between them."),
+                     help="Which pixel stands for a predicted state: region: of the pixels predicting it, "
+                          "the one nearest the middle of those on the surface patch (pixels linked in 3D "
+                          "through the depth) of the most confident one, so that a state predicted on two "
+                          "surfaces, such as a microwave's roof and its floor, is not placed on the edge between "
+                          "them; central: the one nearest the middle of all of them; confidence: the most "
+                          "confident (the paper), often at a container's far rim or a stove's edge."),
         click.option("--predicted-masks", is_flag=True,
                      help="Ours: take every candidate pixel from the predicted masks f_seg, as in the paper (by "
                           "default the observed segmentation gives them where it still holds: every object in "

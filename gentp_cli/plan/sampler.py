@@ -9,8 +9,12 @@ predicted symbolic state (``pixelwise=True``: keep every parameter).
   or with ``pixel_choice="central"`` the one nearest the middle of the parameters that predict
   that state: the farthest from where the predicted outcome changes, so the most robust to the
   map's coarseness and to execution error (a place at a sink's far rim is unreachable, one at a
-  stove's edge drops the object off it). After :meth:`_Base.require_goal` (``SamplerConfig.goal_central``)
-  the rows of a (skill, target) whose state satisfies the goal count as one state for that choice.
+  stove's edge drops the object off it). With ``pixel_choice="region"`` (the default) only the rows
+  on the surface patch, linked in 3D through the frame's depth, of the state's most confident row
+  count for that middle (plan/regions.py: a state predicted on a microwave's roof and on its floor
+  is otherwise placed on the edge between them). After :meth:`_Base.require_goal`
+  (``SamplerConfig.goal_central``) the rows of a (skill, target) whose state satisfies the goal count
+  as one state for that choice.
 * :class:`GroundedSampler` (Ours): the parameters are the cells of the skill-effect map where the
   predicted target mask f_seg(x_target) > ``threshold`` (every cell without f_seg). To bound the
   cost, at most ``max_pixels`` cells per (skill, target) are kept, evenly spaced in raster order

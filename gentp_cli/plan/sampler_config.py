@@ -31,13 +31,13 @@ class SamplerConfig:
     observed pixel, now under B, grasps B). When every cell is covered all are kept. Off by default."""
     snap: float = 2.0
     """Map cells (see ``observed_masks``) within which a predicted mask's centre counts as unmoved."""
-    pixel_choice: str = "central"
+    pixel_choice: str = "region"
     """Which parameter stands for a predicted state: "confidence" (the paper: the most confident),
     "central" (the one nearest the middle of those predicting that state, see plan/sampler.py) or
     "region" (the one nearest the middle of the patch, linked in 3D, holding the most confident;
     plan/regions.py)."""
     goal_central: bool = True
-    """With ``pixel_choice="central"``: of a (skill, target)'s candidates whose predicted state satisfies
+    """With ``pixel_choice`` "central" or "region": of a (skill, target)'s candidates whose predicted state satisfies
     the goal, keep one, at the pixel nearest the middle of all of them, instead of one per predicted
     state. A goal state is terminal, so atoms beyond the goal only split its pixels into regions
     (e.g. ``Cooked(A)`` predicted at a stove's rim), and the most confident region's middle can lie
