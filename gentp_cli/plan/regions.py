@@ -44,12 +44,6 @@ def _scale(d: np.ndarray, quantile: float) -> float:
     return float(np.sqrt(nn[int(round(quantile * (len(nn) - 1)))])) if len(nn) else 0.0
 
 
-def nearest_neighbour_scale(points: np.ndarray, quantile: float = QUANTILE) -> float:
-    """(P, 3) points (rows with a NaN ignored) -> the ``quantile`` (nearest rank) of the distances from
-    a point to its nearest other one (0.0 when fewer than two points are known)."""
-    return _scale(_squared_distances(points), quantile)
-
-
 def _components(d: np.ndarray, radius: float) -> np.ndarray:
     """(P, P) squared distances -> (P,) labels, each the smallest row index in its component."""
     reach = (d <= radius * radius).astype(np.float32)
