@@ -493,6 +493,12 @@ def test_region_on_one_surface_is_the_central_pixel_and_unknown_points_stand_alo
     keys = [b"a" if i % 3 else b"b" for i in range(len(pixels))]          # interleaved states
     scores = np.random.default_rng(0).random(len(pixels))
     assert region_central_per_key(groups, keys, pixels, flat, scores) == central_per_key(groups, keys, pixels)
+    blind = points.copy()
+    blind[3] = np.nan                                                      # the most confident row sees no surface
+    scores = np.full(len(pixels), 0.9)
+    scores[3], scores[30] = 0.99, 0.95
+    [i] = region_central_per_key(np.zeros(len(pixels), dtype=int), [b"g"] * len(pixels), pixels, blind, scores)
+    assert pixels[i][0] in (20, 24)                                        # the floor's, the next most confident
     labels = linked_components(np.array([[0, 0, 0], [0.01, 0, 0], [np.nan, 0, 0], [1, 1, 1.0]]), 0.02)
     assert labels[0] == labels[1] and len(set(labels.tolist())) == 3         # the NaN row and the far one alone
 

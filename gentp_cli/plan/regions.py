@@ -80,8 +80,8 @@ def region_central_per_key(groups: np.ndarray, keys: Sequence[bytes], pixels: np
                            scores: np.ndarray, link: float = LINK) -> list[int]:
     """Rows (P,) with group ids, state keys, pixels (P, 2), world points (P, 3) (NaN: unknown) and
     scores -> for every (group, key), in order of first appearance, the row nearest the mean pixel of
-    that key's rows on the patch (:func:`linked_components` over the group's rows) of its most
-    confident row."""
+    that key's rows on the patch (:func:`surface_patches` over the group's rows) of its most
+    confident row with a known point (a key with none: of all its rows, as ``central``)."""
     order: dict[tuple[int, bytes], list[int]] = {}
     for i, gk in enumerate(zip(groups.tolist(), keys)):
         order.setdefault(gk, []).append(i)
@@ -92,6 +92,8 @@ def region_central_per_key(groups: np.ndarray, keys: Sequence[bytes], pixels: np
     out = []
     for rows in order.values():
         idx = np.asarray(rows)
-        idx = idx[patch[idx] == patch[idx[int(np.argmax(scores[idx]))]]]
+        seen = idx[np.isfinite(points[idx]).all(axis=1)]
+        if len(seen):
+            idx = seen[patch[seen] == patch[seen[int(np.argmax(scores[seen]))]]]
         out.append(int(idx[nearest_mean(pixels[idx])]))
     return out
