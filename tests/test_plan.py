@@ -503,6 +503,26 @@ def test_region_on_one_surface_is_the_central_pixel_and_unknown_points_stand_alo
     assert labels[0] == labels[1] and len(set(labels.tolist())) == 3         # the NaN row and the far one alone
 
 
+def test_region_patches_cached_per_group_points_choose_as_uncached(monkeypatch):
+    import gentp_cli.plan.regions as regions
+    pixels, points = _roof_and_floor()
+    groups = np.array([0] * 20 + [1] * (len(pixels) - 20))
+    keys = [b"a" if i % 3 else b"b" for i in range(len(pixels))]
+    scores = np.random.default_rng(1).random(len(pixels))
+    plain = regions.region_central_per_key(groups, keys, pixels, points, scores)
+    calls = []
+    real = regions.surface_patches
+    monkeypatch.setattr(regions, "surface_patches", lambda pts, link: calls.append(len(pts)) or real(pts, link))
+    cache: dict = {}
+    for _ in range(3):                                                     # three nodes, the same cells
+        assert regions.region_central_per_key(groups, keys, pixels, points, scores, cache=cache) == plain
+    assert sorted(calls) == sorted([20, len(pixels) - 20])                 # each group's patches once
+    moved = points.copy()
+    moved[0, 2] += 0.5                                                     # other points: computed anew
+    regions.region_central_per_key(groups, keys, pixels, moved, scores, cache=cache)
+    assert len(calls) == 3 and len(cache) == 3
+
+
 def test_a_sampler_sees_the_world_point_of_every_pixel_of_the_frame(untrained):
     from gentp_cli.sim.camera import Frame
     depth = np.full((8, 8), 0.6, np.float32)

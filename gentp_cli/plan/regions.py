@@ -76,19 +76,35 @@ def nearest_mean(pixels: np.ndarray) -> int:
     return int(((p - p.mean(axis=0)) ** 2).sum(axis=1).argmin())
 
 
+def _cached_patches(points: np.ndarray, link: float, cache: dict[bytes, np.ndarray] | None) -> np.ndarray:
+    """:func:`surface_patches` of (P, 3) ``points``, looked up in / added to ``cache`` when given."""
+    if cache is None:
+        return surface_patches(points, link)
+    key = np.float64(link).tobytes() + np.ascontiguousarray(points, dtype=np.float64).tobytes()
+    labels = cache.get(key)
+    if labels is None:
+        labels = cache[key] = surface_patches(points, link)
+    return labels
+
+
 def region_central_per_key(groups: np.ndarray, keys: Sequence[bytes], pixels: np.ndarray, points: np.ndarray,
-                           scores: np.ndarray, link: float = LINK) -> list[int]:
+                           scores: np.ndarray, link: float = LINK,
+                           cache: dict[bytes, np.ndarray] | None = None) -> list[int]:
     """Rows (P,) with group ids, state keys, pixels (P, 2), world points (P, 3) (NaN: unknown) and
     scores -> for every (group, key), in order of first appearance, the row nearest the mean pixel of
     that key's rows on the patch (:func:`surface_patches` over the group's rows) of its most
-    confident row with a known point (a key with none: of all its rows, as ``central``)."""
+    confident row with a known point (a key with none: of all its rows, as ``central``).
+
+    ``cache`` (a group's points and ``link`` as bytes -> its patch labels, which depend on nothing
+    else) reuses the patches of a group seen before: a (skill, target) is evaluated on the same cells,
+    so the same points, at most nodes of a search (the sampler keeps one cache per frame)."""
     order: dict[tuple[int, bytes], list[int]] = {}
     for i, gk in enumerate(zip(groups.tolist(), keys)):
         order.setdefault(gk, []).append(i)
     patch = np.zeros(len(groups), dtype=np.int64)
     for g in np.unique(groups):
         rows = np.flatnonzero(groups == g)
-        patch[rows] = surface_patches(points[rows], link)
+        patch[rows] = _cached_patches(points[rows], link, cache)
     out = []
     for rows in order.values():
         idx = np.asarray(rows)

@@ -135,6 +135,7 @@ class _Base:
         self.avoided: dict[tuple[int, int], np.ndarray] = {}
         self.avoid_radius = 0.0
         self.cloud: np.ndarray | None = None
+        self.patches: dict[bytes, np.ndarray] = {}     # region's surface patches of this frame (plan/regions.py)
 
     def see(self, frame) -> None:
         """Keep ``frame``'s world point at every pixel (H, W, 3; NaN where the depth is 0): the
@@ -145,6 +146,7 @@ class _Base:
         pts = backproject(rc, d, frame.K, frame.extrinsic)
         pts[~(d > 0)] = np.nan
         self.cloud = pts.reshape(h, w, 3)
+        self.patches = {}
 
     def points_at(self, pixels: np.ndarray) -> np.ndarray | None:
         """(P, 2) pixels of the frame given to :meth:`see` -> their world points (P, 3); None without it."""
@@ -440,7 +442,8 @@ class _Base:
                 rows = range(a, b)
             elif self.cfg.pixel_choice == "region" and points is not None:
                 rows = [a + i for i in region_central_per_key(groups[a:b], self._goal_keys(truth[a:b], keys[a:b]),
-                                                              pixels[a:b], points[a:b], score[a:b])]
+                                                              pixels[a:b], points[a:b], score[a:b],
+                                                              cache=self.patches)]
             elif self.cfg.pixel_choice in ("central", "region"):
                 rows = [a + i for i in central_per_key(groups[a:b], self._goal_keys(truth[a:b], keys[a:b]),
                                                        pixels[a:b])]
