@@ -172,7 +172,10 @@ MODEL_PRESETS: dict[str, ModelConfig] = {
 
 PRETRAIN_PRESETS: dict[str, PretrainConfig] = {
     "debug": PretrainConfig(),
-    "small": PretrainConfig(epochs=8, batch_size=16, lr=1e-3),
+    # 24 epochs (~40 s each on 2 cores): at 8 the validation F1 was still rising (0.77; Cooked 0.75) and
+    # the representation read raw food as Cooked in 7.8% of the Cooking exploration frames' food atoms
+    # (0.7% at 24; benchmarks/RESULTS.extra.md, forty-first session).
+    "small": PretrainConfig(epochs=24, batch_size=16, lr=1e-3),
     "paper": PretrainConfig(epochs=60, batch_size=32, lr=3e-4, weight_decay=1e-5),
 }
 
