@@ -8,7 +8,7 @@ file (written by another revision: ``git stash``, run, ``git stash pop``, run wi
 ``--profile`` prints the 25 most expensive functions of one more round (cProfile, by own time).
 
     python benchmarks/search_ab.py CKPT [--steps 5] [--rollouts 5] [--rounds 3] [--threads 2]
-                                   [--out FILE] [--compare FILE] [--profile]
+                                   [--out FILE] [--compare FILE] [--profile] [--presets-sampler]
 """
 
 from __future__ import annotations
@@ -35,10 +35,10 @@ def signature(res) -> list:
             round(float(res.confidence), 5), int(res.nodes_expanded)]
 
 
-def one_round(spec, names, lm, frames, goal, k: int) -> tuple[list[float], list[list]]:
+def one_round(spec, names, lm, frames, goal, k: int, scfg: SamplerConfig) -> tuple[list[float], list[list]]:
     """Search every rollout once -> (seconds, signatures)."""
     times, sigs = [], []
-    for res in search_rollouts(spec, names, lm, frames, goal, SamplerConfig(), SearchConfig(k, True, 120.0)):
+    for res in search_rollouts(spec, names, lm, frames, goal, scfg, SearchConfig(k, True, 120.0)):
         times.append(res.seconds)
         sigs.append(signature(res))
     return times, sigs
@@ -54,14 +54,17 @@ def main() -> None:
     ap.add_argument("--out", type=Path)
     ap.add_argument("--compare", type=Path)
     ap.add_argument("--profile", action="store_true")
+    ap.add_argument("--presets-sampler", action="store_true",
+                    help="plan with --effects --target-pairs, as the debug and small presets evaluate")
     a = ap.parse_args()
     torch.set_num_threads(a.threads)
     spec, names, lm, frames = rollout_frames(a.model, a.rollouts)
     goal = parse_goal(SEARCH_TIME_GOALS[a.steps], names)
-    one_round(spec, names, lm, frames, goal, a.steps)                        # warm-up
+    scfg = SamplerConfig(effects=True, target_pairs=True) if a.presets_sampler else SamplerConfig()
+    one_round(spec, names, lm, frames, goal, a.steps, scfg)                        # warm-up
     means, sigs = [], None
     for _ in range(a.rounds):
-        times, sigs = one_round(spec, names, lm, frames, goal, a.steps)
+        times, sigs = one_round(spec, names, lm, frames, goal, a.steps, scfg)
         means.append(statistics.mean(times))
         print(f"round: mean {means[-1]:.3f} s, per rollout {[round(t, 2) for t in times]}", flush=True)
     print(f"{a.steps} steps, {a.rollouts} rollouts, {a.threads} threads: median of round means "
@@ -76,7 +79,7 @@ def main() -> None:
     if a.profile:
         prof = cProfile.Profile()
         prof.enable()
-        one_round(spec, names, lm, frames, goal, a.steps)
+        one_round(spec, names, lm, frames, goal, a.steps, scfg)
         prof.disable()
         pstats.Stats(prof).sort_stats("tottime").print_stats(25)
 

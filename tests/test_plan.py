@@ -1438,3 +1438,93 @@ def test_the_explored_object_set_is_the_models_exploration_instances_and_bad_set
         episode_objects("explored", SimpleNamespace(data_root=None, path=tmp_path / "model", config={}))
     with pytest.raises(UserError, match="unknown object set 'unseen9'.*seen.*unseen1.*explored"):
         episode_objects("unseen9", lm)
+
+
+def _last_step_sampler(model) -> GroundedSampler:
+    """:func:`_framed_sampler` with the target-pair frame and the preconditions of the Rearrangement
+    data (a pick only with the hand empty and on an object, a place only holding another name)."""
+    from gentp_cli.plan.preconditions import Preconditions
+    s = _framed_sampler(model)
+    args, hold = s.frame
+    s.require_frame(np.ones((3, len(UNARY) + len(BINARY)), dtype=bool), None, np.ones((3, len(BINARY), 2, 2), dtype=bool))
+    counts = np.zeros((3, 3, 2, 2), dtype=np.int64)            # (skill, hand cell, kind, [successes, attempts])
+    counts[..., 1] = 100
+    counts[0, 0, 0, 0] = 80                                     # pick: an object, the hand empty
+    counts[1, 2, :, 0] = 80                                     # place: holding another name
+    s.require_preconditions(Preconditions(counts), np.array([False, False, True, True]))
+    return s
+
+
+def test_one_step_before_the_last_the_sampler_skips_pairs_no_single_step_can_finish(untrained, monkeypatch):
+    """Sound (no skipped pair has a grandchild that reaches the goal) and sharper than covering names."""
+    import gentp_cli.plan.sampler as sampler_module
+    from gentp_cli.plan.symbolic import atom_arguments, held_names_index
+    args, _ = atom_arguments(4)
+    x = _random_node(untrained, 3)
+    full_s = _last_step_sampler(untrained)
+    with torch.no_grad():
+        root = full_s.node_logits(x)[0].numpy()
+    may_hold = root[held_names_index(4)] > 0
+    free = [a for a in np.flatnonzero(root <= 0) if not args[a, may_hold].any()]
+    goals = [GoalMask(np.array([a, b]), np.array([True, True])) for a in free for b in free
+             if a < b and not (args[a] & args[b]).any()]                       # false, disjoint names
+    assert goals
+
+    def kept_pairs(goal, sharper: bool) -> set:
+        s = _last_step_sampler(untrained)
+        if not sharper:
+            monkeypatch.setattr(sampler_module, "finishable", lambda stuck, *a: np.ones(len(stuck), dtype=bool))
+        out = {(c.skill, c.target) for c in s.expand_many([x], toward=goal, left=2)[0]}
+        monkeypatch.undo()
+        return out
+
+    goal = next((g for g in goals if kept_pairs(g, True) < kept_pairs(g, False)), None)
+    assert goal is not None, "the two-step check skips nothing the name cover keeps"
+    full = full_s.expand(x)
+    kept = kept_pairs(goal, True)
+    skipped = [c for c in full if (c.skill, c.target) not in kept]
+    assert skipped
+    for c in skipped:                                                        # nor can their grandchildren
+        assert not goal(c.symbols)
+        assert not any(goal(d.symbols) for d in full_s.expand(c.state))
+
+
+def test_finishable_is_what_the_samplers_own_rules_leave_the_last_step(untrained):
+    """reach.finishable, from LastStep's tables, against the sampler's kept() and preconditions run on
+    the weakest next state: every atom not surely false true, one name (or none) held."""
+    from gentp_cli.data.schema import SKILLS
+    from gentp_cli.plan.preconditions import Preconditions
+    from gentp_cli.plan.reach import finishable
+    from gentp_cli.plan.symbolic import held_names_index
+    rng = np.random.default_rng(0)
+    n, A = 4, len(atom_keys(["A", "B", "sink", "counter"]))
+    s = _last_step_sampler(untrained)
+    s.require_effects(rng.random((len(SKILLS) * n, A)) < 0.9)
+    s.require_frame(rng.random((3, len(UNARY) + len(BINARY))) < 0.9, rng.random((3, len(UNARY))) < 0.7,
+                    rng.random((3, len(BINARY), 2, 2)) < 0.9)
+    counts = np.zeros((3, 3, 2, 2), dtype=np.int64)
+    counts[..., 1], counts[..., 0] = 100, 80 * (rng.random((3, 3, 2)) < 0.4)      # every cell, open or not
+    s.require_preconditions(Preconditions(counts), np.array([False, False, True, True]))
+    pre, fixture = s.preconditions
+    held_at = held_names_index(n)
+    P = 1000
+    want = np.stack([rng.choice(A if p % 2 else n * len(UNARY), 2, replace=False) for p in range(P)])
+    sure = rng.random((P, A)) < 0.6
+    stuck = np.take_along_axis(sure, want, axis=1)
+    may = rng.random((P, n)) < 0.5
+    got = np.array([finishable(stuck[p:p + 1], sure[p:p + 1], may[p:p + 1], want[p], s.last_step())[0]
+                    for p in range(P)])
+    groups = torch.arange(len(s.skills) * n)
+    rows = [SKILLS.index(k) for k in s.skills]
+    for p in range(P):
+        ok = not stuck[p].any()
+        for h in [-1, *np.flatnonzero(may[p])]:
+            truth = ~sure[p]
+            truth[held_at] = False
+            if h >= 0:
+                truth[held_at[h]] = True
+            keep = s.kept(truth[None], torch.zeros(len(groups), dtype=torch.long), groups).numpy()
+            allowed = pre.allowed(truth[held_at], fixture).reshape(len(SKILLS), n)[rows].reshape(-1)
+            ok |= any(allowed[g] and not (stuck[p] & keep[g, want[p]]).any() for g in range(len(groups)))
+        assert got[p] == ok, p
+    assert got.any() and not got.all()

@@ -68,11 +68,11 @@ from ..symbols import BINARY, UNARY
 from .frame import carried_names, pair_masks
 from .invariants import Invariants
 from .preconditions import Preconditions
-from .reach import coverable
+from .reach import LastStep, coverable, finishable
 from .regions import region_central_per_key
 from .sampler_config import SamplerConfig
 from .search import Candidate
-from .symbolic import GoalMask, atom_arguments, flatten, held_names_index, state_keys, truth_and_confidence
+from .symbolic import GoalMask, atom_arguments, atom_pairs, flatten, held_names_index, state_keys, truth_and_confidence
 
 
 def held_names(truth: np.ndarray, n: int) -> np.ndarray:
@@ -300,8 +300,10 @@ class _Base:
         only): of those atoms, the ones that every skill keeps while none of their names is touched,
         and none of whose names may be held at the node (InHand logit > 0), can be changed by a later
         step only by targeting one of their names (plan/reach.py; atoms of the pair's own target are
-        left out too): a pair is skipped when ``left`` - 1 names cannot cover them. Negative literals
-        are not used: the invariants may set a copied true atom false."""
+        left out too): a pair is skipped when ``left`` - 1 names cannot cover them, and with ``left`` = 2
+        and the invariants (one held name at most) also when no single step after it could change
+        every goal atom it keeps false (:func:`~.reach.finishable`). Negative literals are not used:
+        the invariants may set a copied true atom false."""
         want = torch.from_numpy(goal.index[goal.value])
         flat = [(i, s * self.n + t) for i, p in enumerate(pairs) for s, t in p]
         if not flat or len(want) == 0 or (left > 1 and not self.frames_hands):
@@ -318,13 +320,35 @@ class _Base:
             names = args[want] > 0                                              # (G, n)
             touched = (parents[:, held_names_index(self.n)] > 0)[node_of]        # (P, n) may be held
             touched[torch.arange(len(groups)), groups % self.n] = True          # or is the target
+            blocked = np.zeros(len(groups), dtype=bool)
+            if left == 2 and self.invariants is not None:                       # one held name at most
+                sure = (keep & (parents <= 0)[node_of]).numpy()                 # (P, A) false after the step
+                blocked = ~finishable(stuck.numpy(), sure, touched.numpy(), want.numpy(), self.last_step())
             stuck &= hold.all(dim=0)[want] & ~((touched.float() @ names.float().T) > 0)
-            blocked = ~coverable(stuck.numpy(), names.numpy(), left - 1)
+            blocked |= ~coverable(stuck.numpy(), names.numpy(), left - 1)
         out: list[list[tuple[int, int]]] = [[] for _ in pairs]
         for (i, g), b in zip(flat, blocked.tolist()):
             if not b:
                 out[i].append(divmod(g, self.n))
         return out
+
+    def last_step(self) -> LastStep:
+        """The rules of :meth:`kept` as tables over this sampler's (skill, target) pairs (plan/reach.py)."""
+        S, n = len(self.skills), self.n
+        args, hold = self.frame
+        A = args.shape[0]
+        allowed = np.ones((S * n, 3), dtype=bool)
+        if self.preconditions is not None:
+            pre, fixture = self.preconditions
+            rows = [SKILLS.index(k) for k in self.skills]
+            possible = pre.possible()[rows]                                           # (S, 3 cells, 2 kinds)
+            allowed = possible[:, :, fixture.astype(int)].transpose(0, 2, 1).reshape(S * n, 3)
+        none = np.zeros((S * n, A), dtype=bool)
+        first, second = atom_pairs(n)
+        return LastStep(allowed, none if self.effects is None else ~self.effects.numpy(), hold.numpy(),
+                        none if self.frame_own is None else self.frame_own.numpy(),
+                        none if self.frame_pairs is None else self.frame_pairs[0].numpy(),
+                        args.numpy() > 0, first, second)
 
     @property
     def frames_hands(self) -> bool:
