@@ -8,7 +8,9 @@ and bound + the levels narrowed to the goal, gentp's default search: variant ``b
 until the nineteenth session the ``pruned`` key had no narrowing), ``search_time.merged_nobound.<k>.*`` (Alg. 1
 + merge, without the bound; before 2026-12-18 this was the ``pruned`` key),
 ``search_time.pruned_nomerge.<k>.*`` (the paper's plain BFS over Alg. 1),
-``search_time.beam.<k>.*`` (bounded + ``--beam`` nodes per level, those nearest the goal first) and
+``search_time.beam.<k>.*`` (bounded + ``--beam`` nodes per level, those nearest the goal first),
+``search_time.planned.<k>.*`` (bounded + ``--effects --target-pairs``, the search as the debug and small
+presets evaluate) and
 ``search_time.pixelwise.<k>.mean_s``, each with ``.found`` (the share of rollouts whose search
 reached the goal) and ``.model_evaluations`` (mean per search); a variant that hits the time limit
 is recorded as the limit with ``over_limit`` in the note.
@@ -48,7 +50,7 @@ def main() -> None:
     ap.add_argument("--model", type=Path, default=None)
     ap.add_argument("--rollouts", type=int, default=20)
     ap.add_argument("--time-limit", type=float, default=60.0)
-    ap.add_argument("--variants", default="bounded,merged,beam,pruned,pixelwise")
+    ap.add_argument("--variants", default="bounded,planned,merged,beam,pruned,pixelwise")
     ap.add_argument("--beam", type=int, default=8, help="Nodes per level of the beam variant")
     ap.add_argument("--results", type=Path, default=None,
                     help="Record from this search_time.json (gentp eval search-time --out) instead of searching")
@@ -69,7 +71,7 @@ def main() -> None:
                f" --variants {a.variants} --beam {a.beam}")
     for variant, key in (("bounded", "pruned"), ("narrowed", "bounded_last_only"), ("unnarrowed", "bounded_unnarrowed"),
                          ("merged", "merged_nobound"),
-                         ("beam", "beam"),
+                         ("beam", "beam"), ("planned", "planned"),
                          ("pruned", "pruned_nomerge"), ("pixelwise", "pixelwise")):
         for k, r in res.get(variant, {}).items():
             over = r.get("over_limit")

@@ -219,10 +219,12 @@ def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, partia
 @click.option("--rollouts", type=int, default=20, show_default=True, help="Episodes per plan length.")
 @click.option("--steps", default="1,2,3,4,5", show_default=True, help="Plan lengths to time.")
 @click.option("--time-limit", type=float, default=1000.0, show_default=True, help="Seconds per search.")
-@click.option("--variants", default="pruned,bounded,pixelwise", show_default=True,
+@click.option("--variants", default="pruned,bounded,planned,pixelwise", show_default=True,
               help="Comma-separated: pruned (Alg. 1 in the paper's BFS), merged (pruned + merge), bounded "
-                   "(merged + branch and bound + the last level narrowed to the goal: gentp plan's search), "
-                   "unnarrowed (bounded, the last level in full), pixelwise, beam (bounded + --beam).")
+                   "(merged + branch and bound + every level narrowed to the goal in the steps left: gentp plan's "
+                   "search), narrowed (bounded, the last level narrowed only), unnarrowed (bounded, no level "
+                   "narrowed), planned (bounded + --effects --target-pairs, as the debug and small presets "
+                   "evaluate), pixelwise, beam (bounded + --beam).")
 @click.option("--beam", type=int, default=8, show_default=True, help="Nodes kept per level by the beam variant.")
 @click.option("--out", type=click.Path(path_type=Path), default=None, help="Where search_time.json goes.")
 def search_time(model, rollouts, steps, time_limit, variants, beam, out) -> None:

@@ -54,6 +54,8 @@ def write_search_time(folder: Path) -> Path:
                       "2": {"mean_s": 2.0, "ci95_s": 0.3, "found": 2, "timed_out": 0, "n": 2, "over_limit": False}},
            "bounded": {"1": {"mean_s": 0.1, "ci95_s": 0.0, "found": 2, "timed_out": 0, "n": 2, "over_limit": False},
                        "2": {"mean_s": 0.4, "ci95_s": 0.1, "found": 2, "timed_out": 0, "n": 2, "over_limit": False}},
+           "planned": {"1": {"mean_s": 0.1, "ci95_s": 0.0, "found": 2, "timed_out": 0, "n": 2, "over_limit": False},
+                       "2": {"mean_s": 0.3, "ci95_s": 0.1, "found": 2, "timed_out": 0, "n": 2, "over_limit": False}},
            "pixelwise": {"1": {"mean_s": 20.0, "ci95_s": 5.0, "found": 2, "timed_out": 0, "n": 2, "over_limit": False},
                          "2": {"mean_s": 1000.0, "ci95_s": 0.0, "found": 0, "timed_out": 1, "n": 1,
                                "over_limit": True}}}
@@ -194,6 +196,7 @@ def test_search_time_table(results):
     assert pix[0] == "20.0 ± 5.0 [paper 23.9 ± 6.0]" and pix[1].startswith(">1000 [paper >1000]")
     assert ours[1] == "2.0 ± 0.3 [paper 2.6 ± 0.2]" and ours[2].startswith("—")
     assert t.rows[2][0].startswith("Ours + merge + bound") and t.rows[2][1][1] == "0.4 ± 0.1 [paper —]"
+    assert "as the presets plan" in t.rows[3][0] and t.rows[3][1][1] == "0.3 ± 0.1 [paper —]"
     assert t.commands and "gentp eval search-time" in t.commands[0] and "--steps 3,4,5" in t.commands[0]
 
 

@@ -10,7 +10,10 @@ searched with max depth k in ``rollouts`` seeded episodes, by each variant:
 * ``narrowed``  -- bounded with the last level narrowed only, no lookahead (``SearchConfig.lookahead``);
 * ``unnarrowed`` -- bounded without narrowing the last level (``SearchConfig.narrow``);
 * ``pixelwise`` -- every masked pixel a node, no merge (the appendix's baseline);
-* ``beam``      -- bounded, keeping the ``beam`` most confident nodes per level (beyond the paper).
+* ``beam``      -- bounded, keeping the ``beam`` most confident nodes per level (beyond the paper);
+* ``planned``   -- bounded with ``--effects --target-pairs``: the search as the debug and small presets
+  evaluate (atoms a (skill, target) hardly ever changed in the exploration data, and a skill's relations
+  between its target and a name it does not carry, keep their values; plan/effects.py, plan/frame.py).
 
 Search time includes encoding the observation. A search that hits ``time_limit`` counts as the
 limit and marks the variant ``>limit`` for longer plans (they are not run). The 95% interval is
@@ -39,7 +42,8 @@ VARIANTS = {"pruned": (SamplerConfig(), False, False, False, False, False),
             "unnarrowed": (SamplerConfig(), True, True, False, False, False),
             "narrowed": (SamplerConfig(), True, True, False, True, False),
             "pixelwise": (SamplerConfig(pixelwise=True), False, False, False, False, False),
-            "beam": (SamplerConfig(), True, True, True, True, True)}
+            "beam": (SamplerConfig(), True, True, True, True, True),
+            "planned": (SamplerConfig(effects=True, target_pairs=True), True, True, False, True, True)}
 
 
 @dataclass(frozen=True)

@@ -22,7 +22,8 @@ SUCCESS_TABLES = (
     ("II", "cleaning", "Results of the Cleaning task", "Cleaning", ("seen",)),
     ("III", "cooking", "Results of the Cooking task", "Cooking", ("seen", *UNSEEN, MEAN_UNSEEN)),
 )
-SEARCH_ROWS = (("pixelwise", "Pixel-wise"), ("pruned", "Ours"), ("bounded", "Ours + merge + bound + narrowing (gentp)"))
+SEARCH_ROWS = (("pixelwise", "Pixel-wise"), ("pruned", "Ours"), ("bounded", "Ours + merge + bound + narrowing (gentp)"),
+               ("planned", "gentp + effects + target pairs (as the presets plan)"))
 STEPS = (1, 2, 3, 4, 5)
 
 
