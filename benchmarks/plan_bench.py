@@ -26,7 +26,7 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from results import record  # noqa: E402
+from results import forget, record  # noqa: E402
 
 PAPER = {1: 0.9, 2: 2.6, 3: 8.9, 4: 21.2, 5: 79.6}
 
@@ -62,6 +62,7 @@ def main() -> None:
         a.beam = saved.get("beam", a.beam)
         res = {v: {int(k): r for k, r in d.items()} for v, d in res.items()}
         cmd = f"gentp eval search-time --model {model} --rollouts {a.rollouts} --time-limit {a.time_limit}"
+        run = {"revision": saved.get("revision"), "measured_at": saved.get("written_at")}
     else:
         from gentp_cli.plan.search_time import SearchTimeConfig, run_search_time
         model = a.model or _debug_checkpoint()
@@ -69,6 +70,7 @@ def main() -> None:
                                                tuple(a.variants.split(",")), Path("/tmp/gentp-plan-bench/st"), a.beam))
         cmd = (f"python benchmarks/plan_bench.py --model {model} --rollouts {a.rollouts} --time-limit {a.time_limit}"
                f" --variants {a.variants} --beam {a.beam}")
+        run = {}
     for variant, key in (("bounded", "pruned"), ("narrowed", "bounded_last_only"), ("unnarrowed", "bounded_unnarrowed"),
                          ("merged", "merged_nobound"),
                          ("beam", "beam"), ("planned", "planned"),
@@ -79,15 +81,18 @@ def main() -> None:
             note = (f"paper (GPU, pruned): {PAPER[k]} s; " if key == "pruned" else "") + \
                    (f"{a.beam} nodes per level; " if key == "beam" else "") + \
                    (f"over the {a.time_limit:.0f} s limit" if over else f"{r.get('found', 0)}/{r.get('n', 0)} found")
-            record(f"search_time.{key}.{k}.mean_s", round(mean, 4), "s", cmd, note)
-            if r["ci95_s"] is not None and not over:
-                record(f"search_time.{key}.{k}.ci95_s", round(r["ci95_s"], 4), "s", cmd)
-            if not over and r.get("model_evaluations") is not None:
+            record(f"search_time.{key}.{k}.mean_s", round(mean, 4), "s", cmd, note, **run)
+            if over:                                    # an earlier run's figures of this cell would mislead
+                forget([f"search_time.{key}.{k}.{f}" for f in ("ci95_s", "model_evaluations", "found")])
+                continue
+            if r["ci95_s"] is not None:
+                record(f"search_time.{key}.{k}.ci95_s", round(r["ci95_s"], 4), "s", cmd, **run)
+            if r.get("model_evaluations") is not None:
                 record(f"search_time.{key}.{k}.model_evaluations", round(r["model_evaluations"], 1),
-                       "model evaluations (mean over rollouts)", cmd)
-            if not over and r.get("n"):
+                       "model evaluations (mean over rollouts)", cmd, **run)
+            if r.get("n"):
                 record(f"search_time.{key}.{k}.found", round(r.get("found", 0) / r["n"], 3),
-                       "fraction of rollouts whose search reached the goal", cmd, note)
+                       "fraction of rollouts whose search reached the goal", cmd, note, **run)
 
 
 if __name__ == "__main__":

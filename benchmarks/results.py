@@ -28,16 +28,28 @@ def load() -> dict:
     return json.loads(RESULTS.read_text()) if RESULTS.exists() else {}
 
 
-def record(key: str, value, unit: str, command: str, note: str | None = None) -> None:
-    """Set one entry and rewrite both files."""
+def record(key: str, value, unit: str, command: str, note: str | None = None, revision: str | None = None,
+           measured_at: str | None = None) -> None:
+    """Set one entry and rewrite both files (``revision``/``measured_at``: those of the run the figure comes
+    from, when it is recorded from saved results; default: now, at this checkout's revision)."""
     data = load()
-    entry = {"value": value, "unit": unit, "command": command, "revision": git_revision(),
-             "measured_at": now_iso(), "machine": machine()}
+    entry = {"value": value, "unit": unit, "command": command, "revision": revision or git_revision(),
+             "measured_at": measured_at or now_iso(), "machine": machine()}
     if note:
         entry["note"] = note
     data[key] = entry
     atomic_write_text(RESULTS, json.dumps(data, indent=2, sort_keys=True) + "\n")
     write_markdown(data)
+
+
+def forget(keys: list[str]) -> None:
+    """Drop entries (figures an over-limit run no longer has) and rewrite both files."""
+    data = load()
+    if any(k in data for k in keys):
+        for k in keys:
+            data.pop(k, None)
+        atomic_write_text(RESULTS, json.dumps(data, indent=2, sort_keys=True) + "\n")
+        write_markdown(data)
 
 
 def write_markdown(data: dict) -> None:
