@@ -70,13 +70,15 @@ def mean_ci(xs: list[float]) -> tuple[float, float]:
 
 def rollout_frames(model: Path, rollouts: int):
     """The protocol's set-up: (Rearrangement spec, its names, the loaded model, the first frames of
-    the Seen episodes seeded 0 .. rollouts - 1)."""
+    the Seen episodes seeded 0 .. rollouts - 1). The model's effects table is read here, at load as its
+    preconditions and frame axioms are, so that no search's time includes reading its data."""
     from ..sim.episode import reset_episode
     from ..sim.oracle_bench import make_env
     from ..sim.spec import load_spec
     spec = load_spec("rearrangement")
     names = list(spec.names)
     lm = load_planner_model(model, "rearrangement", len(names))
+    lm.effects(names)
     env = make_env("rearrangement", "seen", held_tilt=lm.held_tilt)
     frames = []
     for r in range(rollouts):
