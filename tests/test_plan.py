@@ -1445,8 +1445,8 @@ def _last_step_sampler(model) -> GroundedSampler:
     data (a pick only with the hand empty and on an object, a place only holding another name)."""
     from gentp_cli.plan.preconditions import Preconditions
     s = _framed_sampler(model)
-    args, hold = s.frame
-    s.require_frame(np.ones((3, len(UNARY) + len(BINARY)), dtype=bool), None, np.ones((3, len(BINARY), 2, 2), dtype=bool))
+    s.require_frame(np.ones((3, len(UNARY) + len(BINARY)), dtype=bool), None,
+                    np.ones((3, len(BINARY), 2, 2), dtype=bool))
     counts = np.zeros((3, 3, 2, 2), dtype=np.int64)            # (skill, hand cell, kind, [successes, attempts])
     counts[..., 1] = 100
     counts[0, 0, 0, 0] = 80                                     # pick: an object, the hand empty
