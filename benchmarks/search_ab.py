@@ -25,7 +25,7 @@ import torch
 from gentp_cli.plan.evaluate import SEARCH_TIME_GOALS
 from gentp_cli.plan.planner import SearchConfig
 from gentp_cli.plan.sampler import SamplerConfig
-from gentp_cli.plan.search_time import rollout_frames, search_rollouts
+from gentp_cli.plan.search_time import VARIANTS, rollout_frames, search_rollouts
 from gentp_cli.symbols import parse_goal
 
 
@@ -60,7 +60,7 @@ def main() -> None:
     torch.set_num_threads(a.threads)
     spec, names, lm, frames = rollout_frames(a.model, a.rollouts)
     goal = parse_goal(SEARCH_TIME_GOALS[a.steps], names)
-    scfg = SamplerConfig(effects=True, target_pairs=True) if a.presets_sampler else SamplerConfig()
+    scfg = VARIANTS["planned"][0] if a.presets_sampler else SamplerConfig()
     one_round(spec, names, lm, frames, goal, a.steps, scfg)                        # warm-up
     means, sigs = [], None
     for _ in range(a.rounds):

@@ -128,6 +128,7 @@ class _Base:
         self.frame: tuple[torch.Tensor, torch.Tensor] | None = None
         self.frame_own: torch.Tensor | None = None
         self.frame_pairs: torch.Tensor | None = None
+        self._last: LastStep | None = None             # :meth:`last_step`, built once the rules are set
         self.kept_logits: dict[int, tuple[torch.Tensor, torch.Tensor]] = {}
         self.repaired = 0
         self.goal: GoalMask | None = None
@@ -189,6 +190,7 @@ class _Base:
         order (plan/effects.py): an atom the expanded pair may not change is decoded as in the parent
         node. The decoded logits of every returned candidate are kept with its state, so a kept
         value carries down the whole plan."""
+        self._last = None
         m = np.asarray(may_change, dtype=bool).reshape(len(SKILLS), self.n, -1)
         rows = [SKILLS.index(k) for k in self.skills]                   # this sampler's skill order
         self.effects = torch.from_numpy(m[rows].reshape(len(rows) * self.n, -1))
@@ -203,6 +205,7 @@ class _Base:
         ``hold_pairs`` (len(SKILLS), len(BINARY), 2, 2) bool: likewise the relations between a target
         not held at the node and a name not carried there, per side and value at the node (the
         target-pair frame, :func:`~.frame.pair_masks`)."""
+        self._last = None
         args, pred = atom_arguments(self.n)
         rows = [SKILLS.index(k) for k in self.skills]
         self.frame = (torch.from_numpy(args).float(), torch.from_numpy(np.asarray(hold, dtype=bool)[rows][:, pred]))
@@ -333,7 +336,13 @@ class _Base:
         return out
 
     def last_step(self) -> LastStep:
-        """The rules of :meth:`kept` as tables over this sampler's (skill, target) pairs (plan/reach.py)."""
+        """The rules of :meth:`kept` as tables over this sampler's (skill, target) pairs (plan/reach.py);
+        built on first use after the last ``require_*`` call."""
+        if self._last is None:
+            self._last = self._build_last_step()
+        return self._last
+
+    def _build_last_step(self) -> LastStep:
         S, n = len(self.skills), self.n
         args, hold = self.frame
         A = args.shape[0]
@@ -374,6 +383,7 @@ class _Base:
     def require_preconditions(self, preconditions: Preconditions, fixture: np.ndarray) -> None:
         """Evaluate only the (skill, target) pairs that ``preconditions`` allow in each node;
         ``fixture`` (n,) bool says which names are fixtures."""
+        self._last = None
         self.preconditions = (preconditions, np.asarray(fixture, dtype=bool))
 
     def _pairs(self, nodes: Sequence[torch.Tensor], truth: np.ndarray | None) -> list[list[tuple[int, int]]]:
