@@ -236,10 +236,10 @@ def test_model_step_checks_checksums_and_config(tmp_path):
     assert not is_done(Step("t", "model", (), out, expect))
 
 
-def _model(out: Path, train: dict) -> dict:
+def _model(out: Path, train: dict, kind: str = "transition") -> dict:
     out.mkdir(parents=True)
     (out / "model.safetensors").write_bytes(b"weights")
-    (out / "config.json").write_text(json.dumps({"kind": "transition", "method": "ours", "preset": "small",
+    (out / "config.json").write_text(json.dumps({"kind": kind, "method": "ours", "preset": "small",
                                                  "task": "cooking", "train": train}))
     files = {n: sha256_file(out / n) for n in ("model.safetensors", "config.json")}
     (out / "manifest.json").write_text(json.dumps({"files": files}))
@@ -252,8 +252,15 @@ def test_a_model_of_older_preset_settings_is_set_aside_and_retrained(tmp_path):
     expect = {**hp, "kind": "transition", "method": "ours", "preset": "small", "seed": 0, "task": "cooking"}
     _model(tmp_path / "new", {**hp, "seed": 0, "threads": 1})
     assert is_done(Step("t", "model", (), tmp_path / "new", expect))      # run-only fields do not matter
-    _model(tmp_path / "before", {**{k: v for k, v in hp.items() if k != "false_changes"}, "seed": 0})
-    assert is_done(Step("t", "model", (), tmp_path / "before", expect))   # trained before the field existed
+    _model(tmp_path / "before", {**{k: v for k, v in hp.items() if k not in ("false_changes", "grad_clip")},
+                                 "seed": 0})
+    assert is_done(Step("t", "model", (), tmp_path / "before", expect))   # trained before the fields existed
+    rep_hp = preset_hyperparameters("pretrain", "small")
+    assert rep_hp["grad_clip"] == 0.0
+    _model(tmp_path / "rep", {k: v for k, v in rep_hp.items() if k != "grad_clip"}, "representation")
+    assert is_done(Step("t", "model", (), tmp_path / "rep", {**rep_hp, "kind": "representation"}))
+    assert not is_done(Step("t", "model", (), tmp_path / "rep", {**rep_hp, "kind": "representation",
+                                                                  "grad_clip": 1.0}))
     old = tmp_path / "old"
     _model(old, {**hp, "seed": 0, "lr": hp["lr"] * 2})                    # the preset has changed since
     step = Step("t", "model", ("no-such-command", "--out", str(old)), old, expect, resume_flag=True)

@@ -81,6 +81,32 @@ def test_resume_reaches_the_same_parameters(data, tmp_path):
     assert [h["epoch"] for h in hist] == [1, 2]
 
 
+def test_gradient_clipping_scales_the_total_norm_down_and_reports_it_before():
+    from gentp_cli.train.loop import clip_gradients
+    lin = torch.nn.Linear(3, 2)
+    with torch.no_grad():
+        lin.weight.fill_(0.0)
+        lin.bias.fill_(0.0)
+    (lin(torch.ones(1, 3)) - torch.tensor([[3.0, 4.0]])).pow(2).sum().backward()   # d/dw = -2 (3, 4) per input
+    true = torch.cat([p.grad.flatten() for p in lin.parameters()]).norm().item()
+    assert true == pytest.approx(20.0)                                              # 10 * sqrt(4 inputs: 3 + bias)
+    assert clip_gradients(lin, 0.0) == pytest.approx(true)                          # 0: off
+    assert torch.cat([p.grad.flatten() for p in lin.parameters()]).norm().item() == pytest.approx(true)
+    assert clip_gradients(lin, 100.0) == pytest.approx(true)                        # under the limit: unchanged
+    assert torch.cat([p.grad.flatten() for p in lin.parameters()]).norm().item() == pytest.approx(true)
+    assert clip_gradients(lin, 2.0) == pytest.approx(true)
+    clipped = torch.cat([p.grad.flatten() for p in lin.parameters()])
+    assert clipped.norm().item() == pytest.approx(2.0, rel=1e-4)
+    assert torch.allclose(clipped[:3], torch.tensor([-0.6, -0.6, -0.6]), atol=1e-4)   # direction kept
+
+
+def test_a_clipped_run_records_its_limit_and_every_epoch_its_gradient_norms(data, tmp_path):
+    run_pretrain(MC, PC.with_overrides(epochs=1, grad_clip=0.5), PretrainRun(data["seen"], tmp_path / "r"))
+    assert json.loads((tmp_path / "r" / "config.json").read_text())["train"]["grad_clip"] == 0.5
+    row = json.loads((tmp_path / "r" / "metrics.json").read_text())["history"][0]
+    assert 0.0 < row["train/grad_norm"] <= row["train/grad_norm_max"]
+
+
 def test_best_epoch_counts_the_changed_atoms():
     """Two epochs equal on the plain accuracies: the one right on more changed atoms is the better;
     a validation set where nothing changes scores on the plain accuracies alone."""
@@ -203,6 +229,8 @@ def test_bad_input_is_one_line_exit_2(data, reps, tmp_path):
                           "--rep", str(tilted)]), "--held-tilt 1.2", "--held-tilt 0.0")
     _one_line_error(_cli(["train", "pretrain", "--data", str(data["seen"]), "--out", str(reps["hybrid"])]),
                     "--resume")
+    _one_line_error(_cli(["train", "transition", "--data", str(data["explore"]), "--out", str(tmp_path / "y"),
+                          "--method", "ours-no-pre", "--grad-clip", "-1"]), "--grad-clip", "0: off")
 
 
 def test_a_checkpoint_records_the_hand_tilt_of_its_data_and_older_ones_read_as_pointing_down(tmp_path):

@@ -80,8 +80,7 @@ def _flat_config(out: Path) -> dict | None:
     c = _json(out / "config.json")
     if not isinstance(c, dict):
         return None
-    added = ADDED_TRAIN_FIELDS if c.get("kind") == "transition" else {}
-    return {**added, **(c.get("train") or {}), **c}
+    return {**ADDED_TRAIN_FIELDS, **(c.get("train") or {}), **c}
 
 
 def _model_done(step: Step) -> bool:

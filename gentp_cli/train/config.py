@@ -71,6 +71,9 @@ class PretrainConfig(ConfigMixin):
     """Adam learning rate."""
     weight_decay: float = 0.0
     """Adam weight decay."""
+    grad_clip: float = 0.0
+    """Clip the gradients' total norm to this before each Adam step (0: off, as in the paper); each
+    epoch logs the mean and largest norm before clipping (train/grad_norm, train/grad_norm_max)."""
     seg_weight: float = 1.0
     """Weight of the class-balanced segmentation reconstruction loss."""
     max_frames: int = 0
@@ -86,6 +89,7 @@ class PretrainConfig(ConfigMixin):
 
     def validate(self) -> "PretrainConfig":
         check_positive(self, ("epochs", "batch_size"))
+        _check_clip(self.grad_clip)
         _check_device(self.device)
         return self
 
@@ -128,6 +132,9 @@ class TransitionConfig(ConfigMixin):
     """Weight of DAF's feasibility (skill success) loss."""
     param_freqs: int = 0
     """DAF: Fourier frequencies of its 3D-point parameter (0: the point in metres as it is)."""
+    grad_clip: float = 0.0
+    """Clip the gradients' total norm to this before each Adam step (0: off, as in the paper); each
+    epoch logs the mean and largest norm before clipping (train/grad_norm, train/grad_norm_max)."""
     val_fraction: float = 0.25
     """Share of trajectories (the last ones) held out for validation."""
     per_layout: int = 0
@@ -147,6 +154,7 @@ class TransitionConfig(ConfigMixin):
             raise UserError(f"--param-freqs must lie in 0..12 (got {self.param_freqs})")
         if not 0.0 <= self.val_fraction < 1.0:
             raise UserError(f"--val-fraction must lie in [0, 1) (got {self.val_fraction})")
+        _check_clip(self.grad_clip)
         _check_device(self.device)
         return self
 
@@ -154,6 +162,11 @@ class TransitionConfig(ConfigMixin):
 def _check_device(device: str) -> None:
     if device not in DEVICES:
         raise UserError(f"--device '{device}' is not valid; valid: {', '.join(DEVICES)}")
+
+
+def _check_clip(clip: float) -> None:
+    if not clip >= 0.0:
+        raise UserError(f"--grad-clip must be a norm of at least 0 (0: off; got {clip})")
 
 
 def check_method(method: str) -> str:
@@ -182,7 +195,7 @@ PRETRAIN_PRESETS: dict[str, PretrainConfig] = {
 #: Training fields added since checkpoints were first written, with the value every earlier run had:
 #: a checkpoint's config without the field is the same run as one with that value (the chain's
 #: finished-step check and ``--resume`` read it so).
-ADDED_TRAIN_FIELDS: dict[str, object] = {"false_changes": 0.0}
+ADDED_TRAIN_FIELDS: dict[str, object] = {"false_changes": 0.0, "grad_clip": 0.0}
 
 #: debug and small weigh the predicate alignment 10x and add the changed-atom term: with the paper's
 #: weights and 60 exploration trajectories per layout the models learn "nothing changes" (changed

@@ -41,6 +41,7 @@ class Fit:
     resume: bool = False
     recorder: Any = None                                      # viz.train_log.TrainRecorder or None
     desc: str = "train"
+    grad_clip: float = 0.0                                    # total gradient norm clipped to (0: off)
 
 
 def epoch_order(n: int, seed: int, epoch: int) -> torch.Tensor:
@@ -100,7 +101,7 @@ def _train_epoch(f: Fit, epoch: int, stepper: Callable[[torch.Tensor], dict[str,
     f.model.train()
     order = epoch_order(f.n_items, f.seed, epoch)
     sums: dict[str, float] = {}
-    n = 0
+    n, peak = 0, 0.0
     bar = progress_bar(range(0, f.n_items, f.batch_size), desc=f"{f.desc} {epoch + 1}/{f.epochs}", unit="batch",
                        leave=False, dynamic_ncols=True, disable=not is_main())
     for i in bar:
@@ -110,17 +111,32 @@ def _train_epoch(f: Fit, epoch: int, stepper: Callable[[torch.Tensor], dict[str,
         losses = stepper(local_items(idx))
         f.opt.zero_grad(set_to_none=True)
         losses["loss"].backward()
+        norm = clip_gradients(f.model, f.grad_clip)
         f.opt.step()
         n += 1
         for k, v in losses.items():
             sums[k] = sums.get(k, 0.0) + float(v.detach())
+        sums["grad_norm"] = sums.get("grad_norm", 0.0) + norm
+        peak = max(peak, norm)
         bar.set_postfix(loss=f"{sums['loss'] / n:.4f}", refresh=False)
         if f.recorder is not None:
             f.recorder.losses(epoch * 100_000 + i // f.batch_size, {k: float(v.detach()) for k, v in losses.items()})
-    return {f"train/{k}": v / max(n, 1) for k, v in sums.items()}
+    return {**{f"train/{k}": v / max(n, 1) for k, v in sums.items()}, "train/grad_norm_max": peak}
+
+
+def clip_gradients(model: torch.nn.Module, max_norm: float) -> float:
+    """The total L2 norm of ``model``'s gradients before clipping; scaled down to ``max_norm``
+    when it is larger (``max_norm`` 0: left as they are)."""
+    params = [p for p in model.parameters() if p.grad is not None]
+    if not params:
+        return 0.0
+    norm = torch.nn.utils.get_total_norm([p.grad for p in params])
+    if max_norm > 0:
+        torch.nn.utils.clip_grads_with_norm_(params, max_norm, norm)
+    return float(norm)
 
 
 def _short(row: dict[str, Any]) -> dict[str, Any]:
-    shown = ("train/loss", "seen/acc", "seen/f1", "seen/mask_iou", "unseen/acc", "unseen/mask_iou")
+    shown = ("train/loss", "train/grad_norm_max", "seen/acc", "seen/f1", "seen/mask_iou", "unseen/acc", "unseen/mask_iou")
     keep = [k for k in row if "/" not in k or k in shown]
     return {k: round(row[k], 4) if isinstance(row[k], float) else row[k] for k in keep}

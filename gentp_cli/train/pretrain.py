@@ -101,7 +101,7 @@ def run_pretrain(model_cfg: ModelConfig, cfg: PretrainConfig, run: PretrainRun) 
 
     try:
         best, _ = fit(Fit(Path(run.out), rep, opt, cfg.epochs, len(train), cfg.batch_size, cfg.seed, step, evaluate,
-                          config, run.resume, recorder, "pretrain"))
+                          config, run.resume, recorder, "pretrain", cfg.grad_clip))
     finally:
         if recorder is not None:
             recorder.close()

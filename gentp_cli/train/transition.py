@@ -230,7 +230,7 @@ def run_transition(model_cfg: ModelConfig, cfg: TransitionConfig, run: Transitio
 
     try:
         best, _ = fit(Fit(Path(run.out), model, opt, cfg.epochs, len(windows), cfg.batch_size, cfg.seed, step,
-                          evaluate, config, run.resume, recorder, run.method))
+                          evaluate, config, run.resume, recorder, run.method, cfg.grad_clip))
     finally:
         if recorder is not None:
             recorder.close()
