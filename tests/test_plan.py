@@ -147,7 +147,6 @@ def test_reground_executes_later_steps_at_the_pixel_chosen_on_the_frame_of_now(m
 
     def reground(lm, frame, names, row, scfg, seed, n_roles, **kw):
         asked.append(row["skill"])
-        befores.append(kw["before"])
         return None if row["skill"] == "pour" else [9, 9]
 
     monkeypatch.setattr(closed_loop, "skills", SimpleNamespace(execute=execute))
@@ -158,11 +157,9 @@ def test_reground_executes_later_steps_at_the_pixel_chosen_on_the_frame_of_now(m
     env = SimpleNamespace(observe=lambda: SimpleNamespace(rgb=None))
     lm = SimpleNamespace(model=SimpleNamespace(param_kind="pixel"))
     cfg = SimpleNamespace(replan=False, partial=False, reground=True, sampler=None, seed=0)
-    rows = [{"skill": k, "target": "A", "pixel": [1, 1], "predicted": [k]} for k in ("pick", "place", "pour")]
-    befores = []
+    rows = [{"skill": k, "target": "A", "pixel": [1, 1]} for k in ("pick", "place", "pour")]
     out = closed_loop.execute_or_replan(env, lm, [], None, rows, cfg, SearchConfig(max_depth=4), [])
     assert done == [("pick", (1, 1)), ("place", (9, 9)), ("pour", (1, 1))] and asked == ["place", "pour"]
-    assert befores == [["pick"], ["place"]]                              # each step's parent state
     assert out["regrounded"] == 1 and [s.get("planned_pixel") for s in out["steps"]] == [None, [1, 1], None]
     done.clear()
     out = closed_loop.execute_or_replan(env, lm, [], None, rows, SimpleNamespace(**{**vars(cfg), "reground": False}),
@@ -221,22 +218,6 @@ def test_a_failed_step_is_retried_at_once_from_the_real_frame_avoiding_its_pixel
     fail_at.add((5, 5))
     out = closed_loop.execute_or_replan(env, lm, [], None, plan, cfg, SearchConfig(max_depth=2), [])
     assert done == [("pick", (1, 1)), ("pick", (5, 5)), ("place", (7, 7))] and out["retried"] == 1
-
-
-def test_a_pixel_on_an_object_the_step_is_predicted_to_relate_anew_is_not_moved():
-    """The Rearrangement failure of session 43: "place B" predicted OnTop(A, B) and OnTop(A, stove)
-    (B's imagined mask spread over the stove); its pixel on the stove does what was planned, one on
-    the sink (related to A before the step too) or the counter (in no new atom) does not."""
-    from gentp_cli.plan.reground import aims_at_a_planned_change, atom_args
-    assert atom_args("OnTop(A,stove)") == ["A", "stove"] and atom_args("Cooked(food)") == ["food"]
-    before = ["InHand(A)", "OnTop(B,sink)", "OnTop(A,sink)"]
-    after = ["OnTop(A,B)", "OnTop(A,stove)", "OnTop(B,sink)", "OnTop(A,sink)"]
-    assert aims_at_a_planned_change("stove", after, before)
-    assert aims_at_a_planned_change("B", after, before)
-    assert not aims_at_a_planned_change("sink", after, before)
-    assert not aims_at_a_planned_change("counter", after, before)
-    assert not aims_at_a_planned_change(None, after, before)                # the background
-    assert not aims_at_a_planned_change("stove", after, None)               # the first step: nothing known
 
 
 def test_closest_candidate_predicts_the_planned_state_most_closely_then_is_most_confident():

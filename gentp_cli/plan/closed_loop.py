@@ -51,7 +51,6 @@ def execute_or_replan(env, lm, names: Sequence[str], goal: Goal, rows: list[dict
     steps, replans, regrounded, queue = [], 0, 0, list(rows)
     failed: list[tuple[str, str, list[int]]] = []  # (skill, planned target, pixel) of each retried failure
     fresh, retry = True, False                     # the queue's next row was planned on this frame
-    before: list[str] | None = None                # the predicted atoms of the row executed last
     while len(steps) < search.max_depth + len(failed) and not goal_holds(env, goal):
         frame = env.observe()
         if steps and (cfg.replan or (partial and not queue) or retry):
@@ -65,8 +64,8 @@ def execute_or_replan(env, lm, names: Sequence[str], goal: Goal, rows: list[dict
         row, pixel = queue.pop(0), None
         if reground and not fresh:
             pixel = reground_pixel(lm, frame, names, row, cfg.sampler, cfg.seed, n_roles,
-                                   avoid=failed, avoid_radius=AVOID_RADIUS_PX, before=before)
-        fresh, before = False, row.get("predicted")
+                                   avoid=failed, avoid_radius=AVOID_RADIUS_PX)
+        fresh = False
         moved = pixel is not None and list(pixel) != list(row["pixel"])
         regrounded += int(moved)
         r = skills.execute(env, frame, row["skill"], tuple(pixel if moved else row["pixel"]))

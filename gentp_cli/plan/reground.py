@@ -10,13 +10,8 @@ the table. Regrounding runs Alg. 1 once at the root of the current frame and tak
 candidates of the planned (skill, target), the one whose predicted state agrees with the planned
 step's predicted state on the most atoms (ties: the more confident). A pixel still on its target
 is kept: moving it would trade the place the search chose for one read off a frame in which the
-hand may hide what it holds. So is a pixel on an object the step is predicted to relate to anew
-(an atom true after it and not before names that object): a later step's target is read off masks
-of the imagined state, and a place labelled "B" because B's imagined mask spread over the stove,
-predicted to give OnTop(A, stove), does what was planned where it is (moved onto B it put A on B
-in all 11 regrounded Rearrangement places of the 24-epoch Ours, each a failed trial). The plan
-itself -- which skills, on which targets, in which order -- does not change; that is
-``--replan``'s job.
+hand may hide what it holds. The plan itself -- which skills, on which targets, in which order --
+does not change; that is ``--replan``'s job.
 """
 
 from __future__ import annotations
@@ -42,30 +37,15 @@ def closest_candidate(cands: Sequence[Candidate], names: Sequence[str], planned:
     return max(cands, key=score, default=None)
 
 
-def atom_args(atom: str) -> list[str]:
-    """The object names of an atom key: ``"OnTop(A,stove)"`` -> ``["A", "stove"]``."""
-    return [a.strip() for a in atom[atom.index("(") + 1:atom.rindex(")")].split(",")]
-
-
-def aims_at_a_planned_change(hit: str | None, predicted: Sequence[str], before: Sequence[str] | None) -> bool:
-    """Does the object ``hit`` appear in an atom the step is predicted to make true (in
-    ``predicted``, not in the state ``before`` it; None: not known, so no)?"""
-    if hit is None or before is None:
-        return False
-    return any(hit in atom_args(a) for a in set(predicted) - set(before))
-
-
 def reground_pixel(lm, frame, names: Sequence[str], row: dict, scfg: SamplerConfig, seed: int,
                    n_roles: int | None, avoid: Sequence[tuple[str, str, Sequence[int]]] = (),
-                   avoid_radius: float = 0.0, before: Sequence[str] | None = None) -> list[int] | None:
+                   avoid_radius: float = 0.0) -> list[int] | None:
     """The (row, col) of ``frame`` at which the plan step ``row`` (skill, target, pixel, predicted
     atoms; :func:`~.planner.step_rows`) is expected to do what was planned, when its planned pixel no
-    longer lies on its target there nor on an object of an atom the step makes true (``before``: the
-    previous step's predicted atoms); None when it does, or when the pair has no candidate at
+    longer lies on its target there; None when it still does, or when the pair has no candidate at
     this frame (e.g. the skill preconditions rule it out given the hand read there). ``avoid``: the
     episode's failed (skill, target, pixel), left out as in :func:`~.planner.encode_root`."""
-    hit = frame.name_at(tuple(row["pixel"]))
-    if hit == row["target"] or aims_at_a_planned_change(hit, row["predicted"], before):
+    if frame.name_at(tuple(row["pixel"])) == row["target"]:
         return None
     x, _, _, sampler = encode_root(lm, frame, names, scfg, seed, n_roles, avoid, avoid_radius)
     cands = [c for c in sampler.expand(x) if c.skill == row["skill"] and names[c.target] == row["target"]]
