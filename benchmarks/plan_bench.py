@@ -9,8 +9,8 @@ until the nineteenth session the ``pruned`` key had no narrowing), ``search_time
 + merge, without the bound; before 2026-12-18 this was the ``pruned`` key),
 ``search_time.pruned_nomerge.<k>.*`` (the paper's plain BFS over Alg. 1),
 ``search_time.beam.<k>.*`` (bounded + ``--beam`` nodes per level, those nearest the goal first),
-``search_time.planned.<k>.*`` (bounded + ``--effects --target-pairs``, the search as the debug and small
-presets evaluate) and
+``search_time.planned.<k>.*`` (bounded + ``--effects --target-pairs --held-pairs``, the search as the
+debug and small presets evaluate) and
 ``search_time.pixelwise.<k>.mean_s``, each with ``.found`` (the share of rollouts whose search
 reached the goal) and ``.model_evaluations`` (mean per search); a variant that hits the time limit
 is recorded as the limit with ``over_limit`` in the note.

@@ -55,7 +55,7 @@ def main() -> None:
     ap.add_argument("--compare", type=Path)
     ap.add_argument("--profile", action="store_true")
     ap.add_argument("--presets-sampler", action="store_true",
-                    help="plan with --effects --target-pairs, as the debug and small presets evaluate")
+                    help="plan with --effects --target-pairs --held-pairs, as the debug and small presets evaluate")
     a = ap.parse_args()
     torch.set_num_threads(a.threads)
     spec, names, lm, frames = rollout_frames(a.model, a.rollouts)

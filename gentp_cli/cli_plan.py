@@ -95,6 +95,12 @@ def _search_options(f):
                           "exploration data says the skill changes at most 1% of them (per predicate, side and "
                           "value), e.g. placing in the microwave while holding A leaves the towel in the sink; "
                           "off by default, and off with --no-frame."),
+        click.option("--held-pairs", is_flag=True,
+                     help="Also keep, at the parent's value, the relations between a held name and a name apart "
+                          "from the skill's target (not it, not what it rests on or in, not carried), where the "
+                          "model's exploration data says the skill changes at most 1% of them (per predicate, "
+                          "side and value), e.g. placing A on B in the sink does not put A on the stove; off by "
+                          "default, and off with --no-frame."),
         click.option("--occlusion", is_flag=True, help=_doc(SamplerConfig, "occlusion")),
         click.option("--no-goal-central", is_flag=True,
                      help="Keep one goal-satisfying candidate per predicted state, as for any other state. By "
@@ -108,12 +114,13 @@ def _search_options(f):
 
 def _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no_static_fixtures,
              no_invariants, no_preconditions, effects, no_frame, occlusion=False,
-             no_goal_central=False, target_frame=False, target_pairs=False) -> SamplerConfig:
+             no_goal_central=False, target_frame=False, target_pairs=False, held_pairs=False) -> SamplerConfig:
     return SamplerConfig(max_pixels=max_pixels, threshold=threshold, pixelwise=pixelwise, pixel_choice=pixel_choice,
                          observed_masks=not predicted_masks, static_fixtures=not no_static_fixtures,
                          invariants=not no_invariants, preconditions=not no_preconditions, effects=effects,
                          frame=not no_frame, occlusion=occlusion, goal_central=not no_goal_central,
-                         target_frame=target_frame and not no_frame, target_pairs=target_pairs and not no_frame)
+                         target_frame=target_frame and not no_frame, target_pairs=target_pairs and not no_frame,
+                         held_pairs=held_pairs and not no_frame)
 
 
 _reground_option = click.option(
@@ -155,7 +162,7 @@ _retries_option = click.option(
 def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, partial, reground, retries, record, out,
          max_pixels, threshold, pixelwise, no_merge, no_narrow, time_limit, beam, pixel_choice, predicted_masks,
          no_static_fixtures, no_invariants, no_preconditions, effects, no_frame, target_frame, target_pairs,
-         occlusion, no_goal_central) -> None:
+         held_pairs, occlusion, no_goal_central) -> None:
     """Search a plan for GOAL with a learned transition model (Alg. 1 + 2), print it as a table,
     write plan.json; --execute runs it in the simulator."""
     from .sim.spec import check_goal
@@ -166,7 +173,7 @@ def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, p
                         replan,
                         record, out, _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks,
                                               no_static_fixtures, no_invariants, no_preconditions, effects, no_frame,
-                                              occlusion, no_goal_central, target_frame, target_pairs),
+                                              occlusion, no_goal_central, target_frame, target_pairs, held_pairs),
                         not no_merge, time_limit, beam, partial, not no_narrow, reground, retries))
 
 
@@ -194,7 +201,7 @@ def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, partia
           ray_address,
           max_pixels, threshold, pixelwise, no_merge, no_narrow, time_limit, beam, pixel_choice, predicted_masks,
          no_static_fixtures, no_invariants, no_preconditions, effects, no_frame, target_frame, target_pairs,
-         occlusion, no_goal_central) -> None:
+         held_pairs, occlusion, no_goal_central) -> None:
     """Success of methods x seeds x trials x object sets on a task's goal; per-trial JSON lines
     (success, plan, planning time, nodes, model evaluations) and summary.json in --out."""
     if ctx.invoked_subcommand is not None:
@@ -209,7 +216,7 @@ def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, partia
     run_eval(EvalConfig(task, tuple(models), tuple(s.strip() for s in objects.split(",") if s.strip()), trials,
                         seed, out, workers, replan, _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no_static_fixtures,
                                  no_invariants, no_preconditions, effects, no_frame, occlusion,
-                                 no_goal_central, target_frame, target_pairs),
+                                 no_goal_central, target_frame, target_pairs, held_pairs),
                         not no_merge, time_limit, Backend(backend, ray_address), beam, partial, not no_narrow,
                         reground, retries))
 
@@ -223,7 +230,7 @@ def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, partia
               help="Comma-separated: pruned (Alg. 1 in the paper's BFS), merged (pruned + merge), bounded "
                    "(merged + branch and bound + every level narrowed to the goal in the steps left: gentp plan's "
                    "search), narrowed (bounded, the last level narrowed only), unnarrowed (bounded, no level "
-                   "narrowed), planned (bounded + --effects --target-pairs, as the debug and small presets "
+                   "narrowed), planned (bounded + --effects --target-pairs --held-pairs, as the debug and small presets "
                    "evaluate), pixelwise, beam (bounded + --beam).")
 @click.option("--beam", type=int, default=8, show_default=True, help="Nodes kept per level by the beam variant.")
 @click.option("--out", type=click.Path(path_type=Path), default=None, help="Where search_time.json goes.")

@@ -98,17 +98,20 @@ def test_reground_effects_and_target_pairs_evals_are_passed_on_and_are_settings_
     from gentp_cli.plan.evaluate import same_settings
     plain = next(s for s in plan_chain(_cfg(tmp_path)) if s.kind == "eval")     # the dataclass default: off
     assert "--reground" not in plain.args and "--effects" not in plain.args
-    assert "--target-pairs" not in plain.args
+    assert "--target-pairs" not in plain.args and "--held-pairs" not in plain.args
     for kw, flag in (({"reground": True}, "--reground"), ({"effects": True}, "--effects"),
-                     ({"target_pairs": True}, "--target-pairs")):
+                     ({"target_pairs": True}, "--target-pairs"), ({"held_pairs": True}, "--held-pairs")):
         ev = next(s for s in plan_chain(_cfg(tmp_path, **kw)) if s.kind == "eval")
         assert flag in ev.args
         trial = {**ev.expect["settings"], "narrow": True}
         assert same_settings(trial, ev.expect["settings"]) and not same_settings(trial, plain.expect["settings"])
     from gentp_cli.experiment.chain import EXPERIMENT_PRESETS
-    on = ("reground", "effects", "target_pairs")
+    on = ("reground", "effects", "target_pairs", "held_pairs")
     assert all(EXPERIMENT_PRESETS[p][k] for p in ("debug", "small") for k in on)
     assert not any(EXPERIMENT_PRESETS["paper"][k] for k in on)
+    old = {**plain.expect["settings"], "sampler": {k: v for k, v in plain.expect["settings"]["sampler"].items()
+                                                   if k != "held_pairs"}}          # a trial from before the field
+    assert same_settings(old, plain.expect["settings"])
 
 
 def test_retries_eval_is_passed_on_and_is_a_setting_of_its_own(tmp_path):

@@ -1296,6 +1296,53 @@ def test_target_pairs_keep_a_relation_of_the_target_with_a_free_name(untrained):
     assert not kept[keys.index("OnTop(d,a)")] and not kept[keys.index("OnTop(a,c)")]
 
 
+def test_held_pairs_count_the_held_names_relations_with_names_apart_from_the_target():
+    """A place of held A (0) on B (1), which lies in the sink (2) on the counter (3): A's relations
+    with the stove (4) are counted, not those with B, the sink or the counter (what B rests on,
+    directly or through the sink), nor with C (5) resting on A (it travels with the hand)."""
+    from gentp_cli.plan.frame import held_pair_counts, resting_on
+    N, U, top = 6, len(UNARY), BINARY.index("OnTop")
+    unary = np.zeros((2, N, U), dtype=np.int8)
+    binary = np.zeros((2, N, N, len(BINARY)), dtype=np.int8)
+    for i in range(N):
+        binary[:, i, i] = -1
+    unary[0, 0, UNARY.index("InHand")] = 1
+    binary[:, 1, 2, top] = binary[:, 2, 3, top] = binary[:, 4, 3, top] = binary[:, 5, 0, top] = 1
+    binary[1, 0, 1, top] = binary[1, 0, 2, top] = 1                   # A lands on B, touching the sink
+    rest = resting_on((binary[0] == 1).any(axis=-1))
+    assert rest[1].tolist() == [False, False, True, True, False, False]   # B: on the sink, so on the counter
+    changed, seen = held_pair_counts(unary, binary, np.array([1]))
+    assert seen[0, top].tolist() == [[1, 0], [1, 0]] and changed[0, top].sum() == 0   # only (A, stove)
+    binary[1, 0, 4, top] = 1                                          # ... and on the stove
+    assert held_pair_counts(unary, binary, np.array([1]))[0][0, top].tolist() == [[1, 0], [0, 0]]
+    unary[0, 0, UNARY.index("InHand")] = 0                            # nothing held: nothing counted
+    assert held_pair_counts(unary, binary, np.array([1]))[1].sum() == 0
+
+
+def test_held_pairs_keep_the_held_names_relations_with_names_apart_from_the_target(untrained):
+    """With the held-pair frame a place of held a on b, which lies on c, keeps OnTop(a, d) of the
+    node, not OnTop(a, b) nor OnTop(a, c) (what the place may put a on), nor relations of b."""
+    from gentp_cli.data.schema import SKILLS
+    from gentp_cli.plan.frame import PREDICATES, held_masks, node_apart
+    from gentp_cli.plan.symbolic import held_names_index
+    n = 4
+    keys = atom_keys(["a", "b", "c", "d"])
+    hold = np.zeros((len(SKILLS), len(PREDICATES)), dtype=bool)
+    held = np.zeros((len(SKILLS), len(BINARY), 2, 2), dtype=bool)
+    held[SKILLS.index("place"), BINARY.index("OnTop"), 0, 0] = True  # a place keeps a false OnTop(held, x)
+    masks = held_masks(held, n, [SKILLS.index("place"), SKILLS.index("pick")])
+    assert masks.shape == (2, 2, 2, len(keys)) and masks[0, 0, 0].sum() == n * (n - 1) and masks.sum() == n * (n - 1)
+    truth = np.zeros((1, len(keys)), dtype=bool)
+    truth[0, held_names_index(n)[0]] = True                            # a held, b on c
+    truth[0, keys.index("OnTop(b,c)")] = True
+    assert node_apart(truth, n)[0, 1].tolist() == [False, False, False, True]   # apart from b: d only
+    s = GroundedSampler(untrained, n, ("place", "pick"), SamplerConfig(max_pixels=8, threshold=0.0))
+    s.require_frame(hold, None, None, held)
+    kept = s.kept(truth, torch.zeros(1, dtype=torch.long), torch.tensor([1])).numpy()[0]   # place on b
+    assert kept[keys.index("OnTop(a,d)")] and kept.sum() == 1
+    assert not s.kept(truth, torch.zeros(1, dtype=torch.long), torch.tensor([n + 1])).numpy().any()  # pick b
+
+
 def _framed_sampler(model) -> GroundedSampler:
     """A sampler over 4 names (2 fixtures) with the invariants and every (skill, predicate) framed."""
     from gentp_cli.data.schema import SKILLS

@@ -161,7 +161,9 @@ def test_success_cells_of_other_eval_settings_get_their_own_archive_and_keys():
     assert settings_label(both) == "reground-effects"
     assert settings_label({"replan": True, "sampler": {"effects": True}}) == "effects-replan"
     chain = {"partial": True, "reground": True, "retries": 1, "sampler": {"effects": True, "target_pairs": True}}
-    assert settings_label(chain) == "reground-effects-target-pairs-retries"      # the small preset's since session 32
+    assert settings_label(chain) == "reground-effects-target-pairs-retries"      # the small preset's, sessions 32-42
+    held = {**chain, "sampler": {**chain["sampler"], "held_pairs": True}}
+    assert settings_label(held) == "reground-effects-target-pairs-held-pairs-retries"   # since session 43
     assert settings_label({**both, "retries": 0, "sampler": {"effects": True, "target_pairs": False}}) == "reground-effects"
     split = split_by_label({"cooking": [plain, both, old]})
     assert split == {None: {"cooking": [plain, old]}, "reground-effects": {"cooking": [both]}}

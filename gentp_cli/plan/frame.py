@@ -35,6 +35,16 @@ and value before the step: on the 300-trajectory Rearrangement data a place made
 it the Cleaning model predicts "place in the microwave while holding A" to put the *towel* (in the
 sink) into the microwave, and the search returns that plan (thirty-second session). A pour carries
 what rests in the held container; that content is not free, so the model's prediction stands.
+
+The same count over the *relations between a held name and a name apart from the target* -- one
+that is not the target, not what the target rests on or in (directly or through others), and not
+carried -- gives the held-pair frame (``SamplerConfig.held_pairs``), per skill, binary predicate,
+side and value before: on the 300-trajectory Rearrangement data a place made 34 of 4,569 such
+``OnTop(held, x)`` true (0.7%: the towel is flat, and what is placed on it also touches the counter),
+on the Cooking data 205 of 10,301 (2%: a place aimed at the pan on the stove that lands on the
+counter), so only Rearrangement's is kept. Without it the 24-epoch Rearrangement Ours predicts
+"place A on B" (B in the sink) to put A on the stove, and in 11 of its 19 failed trials the search
+returned that plan (forty-third session).
 """
 
 from __future__ import annotations
@@ -72,6 +82,11 @@ class Bystanders:
     target (not held at its start) and a free name that changed (:func:`pair_counts`)."""
     pair_seen: np.ndarray
     """(S, len(BINARY), 2, 2) int: ... and those seen."""
+    held_changed: np.ndarray
+    """(S, len(BINARY), 2 sides ((held, x), (x, held)), 2 values before) int: the relations between a
+    name held at a step's start and a name apart from its target that changed (:func:`held_pair_counts`)."""
+    held_seen: np.ndarray
+    """(S, len(BINARY), 2, 2) int: ... and those seen."""
 
     def hold(self) -> np.ndarray:
         """(S, len(PREDICATES)) bool: are a skill's bystander atoms of the predicate kept from the
@@ -87,6 +102,11 @@ class Bystanders:
         """(S, len(BINARY), 2, 2) bool: does a skill's relation (predicate, side, value before) between
         its target and a free name keep the parent's value (the target-pair frame)?"""
         return (self.pair_seen >= MIN_SEEN) & (self.pair_changed <= MAX_RATE * self.pair_seen)
+
+    def hold_held(self) -> np.ndarray:
+        """(S, len(BINARY), 2, 2) bool: does a skill's relation (predicate, side, value before) between
+        a held name and a name apart from its target keep the parent's value (the held-pair frame)?"""
+        return (self.held_seen >= MIN_SEEN) & (self.held_changed <= MAX_RATE * self.held_seen)
 
     def table(self) -> dict[str, dict[str, list[int]]]:
         """skill -> predicate -> [changed, seen] (for logs and notes)."""
@@ -146,6 +166,50 @@ def pair_counts(unary: np.ndarray, binary: np.ndarray, targets: np.ndarray) -> t
     return changed, seen
 
 
+def resting_on(rel: np.ndarray) -> np.ndarray:
+    """(..., N, N) bool, [y, x]: y is on or in x -> (..., N, N): y rests on or in x directly or
+    through others (the transitive closure)."""
+    out = rel.copy()
+    for _ in range(rel.shape[-1] - 1):
+        nxt = out | (out[..., :, :, None] & rel[..., None, :, :]).any(axis=-2)
+        if (nxt == out).all():
+            break
+        out = nxt
+    return out
+
+
+def apart_names(rel: np.ndarray, carried: np.ndarray, targets: np.ndarray) -> np.ndarray:
+    """Per state, rel (T, N, N) ([y, x]: y on or in x), carried (T, N) (:func:`carried_names`) and the
+    step's target slot (T,) -> (T, N) bool: the names apart from the target -- not it, not what it
+    rests on or in (:func:`resting_on`), not carried."""
+    steps = np.arange(len(targets))
+    apart = ~carried & ~resting_on(rel)[steps, targets]
+    apart[steps, targets] = False
+    return apart
+
+
+def held_pair_counts(unary: np.ndarray, binary: np.ndarray, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A trajectory's labels, unary (T + 1, N, U), binary (T + 1, N, N, B) (1 true, 0 false, -1 no
+    label), and its steps' target slots (T,) -> per step, binary predicate, side (0: (held, x),
+    1: (x, held)) and value before (0, 1) the relations between a name held at the step's start and
+    a name x apart from the target (:func:`apart_names`) that changed, and those seen, (T, len(BINARY),
+    2, 2) int each."""
+    T, N = len(targets), unary.shape[1]
+    held = unary[:-1, :, _IN_HAND] == 1                                          # (T, N)
+    carried = carried_names(flat_labels(unary[:-1], binary[:-1], range(N)), N)
+    apart = apart_names((binary[:-1] == 1).any(axis=-1), carried, targets)
+    pair = held[:, :, None] & apart[:, None, :]                                  # (T, held, x)
+    changed = np.zeros((T, binary.shape[-1], 2, 2), dtype=np.int64)
+    seen = np.zeros_like(changed)
+    for side, (before, after) in enumerate(((binary[:-1], binary[1:]),
+                                            (binary[:-1].transpose(0, 2, 1, 3), binary[1:].transpose(0, 2, 1, 3)))):
+        for value in (0, 1):
+            keep = pair[..., None] & (before == value) & (after >= 0)                # (T, N, N, B)
+            seen[:, :, side, value] = keep.sum(axis=(1, 2))
+            changed[:, :, side, value] = (keep & (after != value)).sum(axis=(1, 2))
+    return changed, seen
+
+
 def fit(root: Path) -> Bystanders:
     """Count, over an exploration dataset's ground-truth labels, the bystander atoms each skill
     changed, per predicate (every name of every trajectory: the counts are over predicates, not names)."""
@@ -157,6 +221,7 @@ def fit(root: Path) -> Bystanders:
     own_seen = np.zeros_like(own_changed)
     pair_changed = np.zeros((len(SKILLS), len(BINARY), 2, 2), dtype=np.int64)
     pair_seen = np.zeros_like(pair_changed)
+    held_changed, held_seen = np.zeros_like(pair_changed), np.zeros_like(pair_changed)
     for rec in ds.records():
         with ds.open(rec) as h5:
             for i in range(rec["start"], rec["stop"]):
@@ -173,9 +238,12 @@ def fit(root: Path) -> Bystanders:
                 c, n = pair_counts(unary, binary, targets)
                 np.add.at(pair_changed, skills[visible], c[visible])
                 np.add.at(pair_seen, skills[visible], n[visible])
+                c, n = held_pair_counts(unary, binary, targets)
+                np.add.at(held_changed, skills[visible], c[visible])
+                np.add.at(held_seen, skills[visible], n[visible])
     if seen.sum() == 0:
         raise UserError(f"exploration dataset {root} has no attempted skill to read frame axioms from")
-    return Bystanders(changed, seen, own_changed, own_seen, pair_changed, pair_seen)
+    return Bystanders(changed, seen, own_changed, own_seen, pair_changed, pair_seen, held_changed, held_seen)
 
 
 def pair_masks(hold_pairs: np.ndarray, n: int, rows: list[int]) -> np.ndarray:
@@ -194,6 +262,35 @@ def pair_masks(hold_pairs: np.ndarray, n: int, rows: list[int]) -> np.ndarray:
             on = binary & (pos == t)
             out[:, :, t] |= np.moveaxis(hold[:, p, side, :], -1, 0) & on             # (2, S', A)
     return out.reshape(2, len(rows) * n, -1)
+
+
+def held_masks(hold_held: np.ndarray, n: int, rows: list[int]) -> np.ndarray:
+    """:meth:`Bystanders.hold_held` (S, len(BINARY), 2, 2), n names and the skills of a sampler (their
+    rows in :data:`SKILLS` order) -> (2 values, 2 sides, len(rows), A) bool over the flattened atoms:
+    [v, side, s, a] is atom a a relation whose predicate skill s keeps at value v when it holds between
+    a held name and a name apart from the target on that side (0: (held, x), 1: (x, held))."""
+    first, _ = atom_pairs(n)
+    _, pred = atom_arguments(n)
+    binary = first >= 0
+    p = np.where(binary, pred - len(UNARY), 0)
+    hold = np.asarray(hold_held, dtype=bool)[rows][:, p]                               # (S', A, 2, 2)
+    return np.transpose(hold, (3, 2, 0, 1)) & binary
+
+
+def node_apart(truth: np.ndarray, n: int) -> np.ndarray:
+    """Decoded truth (N, A) of states over n names -> (N, n targets, n) bool: per possible target, the
+    names apart from it (:func:`apart_names`)."""
+    first, second = atom_pairs(n)
+    _, pred = atom_arguments(n)
+    rel = np.zeros((len(truth), n, n), dtype=bool)
+    for b in range(len(BINARY)):                               # each (first, second) once per predicate
+        idx = np.flatnonzero((first >= 0) & (pred == len(UNARY) + b))
+        rel[:, first[idx], second[idx]] |= truth[:, idx]
+    carried = carried_names(truth, n)
+    rest = resting_on(rel)                                                             # (N, n, n)
+    apart = ~carried[:, None, :] & ~rest                                               # [node, target, x]
+    apart[:, np.arange(n), np.arange(n)] = False
+    return apart
 
 
 def carried_names(truth: np.ndarray, n: int) -> np.ndarray:

@@ -184,7 +184,8 @@ def encode_root(lm: LoadedModel, frame, names: Sequence[str], scfg: SamplerConfi
         sampler.require_effects(may_change)
     if scfg.frame and lm.frame is not None:
         sampler.require_frame(lm.frame.hold(), lm.frame.hold_own() if scfg.target_frame else None,
-                              lm.frame.hold_pairs() if scfg.target_pairs else None)
+                              lm.frame.hold_pairs() if scfg.target_pairs else None,
+                              lm.frame.hold_held() if scfg.held_pairs else None)
     if avoid:
         sampler.avoid_at_root(x, [(k, list(names).index(t), p) for k, t, p in avoid if t in names], avoid_radius)
     return x, truth, conf, sampler

@@ -65,7 +65,7 @@ from ..models.observation import map_to_pixel
 from ..models.transition import infer_valid
 from ..sim.camera import backproject
 from ..symbols import BINARY, UNARY
-from .frame import carried_names, pair_masks
+from .frame import carried_names, held_masks, node_apart, pair_masks
 from .invariants import Invariants
 from .preconditions import Preconditions
 from .reach import LastStep, coverable, finishable
@@ -128,6 +128,7 @@ class _Base:
         self.frame: tuple[torch.Tensor, torch.Tensor] | None = None
         self.frame_own: torch.Tensor | None = None
         self.frame_pairs: torch.Tensor | None = None
+        self.frame_held: torch.Tensor | None = None
         self._last: LastStep | None = None             # :meth:`last_step`, built once the rules are set
         self.kept_logits: dict[int, tuple[torch.Tensor, torch.Tensor]] = {}
         self.repaired = 0
@@ -196,7 +197,7 @@ class _Base:
         self.effects = torch.from_numpy(m[rows].reshape(len(rows) * self.n, -1))
 
     def require_frame(self, hold: np.ndarray, hold_own: np.ndarray | None = None,
-                      hold_pairs: np.ndarray | None = None) -> None:
+                      hold_pairs: np.ndarray | None = None, hold_held: np.ndarray | None = None) -> None:
         """``hold`` (len(SKILLS), len(PREDICATES)) bool, skills in :data:`SKILLS` order (plan/frame.py):
         the bystander atoms of a held (skill, predicate) are decoded as in the parent node; the decoded
         logits of every returned candidate are kept with its state, as with :meth:`require_effects`.
@@ -204,7 +205,9 @@ class _Base:
         unary predicate), when the target is not held at the node (the target frame).
         ``hold_pairs`` (len(SKILLS), len(BINARY), 2, 2) bool: likewise the relations between a target
         not held at the node and a name not carried there, per side and value at the node (the
-        target-pair frame, :func:`~.frame.pair_masks`)."""
+        target-pair frame, :func:`~.frame.pair_masks`).
+        ``hold_held`` (len(SKILLS), len(BINARY), 2, 2) bool: likewise the relations between a name held
+        at the node and a name apart from the target there (the held-pair frame, :func:`~.frame.held_masks`)."""
         self._last = None
         args, pred = atom_arguments(self.n)
         rows = [SKILLS.index(k) for k in self.skills]
@@ -216,6 +219,8 @@ class _Base:
             self.frame_own = torch.from_numpy(mask.reshape(len(rows) * self.n, -1))
         if hold_pairs is not None:
             self.frame_pairs = torch.from_numpy(pair_masks(hold_pairs, self.n, rows))
+        if hold_held is not None:
+            self.frame_held = torch.from_numpy(held_masks(hold_held, self.n, rows))
 
     @property
     def keeps_logits(self) -> bool:
@@ -270,6 +275,8 @@ class _Base:
                 keep = keep | (self.frame_own[groups] & target_free[:, None])
             if self.frame_pairs is not None:
                 keep = keep | self._pairs_kept(truth, node_of, groups, args, target_free)
+            if self.frame_held is not None:
+                keep = keep | self._held_kept(truth, node_of, groups, target_free)
         return keep
 
     def _pairs_kept(self, truth: np.ndarray, node_of: torch.Tensor, groups: torch.Tensor, args: torch.Tensor,
@@ -281,6 +288,21 @@ class _Base:
         free = ~((carried @ args.T) > 0)                                            # no name carried
         kept = torch.where(value, self.frame_pairs[1][groups], self.frame_pairs[0][groups])
         return kept & free & target_free[:, None]
+
+    def _held_kept(self, truth: np.ndarray, node_of: torch.Tensor, groups: torch.Tensor,
+                   target_free: torch.Tensor) -> torch.Tensor:
+        """(P, A) bool: the relations between a name held at each row's node and a name apart from the
+        row's target there (:func:`~.frame.node_apart`) that the held-pair frame keeps at their value."""
+        value = torch.from_numpy(truth)[node_of]                                    # (P, A) at the node
+        held = torch.from_numpy(held_names(truth, self.n))[node_of]                 # (P, n)
+        apart = torch.from_numpy(node_apart(truth, self.n))[node_of, groups % self.n]   # (P, n)
+        first, second = (torch.from_numpy(np.maximum(v, 0)) for v in atom_pairs(self.n))
+        skill, tab = groups // self.n, self.frame_held                              # (2 values, 2 sides, S, A)
+        out = torch.zeros_like(value)
+        for side, (h, x) in enumerate(((first, second), (second, first))):          # (held, x), (x, held)
+            kept = torch.where(value, tab[1, side][skill], tab[0, side][skill])
+            out |= kept & held[:, h] & apart[:, x]
+        return out & target_free[:, None]
 
     def carry(self, parents: torch.Tensor, truth: np.ndarray | None, node_of: torch.Tensor,
               groups: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor] | None:

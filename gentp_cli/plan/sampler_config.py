@@ -77,3 +77,8 @@ class SamplerConfig:
     for the skills, predicates, sides and values the model's exploration data saw change in at most
     1% of such relations (plan/frame.py), e.g. placing in the microwave while holding A does not put
     the towel lying in the sink into the microwave (the model alone can predict it does)."""
+    held_pairs: bool = False
+    """Held-pair frame (with ``frame``): decode a relation between a held name and a name apart from
+    the expanded target (not it, not what it rests on or in, not carried) as in the parent node, for
+    the skills, predicates, sides and values the model's exploration data saw change in at most 1%
+    of such relations (plan/frame.py), e.g. placing A on B in the sink does not put A on the stove."""

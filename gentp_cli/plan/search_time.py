@@ -11,9 +11,11 @@ searched with max depth k in ``rollouts`` seeded episodes, by each variant:
 * ``unnarrowed`` -- bounded without narrowing the last level (``SearchConfig.narrow``);
 * ``pixelwise`` -- every masked pixel a node, no merge (the appendix's baseline);
 * ``beam``      -- bounded, keeping the ``beam`` most confident nodes per level (beyond the paper);
-* ``planned``   -- bounded with ``--effects --target-pairs``: the search as the debug and small presets
-  evaluate (atoms a (skill, target) hardly ever changed in the exploration data, and a skill's relations
-  between its target and a name it does not carry, keep their values; plan/effects.py, plan/frame.py).
+* ``planned``   -- bounded with ``--effects --target-pairs --held-pairs``: the search as the debug and small
+  presets evaluate (atoms a (skill, target) hardly ever changed in the exploration data, a skill's relations
+  between its target and a name it does not carry, and those between a held name and a name apart from
+  the target, keep their values; plan/effects.py, plan/frame.py; before the forty-third session without
+  ``--held-pairs``).
 
 Search time includes encoding the observation. A search that hits ``time_limit`` counts as the
 limit and marks the variant ``>limit`` for longer plans (they are not run). The 95% interval is
@@ -43,7 +45,7 @@ VARIANTS = {"pruned": (SamplerConfig(), False, False, False, False, False),
             "narrowed": (SamplerConfig(), True, True, False, True, False),
             "pixelwise": (SamplerConfig(pixelwise=True), False, False, False, False, False),
             "beam": (SamplerConfig(), True, True, True, True, True),
-            "planned": (SamplerConfig(effects=True, target_pairs=True), True, True, False, True, True)}
+            "planned": (SamplerConfig(effects=True, target_pairs=True, held_pairs=True), True, True, False, True, True)}
 
 
 @dataclass(frozen=True)
