@@ -107,12 +107,13 @@ class ExperimentConfig:
 
 
 #: Per preset: training seeds, eval trials per (model, object set) and their search time limit,
-#: search-time rollouts and limit.
+#: search-time rollouts and limit. small evaluates the paper's 30 trials a cell (10 until the
+#: forty-third session): the Rearrangement and Cleaning evals of 250 trials took 6 min on 2 cores.
 EXPERIMENT_PRESETS = {
     "debug": {"seeds": (0,), "trials": 2, "search_rollouts": 2, "search_time_limit": 60.0, "plan_time_limit": 60.0,
               "partial": True, "reground": True, "effects": True, "target_pairs": True, "held_pairs": True,
               "retries": 1, "observed_masks": True},
-    "small": {"seeds": (0,), "trials": 10, "search_rollouts": 10, "search_time_limit": 120.0,
+    "small": {"seeds": (0,), "trials": 30, "search_rollouts": 10, "search_time_limit": 120.0,
               "plan_time_limit": 60.0, "partial": True, "reground": True, "effects": True, "target_pairs": True,
               "held_pairs": True, "retries": 1, "observed_masks": True},
     "paper": {"seeds": (0, 1, 2), "trials": 30, "search_rollouts": 20, "search_time_limit": 1000.0,
