@@ -178,13 +178,13 @@ def resting_on(rel: np.ndarray) -> np.ndarray:
     return out
 
 
-def apart_names(rel: np.ndarray, carried: np.ndarray, targets: np.ndarray) -> np.ndarray:
-    """Per state, rel (T, N, N) ([y, x]: y on or in x), carried (T, N) (:func:`carried_names`) and the
-    step's target slot (T,) -> (T, N) bool: the names apart from the target -- not it, not what it
-    rests on or in (:func:`resting_on`), not carried."""
-    steps = np.arange(len(targets))
-    apart = ~carried & ~resting_on(rel)[steps, targets]
-    apart[steps, targets] = False
+def apart_names(rel: np.ndarray, carried: np.ndarray) -> np.ndarray:
+    """Per state, rel (T, N, N) ([y, x]: y on or in x) and carried (T, N) (:func:`carried_names`) ->
+    (T, N targets, N) bool: per possible target, the names apart from it -- not it, not what it rests
+    on or in (:func:`resting_on`), not carried."""
+    apart = ~carried[:, None, :] & ~resting_on(rel)
+    idx = np.arange(rel.shape[-1])
+    apart[:, idx, idx] = False
     return apart
 
 
@@ -197,7 +197,7 @@ def held_pair_counts(unary: np.ndarray, binary: np.ndarray, targets: np.ndarray)
     T, N = len(targets), unary.shape[1]
     held = unary[:-1, :, _IN_HAND] == 1                                          # (T, N)
     carried = carried_names(flat_labels(unary[:-1], binary[:-1], range(N)), N)
-    apart = apart_names((binary[:-1] == 1).any(axis=-1), carried, targets)
+    apart = apart_names((binary[:-1] == 1).any(axis=-1), carried)[np.arange(T), targets]   # (T, N)
     pair = held[:, :, None] & apart[:, None, :]                                  # (T, held, x)
     changed = np.zeros((T, binary.shape[-1], 2, 2), dtype=np.int64)
     seen = np.zeros_like(changed)
@@ -286,11 +286,7 @@ def node_apart(truth: np.ndarray, n: int) -> np.ndarray:
     for b in range(len(BINARY)):                               # each (first, second) once per predicate
         idx = np.flatnonzero((first >= 0) & (pred == len(UNARY) + b))
         rel[:, first[idx], second[idx]] |= truth[:, idx]
-    carried = carried_names(truth, n)
-    rest = resting_on(rel)                                                             # (N, n, n)
-    apart = ~carried[:, None, :] & ~rest                                               # [node, target, x]
-    apart[:, np.arange(n), np.arange(n)] = False
-    return apart
+    return apart_names(rel, carried_names(truth, n))
 
 
 def carried_names(truth: np.ndarray, n: int) -> np.ndarray:
