@@ -1089,6 +1089,21 @@ def test_a_trial_counts_as_this_evals_only_with_its_search_settings():
     assert rt["retries"] == 1 and not same_settings(rt, plain) and not same_settings(old, rt)
 
 
+def test_eval_jobs_go_episode_by_episode_so_a_partial_run_covers_every_cell(monkeypatch):
+    """Two models x two object sets x two episodes: episode 5 of every cell comes before any episode 6,
+    every job names all of JOB_FIELDS, and no id repeats."""
+    from gentp_cli.plan import evaluate
+    monkeypatch.setattr(evaluate, "_model_fields", lambda m, cfg, n: {
+        "preset": "debug", "model": str(m), "model_sha256": "x", "method": m.name, "train_seed": 0, "per_layout": 0})
+    cfg = evaluate.EvalConfig("cooking", (Path("/m/ours"), Path("/m/daf")), objects=("seen", "unseen1"), trials=2, seed=5)
+    jobs = evaluate.trial_jobs(cfg, "Cooked(food)")
+    order = [(j["episode"], j["objects"], j["method"]) for j in jobs]
+    assert order == [(5, "seen", "ours"), (5, "seen", "daf"), (5, "unseen1", "ours"), (5, "unseen1", "daf"),
+                     (6, "seen", "ours"), (6, "seen", "daf"), (6, "unseen1", "ours"), (6, "unseen1", "daf")]
+    assert len({j["id"] for j in jobs}) == 8 and all(set(evaluate.JOB_FIELDS) <= set(j) for j in jobs)
+    assert jobs[0]["id"] == evaluate.trial_id("ours", Path("/m/ours"), "seen", 5)
+
+
 def test_eval_summary_is_mean_and_std_over_training_seeds(tmp_path):
     from gentp_cli.plan.evaluate import read_trials, summarize
     rows = [{"preset": "small", "task": "cooking", "method": "ours", "objects": "seen", "train_seed": s,

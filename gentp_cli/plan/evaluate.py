@@ -133,32 +133,35 @@ def job_of_trial(trial: dict, **settings: Any) -> dict:
 
 
 def trial_jobs(cfg: EvalConfig, goal: str) -> list[dict]:
-    """One job per (model, object set, episode), named by :func:`trial_id`."""
+    """One job per (model, object set, episode), named by :func:`trial_id`.
+
+    Ordered episode by episode, and within one by object set, then model: a run stopped part way
+    (or still running) holds about as many trials of every cell, so its partial tables compare
+    like with like (each worker builds one scene per object set once, as before)."""
     from ..provenance import git_revision
     from ..sim.code_digest import sim_digest
     from ..sim.spec import load_spec, spec_digest
     n = len(load_spec(cfg.task).names)
-    spec_sha, sim_sha, revision = spec_digest(cfg.task), sim_digest(), git_revision()
     for objs in cfg.objects:
         check_object_set(objs)
-    jobs = []
-    for m in (Path(given).resolve() for given in cfg.models):
-        lm = load_planner_model(m, cfg.task, n)          # fail early on a foreign checkpoint
-        if EXPLORED in cfg.objects:
-            explored_instances(lm)                       # ... and on one whose exploration data is not here
-        tseed = int(lm.config.get("train", {}).get("seed", 0))
-        per_layout = int(lm.config.get("train", {}).get("per_layout", 0) or 0)
-        digest = model_digest(m)
-        for objs in cfg.objects:
-            for t in range(cfg.trials):
-                ep = cfg.seed + t
-                jobs.append({"id": trial_id(lm.method, m, objs, ep), "task": cfg.task, "spec_sha256": spec_sha,
-                             "sim_sha256": sim_sha, "revision": revision,
-                             "preset": lm.config.get("preset", "unknown"), "goal": goal, "model": str(m),
-                             "model_sha256": digest, "method": lm.method, "train_seed": tseed,
-                             "per_layout": per_layout, "objects": objs,
-                             "episode": ep, **search_settings(cfg)})
-    return jobs
+    models = [_model_fields(Path(given).resolve(), cfg, n) for given in cfg.models]
+    common = {"task": cfg.task, "spec_sha256": spec_digest(cfg.task), "sim_sha256": sim_digest(),
+              "revision": git_revision(), "goal": goal, **search_settings(cfg)}
+    return [{"id": trial_id(mf["method"], Path(mf["model"]), objs, ep), **common, **mf, "objects": objs,
+             "episode": ep}
+            for ep in range(cfg.seed, cfg.seed + cfg.trials) for objs in cfg.objects for mf in models]
+
+
+def _model_fields(m: Path, cfg: EvalConfig, n_names: int) -> dict[str, Any]:
+    """What a trial records of the checkpoint ``m`` (fails early on a foreign checkpoint, or on one
+    whose exploration data is not here when ``cfg`` evaluates the explored objects)."""
+    lm = load_planner_model(m, cfg.task, n_names)
+    if EXPLORED in cfg.objects:
+        explored_instances(lm)
+    train = lm.config.get("train", {})
+    return {"preset": lm.config.get("preset", "unknown"), "model": str(m), "model_sha256": model_digest(m),
+            "method": lm.method, "train_seed": int(train.get("seed", 0)),
+            "per_layout": int(train.get("per_layout", 0) or 0)}
 
 
 def read_trials(path: Path) -> list[dict]:
