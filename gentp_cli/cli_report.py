@@ -49,6 +49,22 @@ def claims(results, fmt, alpha, out) -> None:
     run_report_claims(ReportClaimsConfig(tuple(results), fmt, alpha, out))
 
 
+@report.command("breakdown")
+@_RESULTS
+@click.option("--by", default=None, metavar="ROLE|layout",
+              help="Split by this role's instance (food, bowl, A, towel ...) or by layout "
+                   "(default: one table per role, and one by layout).")
+@click.option("--format", "fmt", type=click.Choice(["markdown", "latex", "csv"]), default="markdown",
+              show_default=True, help="Output format.")
+@click.option("--out", type=click.Path(path_type=Path), default=None, help="File to write (default: print).")
+def breakdown(results, by, fmt, out) -> None:
+    """Success by object instance and by layout: per task, one table per role, rows (object set,
+    instance), one column per method, cells 'successes/trials (plans found)', every training seed
+    pooled. Shows which instances a cell's failures fall on."""
+    from .report.run import ReportBreakdownConfig, run_report_breakdown
+    run_report_breakdown(ReportBreakdownConfig(tuple(results), by, fmt, out))
+
+
 @report.command("figures")
 @_RESULTS
 @click.option("--out", type=click.Path(path_type=Path), default=None,

@@ -450,6 +450,13 @@ def test_quickstart_end_to_end_and_its_outputs_count_as_done(quickstart):
     assert trials and all(t["goal"] == goal and t["spec_sha256"] == spec_digest("cooking")
                           and t["sim_sha256"] == sim_digest() and t["revision"] and t["model_sha256"]
                           and t["per_layout"] == 0 for t in trials), trials[0]
+    # ... and its instances and layout, which the report's breakdown draws again for older trials
+    from gentp_cli.report.breakdown import InstanceDeriver
+    from gentp_cli.sim.spec import load_spec as _spec
+    derive, roles = InstanceDeriver(), set(_spec("cooking").roles)
+    for t in trials:
+        assert set(t["instances"]) == roles and t["layout"] in {"l1", "l2", "l3"}, t
+        assert derive({k: v for k, v in t.items() if k != "instances"}) == t["instances"], t["id"]
     claims = (root / "report" / "claims.md").read_text()       # the report's claims, from these trials
     assert "### 2. Spatial grounding beats DAF on Cleaning and Cooking: not measured (pooled; comparisons: " \
         "2 not measured)" in claims

@@ -260,13 +260,47 @@ def test_fig6_from_checkpoint_per_layout(tmp_path):
     assert "skipped the search-time plot" in r.output and "gentp eval search-time" in r.output
 
 
-@pytest.mark.parametrize("cmd", ["tables", "claims", "figures"])
+@pytest.mark.parametrize("cmd", ["tables", "claims", "figures", "breakdown"])
 def test_bad_results_one_line_exit_2(tmp_path, cmd):
     r = CliRunner().invoke(main, ["report", cmd, "--results", str(tmp_path / "nope")])
     assert r.exit_code == 2 and "does not exist" in r.stderr and len(r.stderr.strip().splitlines()) == 1
     (tmp_path / "empty").mkdir()
     r = CliRunner().invoke(main, ["report", cmd, "--results", str(tmp_path / "empty")])
     assert r.exit_code == 2 and "no results under" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_breakdown_splits_success_by_instance_and_layout(tmp_path):
+    """Cooking: the egg fails for both methods, the apple succeeds; cells are successes/trials
+    (plans found), every seed pooled, methods in the paper's column order, a Fig. 6 subset model in
+    its own column; trials that say nothing of their instances (explored objects, older runs) count
+    in a 'not recorded' row, and a split no trial records has no table."""
+    def tr(method, ep, food, layout, success, seed=0, per=0):
+        t = _trial("cooking", method, "unseen2", seed, ep, success)
+        t.update({"instances": {"food": food, "bowl": "bowl_17", "pan": "pan_0"}, "layout": layout,
+                  "found": success, "per_layout": per})
+        return t
+    trials = [tr("ours", 0, "food_egg_01", "l1", False), tr("ours", 1, "food_apple_02", "l2", True),
+              tr("ours", 0, "food_egg_01", "l1", False, seed=1), tr("daf", 0, "food_egg_01", "l1", False),
+              tr("daf", 1, "food_apple_02", "l2", True), tr("ours", 1, "food_apple_02", "l2", True, per=100)]
+    old = _trial("cooking", "ours", "explored", 0, 0, True)           # no instances, not a library set
+    write_eval(tmp_path / "ev", trials + [old])
+    r = _run("breakdown", "--results", tmp_path / "ev")
+    assert r.exit_code == 0, r.output
+    text = r.output
+    assert "### Table III.food: Cooking, success by food instance" in text
+    assert "| Objects · food instance | DAF | Ours | Ours (per 100) |" in text
+    assert "| unseen2 · food_egg_01 | 0/1 (0) | 0/2 (0) | — |" in text
+    assert "| unseen2 · food_apple_02 | 1/1 (1) | 1/1 (1) | 1/1 (1) |" in text
+    assert "### Table III.layout: Cooking, success by layout" in text and "| unseen2 · l1 | 0/1 (0) | 0/2 (0) | — |" in text
+    assert "### Table III.pan:" in text and "| explored · not recorded | — | 1/1 (1) | — |" in text
+    r = _run("breakdown", "--results", tmp_path / "ev", "--by", "layout", "--format", "csv")
+    assert r.exit_code == 0 and "food instance" not in r.output and "III.layout,unseen2 · l2,1/1 (1),1/1 (1),1/1 (1)" in r.output
+    write_eval(tmp_path / "old", [old])
+    r = _run("breakdown", "--results", tmp_path / "old", "--by", "layout")
+    assert r.exit_code == 2 and "record neither their instances nor their layout" in r.stderr
+    r = _run("breakdown", "--results", tmp_path / "ev", "--by", "fruit")
+    assert r.exit_code == 2 and "unknown --by 'fruit'; valid: bowl, food, pan, layout" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
 
 
 def _claims_results(tmp_path) -> Path:

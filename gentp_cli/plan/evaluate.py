@@ -4,7 +4,7 @@ search-time`` (the appendix's search-time protocol).
 Results folder of ``gentp eval``: ``trials.jsonl`` (one JSON line per finished trial: id, method,
 training seed, objects, episode seed, success, plan, planning time, nodes expanded, model
 evaluations, the executed steps and the true atoms after them, the search settings, the model's
-weights checksum; resumable: finished ids are skipped, unless the model
+weights checksum, the episode's object instance per role and its layout; resumable: finished ids are skipped, unless the model
 has been retrained in its folder since or the trial searched with other settings (sampler,
 merge, beam, time limit, replan, partial, narrow, reground, retries): those trials move to ``trials.stale.jsonl`` and rerun),
 ``summary.json`` (success mean/std over the training seeds, per (task, method, objects)) and
@@ -99,7 +99,8 @@ def run_trial(job: dict) -> dict[str, Any]:
     res, _ = plan_from_frame(lm, frame, names, goal, scfg, search, job["episode"], n_roles=len(spec.roles))
     rows = step_rows(res, names, frame, lm.model.param_kind)
     rec = dict(job)                        # what was run: ids, checksums, revision, goal, settings
-    rec.update({"held_tilt": lm.held_tilt, "found": res.found, "plan": rows, "planning_s": res.seconds, "nodes_expanded": res.nodes_expanded,
+    rec.update({"instances": {role: inst.name for role, inst in env.assignment.items()}, "layout": env.layout.name,
+                "held_tilt": lm.held_tilt, "found": res.found, "plan": rows, "planning_s": res.seconds, "nodes_expanded": res.nodes_expanded,
                 "nodes_bounded": res.bounded, "model_evaluations": res.evaluations, "timed_out": res.timed_out,
                 "success": False})
     partial = bool(job.get("partial", False))

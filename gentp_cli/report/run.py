@@ -1,5 +1,5 @@
-"""``run_report_tables``, ``run_report_claims`` and ``run_report_figures``: read results, write
-tables, the claims checked, figures."""
+"""``run_report_tables``, ``run_report_claims``, ``run_report_breakdown`` and ``run_report_figures``:
+read results, write tables, the claims checked, the per-instance breakdown, figures."""
 
 from __future__ import annotations
 
@@ -11,6 +11,7 @@ import click
 from ..errors import UserError
 from ..paths import runs_dir
 from ..provenance import atomic_write_text, ensure_dir
+from .breakdown import LAYOUT, breakdown_tables, roles_of
 from .claims import check_claims
 from .claims_render import CLAIM_FORMATS, render_claims
 from .commands import layout_commands, search_time_command
@@ -49,6 +50,20 @@ class ReportClaimsConfig:
     """markdown or json."""
     alpha: float = 0.05
     """Significance level of the paired sign test."""
+    out: Path | None = None
+    """File to write (default: print)."""
+
+
+@dataclass(frozen=True)
+class ReportBreakdownConfig:
+    """`gentp report breakdown`."""
+
+    results: tuple[Path, ...] = ()
+    """Results folders (or parents of them); default: runs/eval."""
+    by: str | None = None
+    """A role (food, bowl, A ...) or ``layout``; None: every role and the layout."""
+    fmt: str = "markdown"
+    """markdown, latex or csv."""
     out: Path | None = None
     """File to write (default: print)."""
 
@@ -110,6 +125,32 @@ def run_report_claims(cfg: ReportClaimsConfig) -> str:
                         "so they need the trials.jsonl that `gentp eval --out DIR` writes")
     text = render_claims(check_claims(res.trials, cfg.alpha), cfg.fmt, settings_notes(res.trials))
     _emit(text, cfg.out, "claims.md" if cfg.fmt == "markdown" else "claims.json")
+    return text
+
+
+def run_report_breakdown(cfg: ReportBreakdownConfig) -> str:
+    """Success split by each role's instance (and by layout) from the trials on disk, printed or
+    written to ``cfg.out``; returns the text."""
+    if cfg.fmt not in FORMATS:
+        raise UserError(f"unknown format '{cfg.fmt}'; valid: {', '.join(FORMATS)}")
+    roots = _roots(cfg.results)
+    trials = load_results(roots).trials
+    if not trials:
+        raise UserError(f"no trials under {', '.join(map(str, roots))}: the breakdown counts trials, "
+                        "so it needs the trials.jsonl that `gentp eval --out DIR` writes")
+    if cfg.by is not None:
+        valid = sorted({r for task in {str(t.get("task")) for t in trials} for r in roles_of(trials, task)})
+        if cfg.by not in (*valid, LAYOUT):
+            raise UserError(f"unknown --by '{cfg.by}'; valid: {', '.join(valid + [LAYOUT])}")
+    tables, derived = breakdown_tables(trials, cfg.by)
+    if not tables:
+        raise UserError("these trials record neither their instances nor their layout (and their object "
+                        "sets do not name a library set); rerun them with this revision's `gentp eval`")
+    text = render(tables, cfg.fmt)
+    _emit(text, cfg.out, "breakdown.md")
+    if derived:
+        click.echo(f"note: {derived} episode(s) ran before instances were recorded; their instances were drawn "
+                   "again from the episode seed and the object library", err=True)
     return text
 
 
