@@ -154,7 +154,7 @@ def test_report_keeps_an_earlier_search_time_when_this_run_does_not_time(tmp_pat
     times stay in it (tables and the search-time figure)."""
     def report_args() -> list[list[str]]:
         return [[str(a) for a in s.args] for s in plan_chain(_cfg(tmp_path, **kw))
-                if s.kind == "report" and "claims" not in s.args]
+                if s.kind == "report" and "claims" not in s.args and "breakdown" not in s.args]
     assert all(str(tmp_path / "search_time") not in args for args in report_args())
     (tmp_path / "search_time").mkdir()
     (tmp_path / "search_time" / "search_time.json").write_text("{}")
@@ -457,6 +457,7 @@ def test_quickstart_end_to_end_and_its_outputs_count_as_done(quickstart):
     for t in trials:
         assert set(t["instances"]) == roles and t["layout"] in {"l1", "l2", "l3"}, t
         assert derive({k: v for k, v in t.items() if k != "instances"}) == t["instances"], t["id"]
+    assert "### Table III.food: Cooking, success by food instance" in (root / "report" / "breakdown.md").read_text()
     claims = (root / "report" / "claims.md").read_text()       # the report's claims, from these trials
     assert "### 2. Spatial grounding beats DAF on Cleaning and Cooking: not measured (pooled; comparisons: " \
         "2 not measured)" in claims

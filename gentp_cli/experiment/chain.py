@@ -313,6 +313,8 @@ def _report_steps(cfg: ExperimentConfig) -> list[Step]:
                                                           rep / "tables.md"), rep),
             Step("report: the paper's claims", "report", _gentp("report", "claims", "--results", cfg.root / "eval",
                                                                  "--out", rep / "claims.md"), rep),
+            Step("report: success by instance and layout", "report",
+                 _gentp("report", "breakdown", "--results", cfg.root / "eval", "--out", rep / "breakdown.md"), rep),
             Step("report: figures", "report", _gentp("report", "figures", *results, "--out", rep / "figures"), rep)]
 
 
