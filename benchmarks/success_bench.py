@@ -12,6 +12,11 @@ for the cells it changed, with the paper's value in the note, and writes
 them from the archive, which by then holds every cell of the root (appended to RESULTS.md by results.py). Runs nothing in the
 simulator.
 
+The trials themselves are archived too (``<archive folder>/trials/<task>.jsonl.gz``, merged the same
+way: a (task, method, object set, training seed, subset) group on disk replaces the archived one when
+it has at least as many trials), so the paper's claims, which pair episodes, are checked on every
+task's archived trials, not only on those of the tasks the last run had on disk.
+
 Trials that ran with eval settings beyond the archive's (``--reground``, ``--effects``, ``--replan``;
 the ``small`` preset's ``--reground --effects`` from session 28 on) are kept apart, by the label of
 the settings they recorded (say ``reground-effects``): their archive is
@@ -26,6 +31,7 @@ the settings they recorded (say ``reground-effects``): their archive is
 from __future__ import annotations
 
 import argparse
+import gzip
 import json
 import sys
 from pathlib import Path
@@ -33,7 +39,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from benchmarks.results import HERE, load, record, write_markdown  # noqa: E402
 from gentp_cli.paths import REPO_ROOT  # noqa: E402
-from gentp_cli.provenance import atomic_write_text, git_revision, now_iso  # noqa: E402
+from gentp_cli.provenance import atomic_write_bytes, atomic_write_text, git_revision, now_iso  # noqa: E402
 from gentp_cli.report.claims import check_claims  # noqa: E402
 from gentp_cli.report.claims_render import claims_markdown  # noqa: E402
 from gentp_cli.report.protocol import settings_notes  # noqa: E402
@@ -172,10 +178,56 @@ def update_label(label: str | None, folders: dict[str, list[dict]], cmd: str) ->
     return archive_path
 
 
+def trial_group(t: dict) -> tuple:
+    """The cell and training seed a trial counts in (a subset model's trials in their own group)."""
+    return (t.get("preset"), t.get("task"), t.get("method"), t.get("objects"), t.get("train_seed"),
+            int(t.get("per_layout", 0) or 0))
+
+
+def merge_trials(archived: list[dict], disk: list[dict]) -> list[dict]:
+    """Per :func:`trial_group`, the disk's trials where they are at least as many as the archived
+    ones, else the archived; sorted by group and episode (stable text for git)."""
+    groups: dict[tuple, list[dict]] = {}
+    for t in archived:
+        groups.setdefault(trial_group(t), []).append(t)
+    fresh: dict[tuple, list[dict]] = {}
+    for t in disk:
+        fresh.setdefault(trial_group(t), []).append(t)
+    for key, ts in fresh.items():
+        if len(ts) >= len(groups.get(key, [])):
+            groups[key] = ts
+    return [t for key in sorted(groups, key=repr)
+            for t in sorted(groups[key], key=lambda t: (int(t.get("episode", 0)), str(t.get("id"))))]
+
+
+def archive_trials(archive_path: Path, folders: dict[str, list[dict]]) -> list[dict]:
+    """Merge each task folder's trials into ``<archive folder>/trials/<task>.jsonl.gz``; returns every
+    archived trial of the label (all tasks, those not on disk now included)."""
+    out = archive_path.parent / "trials"
+    out.mkdir(parents=True, exist_ok=True)
+    every = []
+    for f in sorted(out.glob("*.jsonl.gz")):
+        task = f.name[:-len(".jsonl.gz")]
+        if task not in folders:
+            every += read_trials_gz(f)
+    for task, trials in sorted(folders.items()):
+        f = out / f"{task}.jsonl.gz"
+        merged = merge_trials(read_trials_gz(f) if f.is_file() else [], trials)
+        text = "".join(json.dumps(t, sort_keys=True) + "\n" for t in merged)
+        atomic_write_bytes(f, gzip.compress(text.encode(), mtime=0))
+        every += merged
+    return every
+
+
+def read_trials_gz(path: Path) -> list[dict]:
+    """The trial records of an archived ``.jsonl.gz``."""
+    return [json.loads(ln) for ln in gzip.decompress(path.read_bytes()).decode().splitlines() if ln.strip()]
+
+
 def write_tables(label: str | None, archive_path: Path, root: Path, trials: list[dict]) -> None:
     """Tables I-IV of one label's archive, with a head saying where they come from, and the paper's
-    claims checked on ``trials`` (the label's trials under ``root``: the claims pair episodes, which
-    the archive's cells cannot)."""
+    claims checked on ``trials`` (the label's archived trials: the claims pair episodes, which the
+    archive's cells cannot)."""
     _, out = labelled(label)
     res = load_results([archive_path.parent])
     search_time = ARCHIVE.parent / "search_time.json"
@@ -193,7 +245,8 @@ def write_tables(label: str | None, archive_path: Path, root: Path, trials: list
             f"`[paper x]` is the paper's value for the cell.", ""]
     claims = claims_markdown(check_claims(trials), level=3, search=settings_notes(trials)) if trials else ""
     if claims:
-        claims += f"\n_from the trials under `{root / 'eval'}` (`gentp report claims --results {root / 'eval'}`)_\n"
+        claims += (f"\n_from the archived trials `{(archive_path.parent / 'trials').relative_to(REPO_ROOT)}/*.jsonl.gz` "
+                   f"(last merged from `{root / 'eval'}`)_\n")
     atomic_write_text(out, "\n".join(head) + tables + ("\n" + claims if claims else "") + "\n")
     print(f"wrote {out}")
 
@@ -208,7 +261,7 @@ def main() -> None:
         archive_path = update_label(label, by_label[label], cmd)
         if label is None and archive_search_time(a.root):
             print(f"archived {a.root / 'search_time' / 'search_time.json'}")
-        trials = [t for ts in by_label[label].values() for t in ts]
+        trials = archive_trials(archive_path, by_label[label])
         write_tables(label, archive_path, a.root, trials)    # a label with no trials here keeps its tables
     write_markdown(load())
 

@@ -147,6 +147,34 @@ def test_the_success_archive_keeps_cells_no_run_on_disk_backs_and_takes_larger_o
     assert res.cells[("rearrangement", "ours", "unseen1")].trials == 4          # on disk only
 
 
+def test_the_trial_archive_keeps_tasks_and_groups_no_run_on_disk_backs(tmp_path):
+    """benchmarks/success_bench.py archives trials (gzipped JSON lines) for the claims: a task not on
+    disk keeps its trials; a (method, object set, seed) group on disk replaces the archived one when
+    it has at least as many trials, else the archived group stays."""
+    import sys
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+    from benchmarks.success_bench import archive_trials, read_trials_gz
+    first = {"cooking": [_trial("cooking", "ours", "seen", 0, ep, False) for ep in range(4)]
+             + [_trial("cooking", "daf", "seen", 0, ep, False) for ep in range(2)],
+             "cleaning": [_trial("cleaning", "ours", "seen", 0, ep, True) for ep in range(3)]}
+    path = tmp_path / "reproduce-x" / "summary.json"
+    assert len(archive_trials(path, first)) == 9
+    again = {"cooking": [_trial("cooking", "ours", "seen", 0, ep, True) for ep in range(2)]
+             + [_trial("cooking", "daf", "seen", 0, ep, True) for ep in range(3)]}
+    every = archive_trials(path, again)
+    by = {(t["task"], t["method"]): [] for t in every}
+    for t in every:
+        by[(t["task"], t["method"])].append(t["success"])
+    assert by == {("cleaning", "ours"): [True] * 3, ("cooking", "ours"): [False] * 4,   # 2 < the archived 4
+                  ("cooking", "daf"): [True] * 3}
+    stored = read_trials_gz(tmp_path / "reproduce-x" / "trials" / "cooking.jsonl.gz")
+    assert sorted((t["method"], t["episode"]) for t in stored) == [("daf", 0), ("daf", 1), ("daf", 2)] + \
+        [("ours", ep) for ep in range(4)]
+    before = (tmp_path / "reproduce-x" / "trials" / "cooking.jsonl.gz").read_bytes()
+    archive_trials(path, again)
+    assert (tmp_path / "reproduce-x" / "trials" / "cooking.jsonl.gz").read_bytes() == before   # stable bytes
+
+
 def test_success_cells_of_other_eval_settings_get_their_own_archive_and_keys():
     """benchmarks/success_bench.py: trials that ran with --reground / --effects / --replan never
     replace or mix with the archived cells of the plain eval: they are split off by the label of their
