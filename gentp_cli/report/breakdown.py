@@ -102,18 +102,18 @@ def roles_of(trials: Iterable[dict], task: str) -> list[str]:
 def breakdown_tables(trials: list[dict], by: str | None = None) -> tuple[list[Table], int]:
     """One table per (task, role) -- or per task when ``by`` is a role name or ``layout`` -- with
     rows (object set, instance or layout) and one column per method: ``successes/trials (plans)``.
-    Returns the tables and how many trials had their instances derived."""
+    Returns the tables and how many episodes had their instances drawn again."""
     derive = InstanceDeriver()
     by_task: dict[str, list[dict]] = defaultdict(list)
     for t in trials:
         by_task[str(t.get("task", "?"))].append(t)
-    order = {task: (ident, title) for ident, task, title, *_ in SUCCESS_TABLES}
+    idents = {task: ident for ident, task, *_ in SUCCESS_TABLES}      # Tables I-III's numbers
     tables = []
-    for task in sorted(by_task, key=lambda k: (order.get(k, ("~",))[0], k)):
+    for task in sorted(by_task, key=lambda k: (idents.get(k, "~"), k)):
         ts = by_task[task]
         splits = [by] if by else [*roles_of(ts, task), LAYOUT]
         for split in splits:
-            table = _table(ts, task, split, derive, order.get(task, (task, task))[0])
+            table = _table(ts, task, split, derive, idents.get(task, task))
             if table is not None:
                 tables.append(table)
     return tables, derive.derived
