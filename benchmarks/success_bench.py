@@ -187,17 +187,19 @@ def trial_group(t: dict) -> tuple:
 def merge_trials(archived: list[dict], disk: list[dict]) -> list[dict]:
     """Per :func:`trial_group`, the disk's trials where they are at least as many as the archived
     ones, else the archived; sorted by group and episode (stable text for git)."""
-    groups: dict[tuple, list[dict]] = {}
-    for t in archived:
-        groups.setdefault(trial_group(t), []).append(t)
-    fresh: dict[tuple, list[dict]] = {}
-    for t in disk:
-        fresh.setdefault(trial_group(t), []).append(t)
-    for key, ts in fresh.items():
+    groups = _by_group(archived)
+    for key, ts in _by_group(disk).items():
         if len(ts) >= len(groups.get(key, [])):
             groups[key] = ts
     return [t for key in sorted(groups, key=repr)
             for t in sorted(groups[key], key=lambda t: (int(t.get("episode", 0)), str(t.get("id"))))]
+
+
+def _by_group(trials: list[dict]) -> dict[tuple, list[dict]]:
+    out: dict[tuple, list[dict]] = {}
+    for t in trials:
+        out.setdefault(trial_group(t), []).append(t)
+    return out
 
 
 def archive_trials(archive_path: Path, folders: dict[str, list[dict]]) -> list[dict]:

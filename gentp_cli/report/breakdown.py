@@ -32,10 +32,12 @@ def method_label(trial: dict) -> str:
     return f"{label} (per {per})" if per else label
 
 
+#: Column rank of each method label: the paper's column order.
+_RANKS = {METHOD_LABELS[m]: i for i, m in enumerate(METHODS)}
+
+
 def _method_order(label: str) -> tuple[int, str]:
-    base = label.split(" (per ")[0]
-    ranks = {METHOD_LABELS[m]: i for i, m in enumerate(METHODS)}
-    return ranks.get(base, len(ranks)), label
+    return _RANKS.get(label.split(" (per ")[0], len(_RANKS)), label
 
 
 class InstanceDeriver:
