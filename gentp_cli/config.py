@@ -225,6 +225,11 @@ class ExploreDataConfig(ConfigMixin):
     """Layouts to explore, by name or 1-based number, e.g. '1,2,3' (empty: all of the task's)."""
     objects: tuple[str, ...] = ()
     """Instance names that fill the task's roles (empty: the paper's small Seen subset for the task)."""
+    object_set: str = ""
+    """An object set of the library (e.g. seen) that every trajectory draws its instances from, by its
+    own seed, instead of the same --objects in all of them (beyond the paper, whose experience data
+    holds 1 food, 2 household objects and 1 bowl: a transition model that saw one food cook may not
+    know what cooking does to another; empty: --objects)."""
     image_size: int = 128
     """Camera resolution (square)."""
     floor_share: float = 0.0
@@ -262,6 +267,9 @@ class ExploreDataConfig(ConfigMixin):
         if self.target_choice not in TARGET_CHOICES:
             raise UserError(f"unknown --target-choice '{self.target_choice}'; valid: {', '.join(TARGET_CHOICES)}")
         check_held_tilt(self.held_tilt)
+        if self.object_set and self.objects:
+            raise UserError(f"give --objects or --object-set, not both (got --objects {','.join(self.objects)} "
+                            f"and --object-set {self.object_set})")
         return self
 
 

@@ -239,6 +239,42 @@ def test_thompson_exploration_is_seeded_recorded_and_changes_the_data(tmp_path):
 
 
 @pytest.mark.sim
+def test_object_set_draws_each_trajectorys_instances_from_the_set_by_its_seed(built_assets, tmp_path):
+    """--object-set seen: the food (and bowl) change between trajectories, every one is a Seen
+    instance, drawn from the trajectory's own seed as the env draws an eval episode's (so the
+    bytes do not depend on the shards), and `--objects explored` then means that set."""
+    from types import SimpleNamespace
+
+    from gentp_cli.data.reader import open_dataset
+    from gentp_cli.objects.library import load_library
+    from gentp_cli.plan.object_sets import explored_instances
+    from gentp_cli.sim.instances import choose_instances
+    from gentp_cli.sim.spec import load_spec
+    out = tmp_path / "many"
+    _generate("explore", out, ["--task", "cooking", "--trajectories", "2", "--steps", "1", "--shard-size", "3",
+                               "--object-set", "seen"])
+    library, roles = load_library(), load_spec("cooking").roles
+    seen = {i.name for c in set(roles.values()) for i in library.of_set("seen", c)}
+    foods = []
+    for t in open_dataset(out).trajectories():
+        s = t["states"][0]
+        got = {n: i for n, i in zip(s["names"], s["instances"]) if n in roles}
+        want = choose_instances(roles, library, "seen", np.random.default_rng(t["seed"]))
+        assert got == {r: i.name for r, i in want.items()}
+        assert set(got.values()) <= seen
+        foods.append(got["food"])
+    assert len(foods) == 6 and len(set(foods)) >= 3, foods
+    config = json.loads((out / "manifest.json").read_text())["config"]
+    assert config["object_set"] == "seen" and config["objects"] == []
+    assert explored_instances(SimpleNamespace(data_root=out, path=out, config={})) == "seen"
+    assert_user_error(cli(["gen-data", "explore", "--task", "cooking", "--object-set", "nope", "--out",
+                           str(tmp_path / "x")]), "unknown --object-set 'nope'; valid: seen")
+    assert_user_error(cli(["gen-data", "explore", "--object-set", "seen", "--objects", "food_apple_00",
+                           "--out", str(tmp_path / "y")]), "give --objects or --object-set, not both")
+    assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()
+
+
+@pytest.mark.sim
 def test_a_dataset_written_before_skill_choice_existed_is_still_the_same_dataset(explore_ref, tmp_path):
     import shutil
     old = tmp_path / "old"

@@ -56,7 +56,8 @@ DEEP = 0.05                # m: a target whose visible surface spans more height
 
 
 def resolve(cfg: ExploreDataConfig) -> ExploreDataConfig:
-    """The config with the task checked and ``layouts`` / ``objects`` made explicit names."""
+    """The config with the task checked and ``layouts`` / ``objects`` made explicit names (with
+    ``object_set``, the set checked and ``objects`` left empty)."""
     from ..objects.library import load_library
     from ..sim.instances import choose_instances
     from ..sim.spec import load_spec
@@ -64,6 +65,12 @@ def resolve(cfg: ExploreDataConfig) -> ExploreDataConfig:
     layouts = tuple(spec.layout(x).name for x in cfg.layouts) if cfg.layouts else tuple(l.name for l in spec.layouts)
     if len(set(layouts)) != len(layouts):
         raise UserError(f"--layouts names a layout twice ({', '.join(cfg.layouts)}); give each once")
+    if cfg.object_set:
+        library = load_library()
+        if cfg.object_set not in library.sets:
+            raise UserError(f"unknown --object-set {cfg.object_set!r}; valid: {', '.join(library.sets)}")
+        choose_instances(spec.roles, library, cfg.object_set, np.random.default_rng(0))   # a role it cannot fill
+        return cfg.with_overrides(layouts=layouts)
     objects = cfg.objects
     if not objects:
         taken = Counter()
@@ -82,10 +89,11 @@ def n_trajectories(cfg: ExploreDataConfig) -> int:
 
 
 def _env(cfg: ExploreDataConfig):
-    key = (cfg.task, cfg.objects, cfg.image_size, cfg.held_tilt)
+    key = (cfg.task, cfg.objects, cfg.object_set, cfg.image_size, cfg.held_tilt)
     if key not in _ENV:
         from ..sim.oracle_bench import make_env
-        _ENV[key] = make_env(cfg.task, list(cfg.objects), image_size=cfg.image_size, held_tilt=cfg.held_tilt)
+        objects = cfg.object_set or list(cfg.objects)     # a set: each reset draws from it by its seed
+        _ENV[key] = make_env(cfg.task, objects, image_size=cfg.image_size, held_tilt=cfg.held_tilt)
     return _ENV[key]
 
 

@@ -97,7 +97,7 @@ def manifest_config(kind: str, cfg: Any) -> dict[str, Any]:
 #: Config fields added since datasets were first written, with the value every dataset written
 #: before had: a manifest without the field is the same dataset as one with that value.
 ADDED_CONFIG = {"explore": {"skill_choice": "uniform", "target_choice": "uniform", "held_tilt": 0.0,
-                            "start_flags": 0.0},
+                            "start_flags": 0.0, "object_set": ""},
                 "pretrain": {"pick_categories": ["food", "household", "towel"], "held_tilt": 0.0, "p_roof": 0.0}}
 
 

@@ -33,9 +33,10 @@ def check_object_set(name: str) -> None:
                         f"(the instances of the model's exploration data)")
 
 
-def explored_instances(lm: LoadedModel) -> list[str]:
-    """The instance names the model's exploration data was collected with (in its roles' order);
-    UserError when that data is not on disk or does not name them."""
+def explored_instances(lm: LoadedModel) -> str | list[str]:
+    """The instance names the model's exploration data was collected with (in its roles' order), or
+    the object set its trajectories drew them from (``gen-data explore --object-set``); UserError
+    when that data is not on disk or does not name them."""
     if lm.data_root is None:
         raise UserError(f"--objects {EXPLORED} needs the exploration data of {lm.path} on disk, unchanged "
                         f"since training (its config names {(lm.config.get('data') or {}).get('root')})")
@@ -43,6 +44,8 @@ def explored_instances(lm: LoadedModel) -> list[str]:
         config = json.loads((lm.data_root / "manifest.json").read_text()).get("config") or {}
     except (OSError, ValueError) as e:
         raise UserError(f"cannot read {lm.data_root / 'manifest.json'}: {e}") from None
+    if config.get("object_set"):
+        return str(config["object_set"])
     names = config.get("objects")
     if not names or not isinstance(names, list):
         raise UserError(f"the exploration data {lm.data_root} does not name its object instances; "
@@ -52,6 +55,6 @@ def explored_instances(lm: LoadedModel) -> list[str]:
 
 def episode_objects(name: str, lm: LoadedModel) -> str | list[str]:
     """What the task's env takes as ``objects`` for the set ``name`` planned with ``lm``: the set's
-    name, or for ``explored`` the model's exploration instances."""
+    name, or for ``explored`` the model's exploration instances (or the set they were drawn from)."""
     check_object_set(name)
     return explored_instances(lm) if name == EXPLORED else name
