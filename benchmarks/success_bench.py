@@ -153,12 +153,22 @@ def read_archive(path: Path = ARCHIVE) -> dict[str, dict]:
     return json.loads(path.read_text()) if path.is_file() else {}
 
 
+def per_layout(t: dict, cache: dict) -> int:
+    """Trajectories per layout of the trial's model (0: all of its data; read off the checkpoint
+    for a trial that does not record it)."""
+    from gentp_cli.report.results import trial_per_layout
+    return trial_per_layout(t, cache) or 0
+
+
 def update_label(label: str | None, folders: dict[str, list[dict]], cmd: str) -> Path:
     """Merge the cells of ``folders`` (trials of one label) into that label's archive and record the
-    keys it changed; the archive file."""
+    keys it changed; the archive file. A Fig. 6 subset model's trials are no table cell (as in
+    ``gentp report tables``): :func:`record_fig6` records them."""
     from gentp_cli.plan.evaluate import summarize
     archive_path, _ = labelled(label)
-    summaries = {task: relabel(summarize(trials), label) for task, trials in folders.items()}
+    cache: dict = {}
+    summaries = {task: relabel(summarize([t for t in trials if not per_layout(t, cache)]), label)
+                 for task, trials in folders.items()}
     archive = read_archive(archive_path)
     changed = merge_archive(archive, summaries, {"revision": git_revision(), "measured_at": now_iso()})
     archive_path.parent.mkdir(exist_ok=True)
@@ -176,6 +186,27 @@ def update_label(label: str | None, folders: dict[str, list[dict]], cmd: str) ->
             record(f"success.{key}.std", round(v["std"], 4), "fraction", cmd)
     print(f"{len(changed)} cell(s) new or changed in {archive_path.relative_to(REPO_ROOT)}")
     return archive_path
+
+
+def record_fig6(label: str | None, folders: dict[str, list[dict]], cmd: str) -> list[str]:
+    """Record ``fig6.<preset>[-<label>].<task>.<method>.p<n>.<objects>.success`` (mean over training
+    seeds of the per-seed rate) for the subset models' trials on disk; the keys recorded."""
+    cache: dict = {}
+    groups: dict[tuple, dict[int, list[bool]]] = {}
+    for trials in folders.values():
+        for t in trials:
+            n = per_layout(t, cache)
+            if n:
+                key = (t.get("preset", "unknown"), t["task"], t["method"], n, t["objects"])
+                groups.setdefault(key, {}).setdefault(int(t.get("train_seed", 0)), []).append(bool(t["success"]))
+    keys = []
+    for (preset, task, method, n, objs), seeds in sorted(groups.items()):
+        rates = [sum(v) / len(v) for v in seeds.values()]
+        key = f"fig6.{preset}{'-' + label if label else ''}.{task}.{method}.p{n}.{objs}.success"
+        record(key, round(sum(rates) / len(rates), 4), "fraction", cmd,
+               f"{sum(map(len, seeds.values()))} trials, {len(rates)} training seed(s), {n} trajectories per layout")
+        keys.append(key)
+    return keys
 
 
 def trial_group(t: dict) -> tuple:
@@ -261,6 +292,7 @@ def main() -> None:
     by_label = split_by_label(current_folders(a.root / "eval"))
     for label in sorted(by_label, key=lambda x: x or ""):
         archive_path = update_label(label, by_label[label], cmd)
+        record_fig6(label, by_label[label], cmd)
         if label is None and archive_search_time(a.root):
             print(f"archived {a.root / 'search_time' / 'search_time.json'}")
         trials = archive_trials(archive_path, by_label[label])

@@ -147,6 +147,29 @@ def test_the_success_archive_keeps_cells_no_run_on_disk_backs_and_takes_larger_o
     assert res.cells[("rearrangement", "ours", "unseen1")].trials == 4          # on disk only
 
 
+def test_a_subset_models_trials_make_no_archived_cell_and_get_fig6_keys(tmp_path, monkeypatch):
+    """benchmarks/success_bench.py: the trials of a Fig. 6 model (100 trajectories per layout) in
+    another folder neither replace nor pool with the full-data model's cell, as in `gentp report
+    tables`; they are recorded under fig6.<preset>-<label>.<task>.<method>.p<n>.<objects>.success."""
+    import sys
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+    import benchmarks.success_bench as sb
+    recorded = {}
+    monkeypatch.setattr(sb, "record", lambda key, value, *a, **k: recorded.__setitem__(key, value))
+    monkeypatch.setattr(sb, "labelled", lambda label: (tmp_path / "summary.json", tmp_path / "tables.md"))
+    monkeypatch.setattr(sb, "REPO_ROOT", tmp_path)
+    full = [dict(_trial("cooking", "ours", "seen", 0, ep, ep < 3), per_layout=0) for ep in range(4)]
+    subset = [dict(_trial("cooking", "ours", "seen", s, ep, s == 1, model=f"m{s}"), per_layout=100)
+              for s in (0, 1) for ep in range(3)]
+    folders = {"cooking-fig6": subset, "cooking": full}
+    sb.update_label("x", folders, "cmd")
+    archive = json.loads((tmp_path / "summary.json").read_text())
+    assert set(archive) == {"debug-x.cooking.ours.seen"}
+    assert archive["debug-x.cooking.ours.seen"]["mean"] == 0.75 and archive["debug-x.cooking.ours.seen"]["trials"] == 4
+    assert sb.record_fig6("x", folders, "cmd") == ["fig6.debug-x.cooking.ours.p100.seen.success"]
+    assert recorded["fig6.debug-x.cooking.ours.p100.seen.success"] == 0.5      # seeds 0.0 and 1.0
+
+
 def test_the_trial_archive_keeps_tasks_and_groups_no_run_on_disk_backs(tmp_path):
     """benchmarks/success_bench.py archives trials (gzipped JSON lines) for the claims: a task not on
     disk keeps its trials; a (method, object set, seed) group on disk replaces the archived one when
