@@ -190,22 +190,23 @@ def update_label(label: str | None, folders: dict[str, list[dict]], cmd: str) ->
 
 def record_fig6(label: str | None, folders: dict[str, list[dict]], cmd: str) -> list[str]:
     """Record ``fig6.<preset>[-<label>].<task>.<method>.p<n>.<objects>.success`` (mean over training
-    seeds of the per-seed rate) for the subset models' trials on disk; the keys recorded."""
+    seeds of the per-seed rate, as :func:`summarize` gives a cell) for the subset models' trials on
+    disk; the keys recorded."""
+    from gentp_cli.plan.evaluate import summarize
     cache: dict = {}
-    groups: dict[tuple, dict[int, list[bool]]] = {}
+    by_size: dict[int, list[dict]] = {}
     for trials in folders.values():
         for t in trials:
-            n = per_layout(t, cache)
-            if n:
-                key = (t.get("preset", "unknown"), t["task"], t["method"], n, t["objects"])
-                groups.setdefault(key, {}).setdefault(int(t.get("train_seed", 0)), []).append(bool(t["success"]))
+            if per_layout(t, cache):
+                by_size.setdefault(per_layout(t, cache), []).append(t)
     keys = []
-    for (preset, task, method, n, objs), seeds in sorted(groups.items()):
-        rates = [sum(v) / len(v) for v in seeds.values()]
-        key = f"fig6.{preset}{'-' + label if label else ''}.{task}.{method}.p{n}.{objs}.success"
-        record(key, round(sum(rates) / len(rates), 4), "fraction", cmd,
-               f"{sum(map(len, seeds.values()))} trials, {len(rates)} training seed(s), {n} trajectories per layout")
-        keys.append(key)
+    for n, trials in sorted(by_size.items()):
+        for cell, v in relabel(summarize(trials), label).items():
+            preset, task, method, objs = cell.split(".")
+            key = f"fig6.{preset}.{task}.{method}.p{n}.{objs}.success"
+            record(key, round(v["mean"], 4), "fraction", cmd,
+                   f"{v['trials']} trials, {v['seeds']} training seed(s), {n} trajectories per layout")
+            keys.append(key)
     return keys
 
 
