@@ -39,6 +39,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from benchmarks.results import HERE, load, record, write_markdown  # noqa: E402
 from gentp_cli.paths import REPO_ROOT  # noqa: E402
+from gentp_cli.plan.evaluate import summarize  # noqa: E402
 from gentp_cli.provenance import atomic_write_bytes, atomic_write_text, git_revision, now_iso  # noqa: E402
 from gentp_cli.report.claims import check_claims  # noqa: E402
 from gentp_cli.report.claims_render import claims_markdown  # noqa: E402
@@ -164,7 +165,6 @@ def update_label(label: str | None, folders: dict[str, list[dict]], cmd: str) ->
     """Merge the cells of ``folders`` (trials of one label) into that label's archive and record the
     keys it changed; the archive file. A Fig. 6 subset model's trials are no table cell (as in
     ``gentp report tables``): :func:`record_fig6` records them."""
-    from gentp_cli.plan.evaluate import summarize
     archive_path, _ = labelled(label)
     cache: dict = {}
     summaries = {task: relabel(summarize([t for t in trials if not per_layout(t, cache)]), label)
@@ -192,13 +192,12 @@ def record_fig6(label: str | None, folders: dict[str, list[dict]], cmd: str) -> 
     """Record ``fig6.<preset>[-<label>].<task>.<method>.p<n>.<objects>.success`` (mean over training
     seeds of the per-seed rate, as :func:`summarize` gives a cell) for the subset models' trials on
     disk; the keys recorded."""
-    from gentp_cli.plan.evaluate import summarize
     cache: dict = {}
     by_size: dict[int, list[dict]] = {}
     for trials in folders.values():
         for t in trials:
-            if per_layout(t, cache):
-                by_size.setdefault(per_layout(t, cache), []).append(t)
+            if n := per_layout(t, cache):
+                by_size.setdefault(n, []).append(t)
     keys = []
     for n, trials in sorted(by_size.items()):
         for cell, v in relabel(summarize(trials), label).items():
