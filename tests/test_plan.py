@@ -1590,3 +1590,47 @@ def test_finishable_is_what_the_samplers_own_rules_leave_the_last_step(untrained
             ok |= any(allowed[g] and not (stuck[p] & keep[g, want[p]]).any() for g in range(len(groups)))
         assert got[p] == ok, p
     assert got.any() and not got.all()
+
+
+def test_hand_state_rules_out_every_inhand_atom_only_when_the_gripper_is_empty():
+    from gentp_cli.plan.hand import with_hand_state
+    names = ["A", "B", "sink", "counter"]
+    keys = atom_keys(names)
+    logits = torch.randn(2, len(keys))
+    logits[:, keys.index("InHand(A)")] = 3.0                     # the image says A is held
+    empty = with_hand_state(logits, len(names), holding=False)
+    inhand = [i for i, k in enumerate(keys) if k.startswith("InHand(")]
+    assert len(inhand) == len(names) and (empty[:, inhand] < 0).all()
+    others = [i for i in range(len(keys)) if i not in inhand]
+    assert torch.equal(empty[:, others], logits[:, others])     # nothing else changes
+    assert logits[0, keys.index("InHand(A)")] == 3.0            # the input is not modified
+    for holding in (True, None):                                # holding something, or not known
+        assert torch.equal(with_hand_state(logits, len(names), holding), logits)
+
+
+def test_a_root_read_with_an_empty_hand_lets_the_preconditions_allow_picks(untrained):
+    """rep-hybrid seed 1 reads InHand(towel) off Rearrangement start frames; the preconditions then
+    allow only places at the root. Read with the grasp state (nothing held), every object may be picked."""
+    from gentp_cli.plan.hand import with_hand_state
+    from gentp_cli.plan.preconditions import Preconditions
+    names = ["A", "B", "sink", "counter"]
+    keys = atom_keys(names)
+    x = _random_node(untrained, 5)
+    counts = np.zeros((3, 3, 2, 2), dtype=np.int64)
+    counts[..., 1] = 100
+    counts[..., 0] = 50
+    counts[0, 2] = [0, 100]                                      # pick fails while another name is held
+    counts[0, :, 1] = [0, 100]                                   # a fixture is never picked
+    counts[1, 0] = [0, 100]                                      # place fails with an empty hand
+    root = torch.full((1, len(keys)), -5.0)
+    root[0, keys.index("InHand(B)")] = 5.0                       # the image says B is held
+
+    def pairs(logits):
+        s = GroundedSampler(untrained, 4, ("pick", "place"), SamplerConfig(max_pixels=4, threshold=0.0))
+        s.require_preconditions(Preconditions(counts), np.array([False, False, True, True]))
+        s.read_as(x, logits)
+        return {(c.skill, names[c.target]) for c in s.expand(x)}
+
+    assert {t for k, t in pairs(root) if k == "pick"} == {"B"}   # B "held": only B itself may be picked
+    emptied = pairs(with_hand_state(root, 4, holding=False))
+    assert {t for k, t in emptied if k == "pick"} == {"A", "B"} and not any(k == "place" for k, _ in emptied)

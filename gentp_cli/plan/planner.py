@@ -21,6 +21,7 @@ from ..train.checkpoint import MODEL, data_content_sha256, held_tilt_of, load_mo
 from ..train.config import METHODS, ModelConfig, TransitionConfig
 from .effects import fit as fit_effects
 from .frame import Bystanders, fit as fit_frame
+from .hand import with_hand_state
 from .invariants import Invariants
 from .preconditions import Preconditions
 from .preconditions import fit as fit_preconditions
@@ -168,8 +169,12 @@ def encode_root(lm: LoadedModel, frame, names: Sequence[str], scfg: SamplerConfi
     x = lm.model.encode(frame_batch(frame, names, rc.input_size, rc.max_objects))
     n = len(names)
     logits = flatten(*lm.model.decode_symbols(x), n)
+    if scfg.hand_state:
+        logits = with_hand_state(logits, n, frame.holding)
     truth, conf = truth_and_confidence(logits)
     sampler = make_sampler(lm, n, scfg, frame, names, seed)
+    if scfg.hand_state:
+        sampler.read_as(x, logits)
     if scfg.pixel_choice == "region":
         sampler.see(frame)
     if scfg.observed_masks and isinstance(sampler, GroundedSampler):

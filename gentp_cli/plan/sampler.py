@@ -228,6 +228,11 @@ class _Base:
         its decoded logits?"""
         return self.effects is not None or self.frame is not None
 
+    def read_as(self, x: torch.Tensor, logits: torch.Tensor) -> None:
+        """Read the node x (1, K, D) as the atom logits (1, A) wherever the search reads its atoms
+        (the root under ``SamplerConfig.hand_state``: plan/hand.py)."""
+        self.kept_logits[id(x)] = (x, logits)
+
     def node_logits(self, x: torch.Tensor) -> torch.Tensor:
         """x (1, K, D), a node's state -> its (1, A) atom logits (as decoded when it was predicted)."""
         kept = self.kept_logits.get(id(x))

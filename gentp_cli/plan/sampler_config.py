@@ -82,3 +82,7 @@ class SamplerConfig:
     the expanded target (not it, not what it rests on or in, not carried) as in the parent node, for
     the skills, predicates, sides and values the model's exploration data saw change in at most 1%
     of such relations (plan/frame.py), e.g. placing A on B in the sink does not put A on the stove."""
+    hand_state: bool = False
+    """At the root, rule out every ``InHand`` atom when the robot's grasp state says the gripper holds
+    nothing (plan/hand.py): the robot knows that much of its own state, whatever the representation
+    reads off the image. The decoded atoms stay while it holds something. Off by default."""

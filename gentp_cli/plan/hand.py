@@ -1,0 +1,33 @@
+"""``--hand-state``: the root's ``InHand`` atoms from the robot's own grasp state.
+
+The robot knows whether its gripper closed on something (the confirmed grasp that welds an object
+to the hand, sim/grasp.py) -- not what it holds. When it holds nothing, no ``InHand`` atom can be
+true, whatever the representation reads off the image: a model that misreads the towel lying on the
+counter as held (rep-hybrid seed 1 on 25 of 30 Rearrangement start frames, RESULTS.extra.md,
+forty-seventh session) would otherwise only ever place. While it holds something the decoded atoms
+stay (the state says that one is held, not which). Beyond the paper; off by default."""
+
+from __future__ import annotations
+
+import torch
+
+from ..symbols import UNARY
+
+#: The logit an atom the hand state rules out gets (sigmoid ~1e-9: certain, finite for confidences).
+RULED_OUT = -20.0
+
+
+def inhand_columns(n: int) -> torch.Tensor:
+    """The (n,) positions of ``InHand(x)`` for each of ``n`` names in a flattened atom vector
+    (plan/symbolic.py: ``flatten`` puts name i's unary atoms at i * U ... i * U + U - 1)."""
+    return torch.arange(n) * len(UNARY) + UNARY.index("InHand")
+
+
+def with_hand_state(logits: torch.Tensor, n: int, holding: bool | None) -> torch.Tensor:
+    """logits (B, A) over ``n`` names -> a copy whose ``InHand`` atoms are ruled out when
+    ``holding`` is False (the gripper holds nothing); unchanged when it is True or unknown (None)."""
+    if holding is not False:
+        return logits
+    out = logits.clone()
+    out[:, inhand_columns(n)] = RULED_OUT
+    return out
