@@ -215,6 +215,8 @@ def test_success_cells_of_other_eval_settings_get_their_own_archive_and_keys():
     assert settings_label(chain) == "reground-effects-target-pairs-retries"      # the small preset's, sessions 32-42
     held = {**chain, "sampler": {**chain["sampler"], "held_pairs": True}}
     assert settings_label(held) == "reground-effects-target-pairs-held-pairs-retries"   # since session 43
+    hand = {**held, "sampler": {**held["sampler"], "hand_state": True}}
+    assert settings_label(hand) == "reground-effects-target-pairs-held-pairs-retries-hand-state"
     assert settings_label({**both, "retries": 0, "sampler": {"effects": True, "target_pairs": False}}) == "reground-effects"
     split = split_by_label({"cooking": [plain, both, old]})
     assert split == {None: {"cooking": [plain, old]}, "reground-effects": {"cooking": [both]}}
@@ -413,11 +415,12 @@ def test_reports_say_how_their_trials_searched_and_split_mixed_settings(tmp_path
     paper = {"sampler": {"pixel_choice": "confidence", "observed_masks": False, "static_fixtures": False,
                          "invariants": False, "preconditions": False, "frame": False}, "merge": False,
              "time_limit": 1000.0, "retries": 0}
-    ours = {"sampler": {"pixel_choice": "central", "observed_masks": True, "effects": True}, "merge": True,
+    ours = {"sampler": {"pixel_choice": "central", "observed_masks": True, "effects": True, "held_pairs": True},
+            "merge": True,
             "time_limit": 60.0, "partial": True, "retries": 1}
     assert describe(paper) == "time limit 1000 s; beyond the paper: none"
     assert describe(ours) == ("time limit 60 s; beyond the paper: merged states, central pixels, observed masks "
-                              "(Ours), --effects, --partial, --retries 1")
+                              "(Ours), --effects, --held-pairs, --partial, --retries 1")
     assert describe({}) == "settings not recorded"
     trials = [dict(_trial("rearrangement", "ours", "seen", 0, ep, True), **(ours if ep < 3 else paper))
               for ep in range(4)]

@@ -23,6 +23,8 @@ BEYOND_PAPER: tuple[tuple[str | None, str, Any, str], ...] = (
     ("sampler", "effects", False, "--effects"),
     ("sampler", "target_frame", False, "--target-frame"),
     ("sampler", "target_pairs", False, "--target-pairs"),
+    ("sampler", "held_pairs", False, "--held-pairs"),
+    ("sampler", "hand_state", False, "--hand-state"),
     ("sampler", "occlusion", False, "--occlusion"),
     ("sampler", "pixelwise", False, "pixel-wise"),
     (None, "partial", False, "--partial"),
