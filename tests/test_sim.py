@@ -294,15 +294,15 @@ def test_pixel_to_world_rejects_bad_pixels(envs):
 
 # ------------------------------------------------------------------------------------- skills
 def test_pick_holds_and_lifts_the_object(envs):
-    from gentp_cli.sim.observation import render_frame
+    from gentp_cli.plan.hand import grasp_state
     env = envs.get("rearrangement")
     env.reset(seed=0)
     before = env.symbolic_state().bodies["B"].box.lo[2]
-    assert render_frame(env).holding is False                   # the grasp state the planner may read
+    assert grasp_state(env) is False                            # the grasp state the planner may read
     r = _pick(env, "B")
     _check_result(r)
     assert r.target == "B" and r.steps > 0 and r.point is not None
-    assert env.held == "B" and render_frame(env).holding is True
+    assert env.held == "B" and grasp_state(env) is True
     truth = _truth(env)
     assert truth["InHand(B)"] and not truth["InHand(A)"] and not truth["OnTop(B,stove)"]
     assert env.symbolic_state().bodies["B"].box.lo[2] > before + 0.05, "picked object was not lifted"

@@ -16,6 +16,7 @@ from typing import Any, Sequence
 from ..sim import skills
 from ..symbols import Goal
 from .execute import execute_steps, goal_holds
+from .hand import grasp_state
 from .planner import SearchConfig, plan_from_frame, step_rows
 from .reground import reground_pixel
 from .search import SearchResult
@@ -56,7 +57,8 @@ def execute_or_replan(env, lm, names: Sequence[str], goal: Goal, rows: list[dict
         if steps and (cfg.replan or (partial and not queue) or retry):
             left = search.max_depth + len(failed) - len(steps)
             res, _ = plan_from_frame(lm, frame, names, goal, cfg.sampler, replace(search, max_depth=left), cfg.seed,
-                                     n_roles=n_roles, avoid=failed, avoid_radius=AVOID_RADIUS_PX)
+                                     n_roles=n_roles, avoid=failed, avoid_radius=AVOID_RADIUS_PX,
+                                     holding=grasp_state(env))
             replans += 1
             queue, fresh = rows_to_execute(res, names, frame, lm.model.param_kind, partial), True
         if not queue:

@@ -27,6 +27,7 @@ from ..errors import UserError
 from ..provenance import atomic_write_text, git_revision, now_iso, read_jsonl, write_json
 from ..train.checkpoint import model_digest
 from .object_sets import EXPLORED, check_object_set, episode_objects, explored_instances
+from .hand import grasp_state
 from .planner import SearchConfig, load_planner_model, plan_from_frame, step_rows
 from .sampler import SamplerConfig
 
@@ -96,7 +97,8 @@ def run_trial(job: dict) -> dict[str, Any]:
     narrow = bool(job.get("narrow", True))
     scfg, search = SamplerConfig(**job["sampler"]), SearchConfig(spec.max_plan_depth, job["merge"], job["time_limit"],
                                                              job.get("beam", 0), narrow=narrow, lookahead=narrow)
-    res, _ = plan_from_frame(lm, frame, names, goal, scfg, search, job["episode"], n_roles=len(spec.roles))
+    res, _ = plan_from_frame(lm, frame, names, goal, scfg, search, job["episode"], n_roles=len(spec.roles),
+                             holding=grasp_state(env))
     rows = step_rows(res, names, frame, lm.model.param_kind)
     rec = dict(job)                        # what was run: ids, checksums, revision, goal, settings
     rec.update({"instances": {role: inst.name for role, inst in env.assignment.items()}, "layout": env.layout.name,

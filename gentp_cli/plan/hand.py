@@ -17,6 +17,11 @@ from ..symbols import UNARY
 RULED_OUT = -20.0
 
 
+def grasp_state(env) -> bool | None:
+    """Does the robot's gripper hold something now (None for an env that does not say)?"""
+    return env.held is not None if hasattr(env, "held") else None
+
+
 def inhand_columns(n: int) -> torch.Tensor:
     """The (n,) positions of ``InHand(x)`` for each of ``n`` names in a flattened atom vector
     (plan/symbolic.py: ``flatten`` puts name i's unary atoms at i * U ... i * U + U - 1)."""

@@ -157,20 +157,23 @@ class SearchConfig:
 @torch.no_grad()
 def encode_root(lm: LoadedModel, frame, names: Sequence[str], scfg: SamplerConfig, seed: int = 0,
                 n_roles: int | None = None, avoid: Sequence[tuple[str, str, Sequence[int]]] = (),
-                avoid_radius: float = 0.0) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, Any]:
+                avoid_radius: float = 0.0, holding: bool | None = None
+                ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, Any]:
     """Encode ``frame`` and set up the sampler for searching from it: (x (1, K, D), root truth (1, A),
     root confidence (1,), the configured sampler).
 
     ``names`` are the task's roles then its fixtures; with ``n_roles`` (the number of roles) and
     ``scfg.static_fixtures`` the atoms between fixtures keep their observed values in every node.
     ``avoid``: (skill, target name, pixel) where a skill failed in this episode; at the root their
-    parameters within ``avoid_radius`` pixels are left out (:meth:`~.sampler._Base.avoid_at_root`)."""
+    parameters within ``avoid_radius`` pixels are left out (:meth:`~.sampler._Base.avoid_at_root`).
+    ``holding``: whether the gripper holds something when ``frame`` was taken (plan/hand.py
+    ``grasp_state``; None: not known), read with ``scfg.hand_state``."""
     rc = lm.model.rep.cfg
     x = lm.model.encode(frame_batch(frame, names, rc.input_size, rc.max_objects))
     n = len(names)
     logits = flatten(*lm.model.decode_symbols(x), n)
     if scfg.hand_state:
-        logits = with_hand_state(logits, n, frame.holding)
+        logits = with_hand_state(logits, n, holding)
     truth, conf = truth_and_confidence(logits)
     sampler = make_sampler(lm, n, scfg, frame, names, seed)
     if scfg.hand_state:
@@ -199,11 +202,11 @@ def encode_root(lm: LoadedModel, frame, names: Sequence[str], scfg: SamplerConfi
 def plan_from_frame(lm: LoadedModel, frame, names: Sequence[str], goal: Goal, scfg: SamplerConfig,
                     search: SearchConfig, seed: int = 0, keep_tree: bool = False,
                     n_roles: int | None = None, avoid: Sequence[tuple[str, str, Sequence[int]]] = (),
-                    avoid_radius: float = 0.0) -> tuple[SearchResult, dict]:
-    """Encode ``frame`` (:func:`encode_root`, with ``avoid``), search; returns the search result and
-    the root's info (symbols, sampler)."""
+                    avoid_radius: float = 0.0, holding: bool | None = None) -> tuple[SearchResult, dict]:
+    """Encode ``frame`` (:func:`encode_root`, with ``avoid`` and ``holding``), search; returns the
+    search result and the root's info (symbols, sampler)."""
     t0 = time.perf_counter()
-    x, truth, conf, sampler = encode_root(lm, frame, names, scfg, seed, n_roles, avoid, avoid_radius)
+    x, truth, conf, sampler = encode_root(lm, frame, names, scfg, seed, n_roles, avoid, avoid_radius, holding)
     sampler.record_maps = keep_tree
     gm = GoalMask.build(goal, names)
     if scfg.goal_central:

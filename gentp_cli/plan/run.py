@@ -14,6 +14,7 @@ from ..provenance import git_revision, now_iso, write_json
 from ..sim.spec import check_goal
 from .closed_loop import execute_or_replan, rows_to_execute
 from .object_sets import check_object_set, episode_objects
+from .hand import grasp_state
 from .planner import SearchConfig, load_planner_model, plan_from_frame, step_rows
 from .sampler import SamplerConfig
 
@@ -86,7 +87,7 @@ def run_plan(cfg: PlanConfig) -> dict[str, Any]:
     search = SearchConfig(depth, cfg.merge, cfg.time_limit, cfg.beam, narrow=cfg.narrow, lookahead=cfg.narrow)
     frame = env.observe()
     res, info = plan_from_frame(lm, frame, names, goal, cfg.sampler, search, cfg.seed, keep_tree=cfg.record,
-                                n_roles=len(spec.roles))
+                                n_roles=len(spec.roles), holding=grasp_state(env))
     rows = step_rows(res, names, frame, lm.model.param_kind)
     todo = rows_to_execute(res, names, frame, lm.model.param_kind, cfg.partial)
     report = {"task": cfg.task, "goal": str(goal), "method": lm.method, "model": str(cfg.model), "seed": cfg.seed,

@@ -19,8 +19,7 @@ class Frame:
 
     rgb: (H, W, 3) uint8; depth: (H, W) float32 metres along the optical axis (0 = no surface);
     seg: (H, W) int32 actor ids; masks: name -> (H, W) bool for every role and fixture;
-    K: (3, 3) intrinsics; extrinsic: (3, 4) world -> camera; holding: whether the gripper holds
-    something (the robot's grasp state, not what it holds; None when unknown).
+    K: (3, 3) intrinsics; extrinsic: (3, 4) world -> camera.
     """
 
     rgb: np.ndarray
@@ -29,7 +28,6 @@ class Frame:
     K: np.ndarray
     extrinsic: np.ndarray
     masks: dict[str, np.ndarray] = field(default_factory=dict)
-    holding: bool | None = None
 
     @property
     def shape(self) -> tuple[int, int]:

@@ -8,8 +8,7 @@ from .camera import Frame
 
 
 def render_frame(env) -> Frame:
-    """RGB, depth (m), segmentation and per-name masks of the env's current state, and whether the
-    gripper holds something."""
+    """RGB, depth (m), segmentation and per-name masks of the env's current state."""
     env.scene.update_render(update_sensors=True, update_human_render_cameras=False)
     cam = env.scene.sensors["base_camera"]
     cam.capture()
@@ -20,8 +19,7 @@ def render_frame(env) -> Frame:
     seg = data["segmentation"][0, ..., 0].cpu().numpy().astype(np.int32)
     masks = {name: seg == int(actor.per_scene_id[0]) for name, actor in named_actors(env).items()}
     return Frame(rgb=rgb, depth=depth, seg=seg, K=params["intrinsic_cv"][0].cpu().numpy().astype(np.float64),
-                 extrinsic=params["extrinsic_cv"][0].cpu().numpy().astype(np.float64), masks=masks,
-                 holding=env.held is not None if hasattr(env, "held") else None)
+                 extrinsic=params["extrinsic_cv"][0].cpu().numpy().astype(np.float64), masks=masks)
 
 
 def named_actors(env) -> dict:
