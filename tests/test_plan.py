@@ -184,8 +184,10 @@ def test_a_failed_step_is_retried_at_once_from_the_real_frame_avoiding_its_pixel
         ok = not (skill == "pick" and tuple(pixel) in fail_at)
         return SkillResult(skill, tuple(pixel), None, "A" if ok else None, ok, "ok" if ok else "nothing grasped", 1)
 
-    def plan_from_frame(lm, frame, names, goal, sampler, search, seed, n_roles=None, avoid=(), avoid_radius=0.0):
+    def plan_from_frame(lm, frame, names, goal, sampler, search, seed, n_roles=None, avoid=(), avoid_radius=0.0,
+                        holding=None):
         searches.append((search.max_depth, [tuple(map(tuple, [a[:2], a[2]])) for a in avoid], avoid_radius))
+        assert holding is False                               # the failed pick left the gripper empty
         px = (1, 1) if not avoid else (5, 5)                  # the model's second choice once told
         return SearchResult((Candidate("pick", 0, px, None, "k", "k", 0.9),
                              Candidate("place", 1, (7, 7), None, "g", "g", 0.9)), 0.8, True, 1, 1, 0.0, False, 2, []), {}
@@ -200,7 +202,7 @@ def test_a_failed_step_is_retried_at_once_from_the_real_frame_avoiding_its_pixel
                         and done[-2] == ("pick", (5, 5)))
     monkeypatch.setattr(closed_loop, "execute_steps", lambda env, r, goal, on_step=None: (
         [execute(env, None, x["skill"], x["pixel"]) for x in r], {"success": closed_loop.goal_holds(env, goal)})[1])
-    env = SimpleNamespace(observe=lambda: SimpleNamespace(rgb=None))
+    env = SimpleNamespace(observe=lambda: SimpleNamespace(rgb=None), held=None)
     lm = SimpleNamespace(model=SimpleNamespace(param_kind="pixel"))
     plan = [{"skill": "pick", "target": "A", "pixel": [1, 1]}, {"skill": "place", "target": "sink", "pixel": [7, 7]}]
     cfg = SimpleNamespace(replan=False, partial=False, reground=False, retries=1, sampler=None, seed=0)
