@@ -76,6 +76,10 @@ def experiment() -> None:
               help="Eval with --held-pairs: a skill's relations between a held name and a name apart from its "
                    "target (not it, not what it rests on or in) keep the parent's value where the data says they "
                    "rarely change (beyond the paper; default: on for debug/small, off for paper).")
+@click.option("--hand-state/--no-hand-state", default=None,
+              help="Eval with --hand-state: at the search's root no object is held while the gripper holds "
+                   "nothing, whatever the model reads off the image (beyond the paper; default: off in every "
+                   "preset).")
 @click.option("--retries", type=click.IntRange(min=0), default=None,
               help="Eval with --retries N: after a skill the simulator reports failed, search again at once "
                    "avoiding its pixel, N times a trial at most (beyond the paper; default: 1 for debug/small, "
@@ -95,7 +99,8 @@ def experiment() -> None:
 @click.option("--no-search-time", is_flag=True, help="Skip the search-time protocol (Table IV).")
 @click.option("--dry-run", is_flag=True, help="List the steps and which are done; run nothing.")
 def reproduce(preset, root, tasks, methods, seeds, objects, trials, workers, plan_time_limit, search_rollouts,
-              search_time_limit, partial, reground, effects, target_pairs, held_pairs, retries, observed_masks, held_tilt,
+              search_time_limit, partial, reground, effects, target_pairs, held_pairs, hand_state, retries, observed_masks,
+              held_tilt,
               fig6,
               backend, ray_address, no_search_time, dry_run) -> None:
     """Assets, datasets, pretraining, every method x seed, eval, search time and the report, in order.
@@ -109,7 +114,7 @@ def reproduce(preset, root, tasks, methods, seeds, objects, trials, workers, pla
                             ("search_rollouts", search_rollouts),
                             ("search_time_limit", search_time_limit), ("partial", partial),
                             ("reground", reground), ("effects", effects), ("target_pairs", target_pairs),
-                            ("held_pairs", held_pairs),
+                            ("held_pairs", held_pairs), ("hand_state", hand_state),
                             ("retries", retries), ("observed_masks", observed_masks)) if v is not None}
     check_held_tilt(held_tilt)
     cfg = ExperimentConfig(preset, Path(root or runs_dir() / f"reproduce-{preset}"), workers=workers,

@@ -98,9 +98,10 @@ def test_reground_effects_and_target_pairs_evals_are_passed_on_and_are_settings_
     from gentp_cli.plan.evaluate import same_settings
     plain = next(s for s in plan_chain(_cfg(tmp_path)) if s.kind == "eval")     # the dataclass default: off
     assert "--reground" not in plain.args and "--effects" not in plain.args
-    assert "--target-pairs" not in plain.args and "--held-pairs" not in plain.args
+    assert "--target-pairs" not in plain.args and "--held-pairs" not in plain.args and "--hand-state" not in plain.args
     for kw, flag in (({"reground": True}, "--reground"), ({"effects": True}, "--effects"),
-                     ({"target_pairs": True}, "--target-pairs"), ({"held_pairs": True}, "--held-pairs")):
+                     ({"target_pairs": True}, "--target-pairs"), ({"held_pairs": True}, "--held-pairs"),
+                     ({"hand_state": True}, "--hand-state")):
         ev = next(s for s in plan_chain(_cfg(tmp_path, **kw)) if s.kind == "eval")
         assert flag in ev.args
         trial = {**ev.expect["settings"], "narrow": True}
@@ -109,6 +110,7 @@ def test_reground_effects_and_target_pairs_evals_are_passed_on_and_are_settings_
     on = ("reground", "effects", "target_pairs", "held_pairs")
     assert all(EXPERIMENT_PRESETS[p][k] for p in ("debug", "small") for k in on)
     assert not any(EXPERIMENT_PRESETS["paper"][k] for k in on)
+    assert not any(EXPERIMENT_PRESETS[p]["hand_state"] for p in EXPERIMENT_PRESETS)   # opt-in everywhere
     old = {**plain.expect["settings"], "sampler": {k: v for k, v in plain.expect["settings"]["sampler"].items()
                                                    if k != "held_pairs"}}          # a trial from before the field
     assert same_settings(old, plain.expect["settings"])

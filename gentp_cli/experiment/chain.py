@@ -78,6 +78,11 @@ class ExperimentConfig:
     in) keep the parent's value where the data says they rarely change. The 24-epoch Ours on
     Rearrangement (seed 0): 21 -> 32 of the same 40 episodes, its plans no longer placing A "on B in
     the sink" to put it on the stove (RESULTS.extra.md, forty-third session)."""
+    hand_state: bool = False
+    """Eval with ``--hand-state`` (beyond the paper; off in every preset): at the search's root no
+    ``InHand`` atom is true while the robot's gripper holds nothing, whatever the representation reads
+    (plan/hand.py). Ours on Rearrangement, seed 1 (whose representation reads the towel as held on
+    25 of 30 start frames): see RESULTS.extra.md, forty-eighth session."""
     retries: int = 0
     """Eval with ``--retries`` (beyond the paper; 1 in the debug and small presets): after a skill the
     simulator reports failed, search again at once avoiding its pixel, this many times a trial, each
@@ -112,18 +117,18 @@ class ExperimentConfig:
 EXPERIMENT_PRESETS = {
     "debug": {"seeds": (0,), "trials": 2, "search_rollouts": 2, "search_time_limit": 60.0, "plan_time_limit": 60.0,
               "partial": True, "reground": True, "effects": True, "target_pairs": True, "held_pairs": True,
-              "retries": 1, "observed_masks": True},
+              "hand_state": False, "retries": 1, "observed_masks": True},
     "small": {"seeds": (0,), "trials": 30, "search_rollouts": 10, "search_time_limit": 120.0,
               "plan_time_limit": 60.0, "partial": True, "reground": True, "effects": True, "target_pairs": True,
-              "held_pairs": True, "retries": 1, "observed_masks": True},
+              "held_pairs": True, "hand_state": False, "retries": 1, "observed_masks": True},
     "paper": {"seeds": (0, 1, 2), "trials": 30, "search_rollouts": 20, "search_time_limit": 1000.0,
               "plan_time_limit": 1000.0, "partial": False, "reground": False, "effects": False,
-              "target_pairs": False, "held_pairs": False, "retries": 0, "observed_masks": False},
+              "target_pairs": False, "held_pairs": False, "hand_state": False, "retries": 0, "observed_masks": False},
 }
 
 
 PRESET_FIELDS = ("seeds", "trials", "search_rollouts", "search_time_limit", "plan_time_limit", "partial",
-                 "reground", "effects", "target_pairs", "held_pairs", "retries", "observed_masks")
+                 "reground", "effects", "target_pairs", "held_pairs", "hand_state", "retries", "observed_masks")
 
 
 def _gentp(*args: object) -> tuple[str, ...]:
@@ -280,12 +285,13 @@ def _eval_step(cfg: ExperimentConfig, task: str, models: list[tuple[str, Path]],
     ids = [trial_id(m, ck, o, ep) for m, ck in models for o in objects for ep in range(cfg.trials)]
     args = ["eval", "--task", task, *[a for _, ck in models for a in ("--model", ck)], "--objects",
             ",".join(objects), "--trials", cfg.trials, "--workers", cfg.workers, "--time-limit", cfg.plan_time_limit,
-            *[f"--{k.replace('_', '-')}" for k in ("partial", "reground", "effects", "target_pairs", "held_pairs")
+            *[f"--{k.replace('_', '-')}" for k in ("partial", "reground", "effects", "target_pairs", "held_pairs",
+                                                   "hand_state")
               if getattr(cfg, k)],
             *(["--retries", cfg.retries] if cfg.retries else []),
             *([] if cfg.observed_masks else ["--predicted-masks"]), *cfg.backend_args(), "--out", out]
     sampler = SamplerConfig(effects=cfg.effects, target_pairs=cfg.target_pairs, held_pairs=cfg.held_pairs,
-                            observed_masks=cfg.observed_masks)
+                            hand_state=cfg.hand_state, observed_masks=cfg.observed_masks)
     settings = {"sampler": asdict(sampler), "merge": True, "beam": 0,
                 "time_limit": float(cfg.plan_time_limit), "replan": False,
                 "partial": cfg.partial, "reground": cfg.reground,
