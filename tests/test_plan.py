@@ -1085,6 +1085,8 @@ def test_a_trial_counts_as_this_evals_only_with_its_search_settings():
     old = {k: v for k, v in plain.items() if k not in ("reground", "partial", "narrow", "retries")}
     old["sampler"] = {k: v for k, v in asdict(SamplerConfig()).items() if k not in ADDED_SAMPLER_SETTINGS}
     assert same_settings(old, {**plain, "sampler": {**plain["sampler"], **ADDED_SAMPLER_SETTINGS}})
+    # and settings asked for by an older version (a chain started before the field) match a new trial
+    assert same_settings({**plain, "sampler": {**plain["sampler"], **ADDED_SAMPLER_SETTINGS}}, old)
     rg = search_settings(EvalConfig("cooking", (), reground=True))
     assert same_settings({**plain}, plain) and not same_settings({**rg}, plain) and not same_settings({**plain}, rg)
     rt = search_settings(EvalConfig("cooking", (), retries=1))

@@ -247,9 +247,10 @@ def recorded_settings(trial: dict) -> dict:
 
 
 def same_settings(trial: dict, settings: dict[str, Any]) -> bool:
-    """Did ``trial`` search with ``settings``? A trial from before the settings were recorded did not."""
+    """Did ``trial`` search with ``settings``? A trial from before the settings were recorded did not.
+    Settings added since either side was recorded count at the value everything before them ran with."""
     trial = recorded_settings(trial)
-    settings = {**ADDED_SETTINGS, **settings}
+    settings = recorded_settings({**ADDED_SETTINGS, **settings})
     return all(trial.get(k) == settings[k] for k in SETTINGS)
 
 
