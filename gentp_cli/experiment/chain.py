@@ -81,8 +81,9 @@ class ExperimentConfig:
     hand_state: bool = False
     """Eval with ``--hand-state`` (beyond the paper; off in every preset): at the search's root no
     ``InHand`` atom is true while the robot's gripper holds nothing, whatever the representation reads
-    (plan/hand.py). Ours on Rearrangement, seed 1 (whose representation reads the towel as held on
-    25 of 30 start frames): see RESULTS.extra.md, forty-eighth session."""
+    (plan/hand.py). Rearrangement, seed 1 (whose representation reads the towel as held on 25 of 30
+    start frames), the same 120 episodes: Ours 13 -> 82, DAF 14 -> 88, none lost; seeds 0 and 2
+    unchanged trial for trial (RESULTS.extra.md, forty-eighth session)."""
     retries: int = 0
     """Eval with ``--retries`` (beyond the paper; 1 in the debug and small presets): after a skill the
     simulator reports failed, search again at once avoiding its pixel, this many times a trial, each

@@ -26,8 +26,8 @@ from ..backend import Backend, ray_map
 from ..errors import UserError
 from ..provenance import atomic_write_text, git_revision, now_iso, read_jsonl, write_json
 from ..train.checkpoint import model_digest
-from .object_sets import EXPLORED, check_object_set, episode_objects, explored_instances
 from .hand import grasp_state
+from .object_sets import EXPLORED, check_object_set, episode_objects, explored_instances
 from .planner import SearchConfig, load_planner_model, plan_from_frame, step_rows
 from .sampler import SamplerConfig
 
