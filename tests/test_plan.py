@@ -757,15 +757,22 @@ def test_preconditions_skip_what_the_data_never_saw_succeed():
     assert pre.allowed(np.zeros(3, bool), fixture).tolist() == [True, True, False] + [False] * 5 + [True]
 
 
+def _picks_fail_holding_another() -> np.ndarray:
+    """Precondition counts (skill, hand cell, kind, [successes, attempts]): every (skill, hand) works
+    half the time, but a pick never succeeds while another name is held."""
+    counts = np.zeros((3, 3, 2, 2), dtype=np.int64)
+    counts[..., 1] = 100
+    counts[..., 0] = 50
+    counts[0, 2] = [0, 100]
+    return counts
+
+
 def test_sampler_with_preconditions_evaluates_only_allowed_pairs(untrained):
     from gentp_cli.plan.preconditions import Preconditions
     names = ["A", "B", "sink", "counter"]
     keys = atom_keys(names)
     x = _random_node(untrained, 4)
-    counts = np.zeros((3, 3, 2, 2), dtype=np.int64)
-    counts[..., 1] = 100
-    counts[..., 0] = 50
-    counts[0, 2] = [0, 100]                                      # pick fails while another name is held
+    counts = _picks_fail_holding_another()
     counts[2] = [0, 100]                                         # pour never works (and is not asked)
     root = torch.full((len(keys),), -5.0)
     root[keys.index("InHand(B)")] = 5.0                          # every node predicts B held
@@ -1620,10 +1627,7 @@ def test_a_root_read_with_an_empty_hand_lets_the_preconditions_allow_picks(untra
     names = ["A", "B", "sink", "counter"]
     keys = atom_keys(names)
     x = _random_node(untrained, 5)
-    counts = np.zeros((3, 3, 2, 2), dtype=np.int64)
-    counts[..., 1] = 100
-    counts[..., 0] = 50
-    counts[0, 2] = [0, 100]                                      # pick fails while another name is held
+    counts = _picks_fail_holding_another()
     counts[0, :, 1] = [0, 100]                                   # a fixture is never picked
     counts[1, 0] = [0, 100]                                      # place fails with an empty hand
     root = torch.full((1, len(keys)), -5.0)
