@@ -80,6 +80,10 @@ def experiment() -> None:
               help="Eval with --hand-state: at the search's root no object is held while the gripper holds "
                    "nothing, whatever the model reads off the image (beyond the paper; default: off in every "
                    "preset).")
+@click.option("--hand-full/--no-hand-full", default=None,
+              help="Eval with --hand-full: at the search's root, while the gripper holds something the model "
+                   "reads as nothing held, the object it finds most likely held is held (beyond the paper; "
+                   "default: off in every preset).")
 @click.option("--retries", type=click.IntRange(min=0), default=None,
               help="Eval with --retries N: after a skill the simulator reports failed, search again at once "
                    "avoiding its pixel, N times a trial at most (beyond the paper; default: 1 for debug/small, "
@@ -99,7 +103,8 @@ def experiment() -> None:
 @click.option("--no-search-time", is_flag=True, help="Skip the search-time protocol (Table IV).")
 @click.option("--dry-run", is_flag=True, help="List the steps and which are done; run nothing.")
 def reproduce(preset, root, tasks, methods, seeds, objects, trials, workers, plan_time_limit, search_rollouts,
-              search_time_limit, partial, reground, effects, target_pairs, held_pairs, hand_state, retries, observed_masks,
+              search_time_limit, partial, reground, effects, target_pairs, held_pairs, hand_state, hand_full, retries,
+              observed_masks,
               held_tilt,
               fig6,
               backend, ray_address, no_search_time, dry_run) -> None:
@@ -115,6 +120,7 @@ def reproduce(preset, root, tasks, methods, seeds, objects, trials, workers, pla
                             ("search_time_limit", search_time_limit), ("partial", partial),
                             ("reground", reground), ("effects", effects), ("target_pairs", target_pairs),
                             ("held_pairs", held_pairs), ("hand_state", hand_state),
+                            ("hand_full", hand_full),
                             ("retries", retries), ("observed_masks", observed_masks)) if v is not None}
     check_held_tilt(held_tilt)
     cfg = ExperimentConfig(preset, Path(root or runs_dir() / f"reproduce-{preset}"), workers=workers,

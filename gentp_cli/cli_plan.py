@@ -106,6 +106,11 @@ def _search_options(f):
                      help="At the search's root, take InHand from the robot's grasp state: with nothing in the "
                           "gripper no object is held, whatever the model reads off the image (the decoded "
                           "InHand atoms stay while it holds something). Beyond the paper; off by default."),
+        click.option("--hand-full", is_flag=True,
+                     help="At the search's root, while the gripper holds something and the model reads nothing "
+                          "held (the object hides under the hand), read the object it finds most likely held "
+                          "as held, so that no pick is planned with a full hand. Beyond the paper; off by "
+                          "default."),
         click.option("--no-goal-central", is_flag=True,
                      help="Keep one goal-satisfying candidate per predicted state, as for any other state. By "
                           "default a (skill, target)'s goal-satisfying candidates are one, at the pixel nearest "
@@ -119,13 +124,14 @@ def _search_options(f):
 def _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no_static_fixtures,
              no_invariants, no_preconditions, effects, no_frame, occlusion=False,
              no_goal_central=False, target_frame=False, target_pairs=False, held_pairs=False,
-             hand_state=False) -> SamplerConfig:
+             hand_state=False, hand_full=False) -> SamplerConfig:
     return SamplerConfig(max_pixels=max_pixels, threshold=threshold, pixelwise=pixelwise, pixel_choice=pixel_choice,
                          observed_masks=not predicted_masks, static_fixtures=not no_static_fixtures,
                          invariants=not no_invariants, preconditions=not no_preconditions, effects=effects,
                          frame=not no_frame, occlusion=occlusion, goal_central=not no_goal_central,
                          target_frame=target_frame and not no_frame, target_pairs=target_pairs and not no_frame,
-                         held_pairs=held_pairs and not no_frame, hand_state=hand_state)
+                         held_pairs=held_pairs and not no_frame, hand_state=hand_state,
+                         hand_full=hand_full)
 
 
 _reground_option = click.option(
@@ -167,7 +173,7 @@ _retries_option = click.option(
 def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, partial, reground, retries, record, out,
          max_pixels, threshold, pixelwise, no_merge, no_narrow, time_limit, beam, pixel_choice, predicted_masks,
          no_static_fixtures, no_invariants, no_preconditions, effects, no_frame, target_frame, target_pairs,
-         held_pairs, occlusion, hand_state, no_goal_central) -> None:
+         held_pairs, occlusion, hand_state, hand_full, no_goal_central) -> None:
     """Search a plan for GOAL with a learned transition model (Alg. 1 + 2), print it as a table,
     write plan.json; --execute runs it in the simulator."""
     from .sim.spec import check_goal
@@ -179,7 +185,7 @@ def plan(task, goal, model, objects, layout, seed, max_depth, execute, replan, p
                         record, out, _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks,
                                               no_static_fixtures, no_invariants, no_preconditions, effects, no_frame,
                                               occlusion, no_goal_central, target_frame, target_pairs, held_pairs,
-                                              hand_state),
+                                              hand_state, hand_full),
                         not no_merge, time_limit, beam, partial, not no_narrow, reground, retries))
 
 
@@ -207,7 +213,7 @@ def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, partia
           ray_address,
           max_pixels, threshold, pixelwise, no_merge, no_narrow, time_limit, beam, pixel_choice, predicted_masks,
          no_static_fixtures, no_invariants, no_preconditions, effects, no_frame, target_frame, target_pairs,
-         held_pairs, occlusion, hand_state, no_goal_central) -> None:
+         held_pairs, occlusion, hand_state, hand_full, no_goal_central) -> None:
     """Success of methods x seeds x trials x object sets on a task's goal; per-trial JSON lines
     (success, plan, planning time, nodes, model evaluations) and summary.json in --out."""
     if ctx.invoked_subcommand is not None:
@@ -222,7 +228,7 @@ def eval_(ctx, task, models, objects, trials, seed, out, workers, replan, partia
     run_eval(EvalConfig(task, tuple(models), tuple(s.strip() for s in objects.split(",") if s.strip()), trials,
                         seed, out, workers, replan, _sampler(max_pixels, threshold, pixelwise, pixel_choice, predicted_masks, no_static_fixtures,
                                  no_invariants, no_preconditions, effects, no_frame, occlusion,
-                                 no_goal_central, target_frame, target_pairs, held_pairs, hand_state),
+                                 no_goal_central, target_frame, target_pairs, held_pairs, hand_state, hand_full),
                         not no_merge, time_limit, Backend(backend, ray_address), beam, partial, not no_narrow,
                         reground, retries))
 

@@ -99,9 +99,10 @@ def test_reground_effects_and_target_pairs_evals_are_passed_on_and_are_settings_
     plain = next(s for s in plan_chain(_cfg(tmp_path)) if s.kind == "eval")     # the dataclass default: off
     assert "--reground" not in plain.args and "--effects" not in plain.args
     assert "--target-pairs" not in plain.args and "--held-pairs" not in plain.args and "--hand-state" not in plain.args
+    assert "--hand-full" not in plain.args
     for kw, flag in (({"reground": True}, "--reground"), ({"effects": True}, "--effects"),
                      ({"target_pairs": True}, "--target-pairs"), ({"held_pairs": True}, "--held-pairs"),
-                     ({"hand_state": True}, "--hand-state")):
+                     ({"hand_state": True}, "--hand-state"), ({"hand_full": True}, "--hand-full")):
         ev = next(s for s in plan_chain(_cfg(tmp_path, **kw)) if s.kind == "eval")
         assert flag in ev.args
         trial = {**ev.expect["settings"], "narrow": True}
@@ -110,7 +111,7 @@ def test_reground_effects_and_target_pairs_evals_are_passed_on_and_are_settings_
     on = ("reground", "effects", "target_pairs", "held_pairs")
     assert all(EXPERIMENT_PRESETS[p][k] for p in ("debug", "small") for k in on)
     assert not any(EXPERIMENT_PRESETS["paper"][k] for k in on)
-    assert not any(EXPERIMENT_PRESETS[p]["hand_state"] for p in EXPERIMENT_PRESETS)   # opt-in everywhere
+    assert not any(EXPERIMENT_PRESETS[p][k] for p in EXPERIMENT_PRESETS for k in ("hand_state", "hand_full"))
     old = {**plain.expect["settings"], "sampler": {k: v for k, v in plain.expect["settings"]["sampler"].items()
                                                    if k != "held_pairs"}}          # a trial from before the field
     assert same_settings(old, plain.expect["settings"])
@@ -299,6 +300,29 @@ def test_data_of_an_older_spec_and_models_on_regenerated_data_are_stale(tmp_path
     step = Step("t", "model", (), out, {"method": "ours", "seed": 0})
     assert is_done(step) and not is_stale(step)
     man["shards"][0]["sha256"] = "b" * 64                                     # the data was regenerated
+    (data / "manifest.json").write_text(json.dumps(man))
+    assert not is_done(step) and is_stale(step)
+
+
+def test_a_model_that_recorded_its_data_relative_to_another_directory_is_not_stale(tmp_path, monkeypatch):
+    """``gentp train --data runs/...`` records the path as given; checked from another working
+    directory the chain finds the dataset above the model's folder, not "other data"."""
+    from gentp_cli.train.checkpoint import data_content_sha256
+    root = tmp_path / "runs" / "reproduce-small"
+    data, out = root / "data" / "explore", root / "train" / "m"
+    _data(data, "small")
+    _model(out, {"seed": 0})
+    c = json.loads((out / "config.json").read_text())
+    c["data"] = {"root": "runs/reproduce-small/data/explore", "content_sha256": data_content_sha256(data)}
+    (out / "config.json").write_text(json.dumps(c))
+    (out / "manifest.json").write_text(json.dumps({"files": {n: sha256_file(out / n)
+                                                             for n in ("model.safetensors", "config.json")}}))
+    step = Step("t", "model", (), out, {"method": "ours", "seed": 0})
+    for cwd in (tmp_path, tmp_path / "runs"):                   # where it was trained, and elsewhere
+        monkeypatch.chdir(cwd)
+        assert is_done(step) and not is_stale(step)
+    man = json.loads((data / "manifest.json").read_text())
+    man["shards"][0]["sha256"] = "b" * 64                       # the data was regenerated
     (data / "manifest.json").write_text(json.dumps(man))
     assert not is_done(step) and is_stale(step)
 

@@ -1619,6 +1619,50 @@ def test_hand_state_rules_out_every_inhand_atom_only_when_the_gripper_is_empty()
         assert torch.equal(with_hand_state(logits, len(names), holding), logits)
 
 
+def test_hand_full_reads_the_most_likely_role_as_held_only_when_the_gripper_holds_one_read_as_none():
+    from gentp_cli.plan.hand import with_held_object
+    names = ["A", "towel", "sink", "counter"]
+    keys = atom_keys(names)
+    inhand = [keys.index(f"InHand({m})") for m in names]
+    logits = torch.full((3, len(keys)), -4.0)
+    logits[:, inhand] = torch.tensor([[-3.0, -1.0, -2.0, -5.0],      # nothing read as held: the towel most likely
+                                      [-3.0, -1.0, 0.5, -5.0],       # the sink is likeliest, but a fixture
+                                      [2.0, -1.0, -2.0, -5.0]])      # A is read as held: kept
+    out = with_held_object(logits, len(names), holding=True, n_roles=2)
+    assert out[0, keys.index("InHand(towel)")] > 0 and out[1, keys.index("InHand(towel)")] > 0
+    assert torch.equal(out[2], logits[2])
+    changed = (out != logits).nonzero().tolist()
+    assert changed == [[0, keys.index("InHand(towel)")], [1, keys.index("InHand(towel)")]]   # nothing else
+    for holding in (False, None):                                   # empty, or not known
+        assert torch.equal(with_held_object(logits, len(names), holding, 2), logits)
+
+
+def test_a_root_read_with_a_full_hand_lets_the_preconditions_rule_out_picks(untrained):
+    """A retry after a refused place reads the frame with the towel hidden in the gripper as nothing
+    held and would begin with "pick towel" ("already holding"); read with the grasp state, it places."""
+    from gentp_cli.plan.hand import with_held_object
+    from gentp_cli.plan.preconditions import Preconditions
+    names = ["A", "B", "sink", "counter"]
+    keys = atom_keys(names)
+    x = _random_node(untrained, 5)
+    counts = _picks_fail_holding_another()
+    counts[0, 1] = [0, 100]                                      # a pick never runs holding its target
+    counts[0, :, 1] = [0, 100]                                   # a fixture is never picked
+    counts[1, 0] = [0, 100]                                      # place fails with an empty hand
+    root = torch.full((1, len(keys)), -5.0)
+    root[0, keys.index("InHand(B)")] = -1.0                      # B hides under the hand: read as not held
+
+    def pairs(logits):
+        s = GroundedSampler(untrained, 4, ("pick", "place"), SamplerConfig(max_pixels=4, threshold=0.0))
+        s.require_preconditions(Preconditions(counts), np.array([False, False, True, True]))
+        s.read_as(x, logits)
+        return {(c.skill, names[c.target]) for c in s.expand(x)}
+
+    assert {k for k, _ in pairs(root)} == {"pick"}               # an empty hand: only picks
+    held = pairs(with_held_object(root, 4, holding=True, n_roles=2))
+    assert held and {k for k, _ in held} == {"place"}
+
+
 def test_a_root_read_with_an_empty_hand_lets_the_preconditions_allow_picks(untrained):
     """rep-hybrid seed 1 reads InHand(towel) off Rearrangement start frames; the preconditions then
     allow only places at the root. Read with the grasp state (nothing held), every object may be picked."""

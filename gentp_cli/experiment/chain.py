@@ -84,6 +84,10 @@ class ExperimentConfig:
     (plan/hand.py). Rearrangement, seed 1 (whose representation reads the towel as held on 25 of 30
     start frames), the same 120 episodes: Ours 13 -> 82, DAF 14 -> 88, none lost; seeds 0 and 2
     unchanged trial for trial (RESULTS.extra.md, forty-eighth session)."""
+    hand_full: bool = False
+    """Eval with ``--hand-full`` (beyond the paper; off in every preset): at the search's root, while
+    the gripper holds something and the representation reads nothing held, the role it finds most
+    likely held is held (plan/hand.py), so a retry after a refused place does not begin with a pick."""
     retries: int = 0
     """Eval with ``--retries`` (beyond the paper; 1 in the debug and small presets): after a skill the
     simulator reports failed, search again at once avoiding its pixel, this many times a trial, each
@@ -118,18 +122,20 @@ class ExperimentConfig:
 EXPERIMENT_PRESETS = {
     "debug": {"seeds": (0,), "trials": 2, "search_rollouts": 2, "search_time_limit": 60.0, "plan_time_limit": 60.0,
               "partial": True, "reground": True, "effects": True, "target_pairs": True, "held_pairs": True,
-              "hand_state": False, "retries": 1, "observed_masks": True},
+              "hand_state": False, "hand_full": False, "retries": 1, "observed_masks": True},
     "small": {"seeds": (0,), "trials": 30, "search_rollouts": 10, "search_time_limit": 120.0,
               "plan_time_limit": 60.0, "partial": True, "reground": True, "effects": True, "target_pairs": True,
-              "held_pairs": True, "hand_state": False, "retries": 1, "observed_masks": True},
+              "held_pairs": True, "hand_state": False, "hand_full": False, "retries": 1, "observed_masks": True},
     "paper": {"seeds": (0, 1, 2), "trials": 30, "search_rollouts": 20, "search_time_limit": 1000.0,
               "plan_time_limit": 1000.0, "partial": False, "reground": False, "effects": False,
-              "target_pairs": False, "held_pairs": False, "hand_state": False, "retries": 0, "observed_masks": False},
+              "target_pairs": False, "held_pairs": False, "hand_state": False, "hand_full": False, "retries": 0,
+              "observed_masks": False},
 }
 
 
 PRESET_FIELDS = ("seeds", "trials", "search_rollouts", "search_time_limit", "plan_time_limit", "partial",
-                 "reground", "effects", "target_pairs", "held_pairs", "hand_state", "retries", "observed_masks")
+                 "reground", "effects", "target_pairs", "held_pairs", "hand_state", "hand_full", "retries",
+                 "observed_masks")
 
 
 def _gentp(*args: object) -> tuple[str, ...]:
@@ -287,12 +293,13 @@ def _eval_step(cfg: ExperimentConfig, task: str, models: list[tuple[str, Path]],
     args = ["eval", "--task", task, *[a for _, ck in models for a in ("--model", ck)], "--objects",
             ",".join(objects), "--trials", cfg.trials, "--workers", cfg.workers, "--time-limit", cfg.plan_time_limit,
             *[f"--{k.replace('_', '-')}" for k in ("partial", "reground", "effects", "target_pairs", "held_pairs",
-                                                   "hand_state")
+                                                   "hand_state", "hand_full")
               if getattr(cfg, k)],
             *(["--retries", cfg.retries] if cfg.retries else []),
             *([] if cfg.observed_masks else ["--predicted-masks"]), *cfg.backend_args(), "--out", out]
     sampler = SamplerConfig(effects=cfg.effects, target_pairs=cfg.target_pairs, held_pairs=cfg.held_pairs,
-                            hand_state=cfg.hand_state, observed_masks=cfg.observed_masks)
+                            hand_state=cfg.hand_state, hand_full=cfg.hand_full,
+                            observed_masks=cfg.observed_masks)
     settings = {"sampler": asdict(sampler), "merge": True, "beam": 0,
                 "time_limit": float(cfg.plan_time_limit), "replan": False,
                 "partial": cfg.partial, "reground": cfg.reground,

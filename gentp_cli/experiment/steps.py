@@ -93,17 +93,28 @@ def _model_done(step: Step) -> bool:
     for name, digest in (m.get("files") or {}).items():
         if not (step.out / name).is_file() or sha256_file(step.out / name) != digest:
             return False
-    return bool(m.get("files")) and _config_matches(flat, step.expect) and not _data_changed(flat) \
+    return bool(m.get("files")) and _config_matches(flat, step.expect) and not _data_changed(flat, step.out) \
         and not _rep_changed(flat, step.out)
 
 
-def _data_changed(flat: dict) -> bool:
-    """Was the dataset a checkpoint was trained on regenerated since (its content checksum differs)?
-    Checkpoints written before the checksum was recorded are not checked."""
+def recorded_path(path: str, out: Path) -> Path:
+    """A path a checkpoint in ``out`` recorded, as it is found now: a relative one (recorded as the
+    command line gave it) is taken from the working directory, or else from the first folder above
+    ``out`` that holds it, so that a chain checked from another directory finds the same dataset
+    (a model recorded as ``runs/reproduce-small/...`` would otherwise look trained on other data)."""
+    p = Path(path)
+    if p.is_absolute() or p.exists():
+        return p
+    return next((a / p for a in out.resolve().parents if (a / p).exists()), p)
+
+
+def _data_changed(flat: dict, out: Path) -> bool:
+    """Was the dataset a checkpoint in ``out`` was trained on regenerated since (its content checksum
+    differs)? Checkpoints written before the checksum was recorded are not checked."""
     ref = flat.get("data") if isinstance(flat.get("data"), dict) else {}
     want = ref.get("content_sha256")
     from ..train.checkpoint import data_content_sha256     # torch: only once a step is checked
-    return bool(want) and data_content_sha256(Path(ref.get("root", ""))) != want
+    return bool(want) and data_content_sha256(recorded_path(ref.get("root", ""), out)) != want
 
 
 def _rep_changed(flat: dict, out: Path) -> bool:
@@ -115,7 +126,7 @@ def _rep_changed(flat: dict, out: Path) -> bool:
     if not ref:
         return False
     from ..train.checkpoint import MODEL, model_digest
-    rep = Path(ref.get("path", ""))
+    rep = recorded_path(ref.get("path", ""), out)
     if ref.get("model_sha256"):
         return model_digest(rep) != ref["model_sha256"]
     mine = [p.stat().st_mtime for p in (out / MODEL, out / "last" / MODEL) if p.is_file()]
@@ -132,7 +143,7 @@ def is_stale(step: Step) -> bool:
     task spec changed)."""
     if step.kind == "model":
         flat = _flat_config(step.out)
-        return flat is not None and (not _config_matches(flat, step.expect) or _data_changed(flat)
+        return flat is not None and (not _config_matches(flat, step.expect) or _data_changed(flat, step.out)
                                      or _rep_changed(flat, step.out))
     if step.kind == "data":
         m = _json(step.out / "manifest.json")

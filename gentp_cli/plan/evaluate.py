@@ -231,7 +231,7 @@ def search_settings(cfg: EvalConfig) -> dict[str, Any]:
 #: Sampler settings added after trials were first recorded, with the value every earlier trial ran with.
 ADDED_SAMPLER_SETTINGS = {"effects": False, "frame": False, "occlusion": False, "goal_central": False,
                           "target_frame": False, "target_pairs": False, "held_pairs": False,
-                          "hand_state": False}
+                          "hand_state": False, "hand_full": False}
 #: Search settings added after trials were first recorded, likewise; except ``narrow``: trials from
 #: before the narrowing searched every pair, but narrowing returns the same plans (plan/search.py), so
 #: they count as narrowed.

@@ -21,7 +21,7 @@ from ..train.checkpoint import MODEL, data_content_sha256, held_tilt_of, load_mo
 from ..train.config import METHODS, ModelConfig, TransitionConfig
 from .effects import fit as fit_effects
 from .frame import Bystanders, fit as fit_frame
-from .hand import with_hand_state
+from .hand import with_hand_state, with_held_object
 from .invariants import Invariants
 from .preconditions import Preconditions
 from .preconditions import fit as fit_preconditions
@@ -167,16 +167,18 @@ def encode_root(lm: LoadedModel, frame, names: Sequence[str], scfg: SamplerConfi
     ``avoid``: (skill, target name, pixel) where a skill failed in this episode; at the root their
     parameters within ``avoid_radius`` pixels are left out (:meth:`~.sampler._Base.avoid_at_root`).
     ``holding``: whether the gripper holds something when ``frame`` was taken (plan/hand.py
-    ``grasp_state``; None: not known), read with ``scfg.hand_state``."""
+    ``grasp_state``; None: not known), read with ``scfg.hand_state`` and ``scfg.hand_full``."""
     rc = lm.model.rep.cfg
     x = lm.model.encode(frame_batch(frame, names, rc.input_size, rc.max_objects))
     n = len(names)
     logits = flatten(*lm.model.decode_symbols(x), n)
     if scfg.hand_state:
         logits = with_hand_state(logits, n, holding)
+    if scfg.hand_full:
+        logits = with_held_object(logits, n, holding, n_roles)
     truth, conf = truth_and_confidence(logits)
     sampler = make_sampler(lm, n, scfg, frame, names, seed)
-    if scfg.hand_state:
+    if scfg.hand_state or scfg.hand_full:
         sampler.read_as(x, logits)
     if scfg.pixel_choice == "region":
         sampler.see(frame)

@@ -86,3 +86,7 @@ class SamplerConfig:
     """At the root, rule out every ``InHand`` atom when the robot's grasp state says the gripper holds
     nothing (plan/hand.py): the robot knows that much of its own state, whatever the representation
     reads off the image. The decoded atoms stay while it holds something. Off by default."""
+    hand_full: bool = False
+    """At the root, while the grasp state says the gripper holds something and the representation reads
+    nothing held (the held object hides under the hand), read the role it finds most likely held as
+    held (plan/hand.py), so that the preconditions rule out a pick ("already holding"). Off by default."""

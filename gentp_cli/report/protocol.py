@@ -25,6 +25,7 @@ BEYOND_PAPER: tuple[tuple[str | None, str, Any, str], ...] = (
     ("sampler", "target_pairs", False, "--target-pairs"),
     ("sampler", "held_pairs", False, "--held-pairs"),
     ("sampler", "hand_state", False, "--hand-state"),
+    ("sampler", "hand_full", False, "--hand-full"),
     ("sampler", "occlusion", False, "--occlusion"),
     ("sampler", "pixelwise", False, "pixel-wise"),
     (None, "partial", False, "--partial"),
