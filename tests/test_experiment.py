@@ -108,10 +108,9 @@ def test_reground_effects_and_target_pairs_evals_are_passed_on_and_are_settings_
         trial = {**ev.expect["settings"], "narrow": True}
         assert same_settings(trial, ev.expect["settings"]) and not same_settings(trial, plain.expect["settings"])
     from gentp_cli.experiment.chain import EXPERIMENT_PRESETS
-    on = ("reground", "effects", "target_pairs", "held_pairs")
+    on = ("reground", "effects", "target_pairs", "held_pairs", "hand_state", "hand_full")
     assert all(EXPERIMENT_PRESETS[p][k] for p in ("debug", "small") for k in on)
     assert not any(EXPERIMENT_PRESETS["paper"][k] for k in on)
-    assert not any(EXPERIMENT_PRESETS[p][k] for p in EXPERIMENT_PRESETS for k in ("hand_state", "hand_full"))
     old = {**plain.expect["settings"], "sampler": {k: v for k, v in plain.expect["settings"]["sampler"].items()
                                                    if k != "held_pairs"}}          # a trial from before the field
     assert same_settings(old, plain.expect["settings"])

@@ -79,15 +79,19 @@ class ExperimentConfig:
     Rearrangement (seed 0): 21 -> 32 of the same 40 episodes, its plans no longer placing A "on B in
     the sink" to put it on the stove (RESULTS.extra.md, forty-third session)."""
     hand_state: bool = False
-    """Eval with ``--hand-state`` (beyond the paper; off in every preset): at the search's root no
+    """Eval with ``--hand-state`` (beyond the paper; on in the debug and small presets since the
+    fifty-first session): at the search's root no
     ``InHand`` atom is true while the robot's gripper holds nothing, whatever the representation reads
     (plan/hand.py). Rearrangement, seed 1 (whose representation reads the towel as held on 25 of 30
     start frames), the same 120 episodes: Ours 13 -> 82, DAF 14 -> 88, none lost; seeds 0 and 2
     unchanged trial for trial (RESULTS.extra.md, forty-eighth session)."""
     hand_full: bool = False
-    """Eval with ``--hand-full`` (beyond the paper; off in every preset): at the search's root, while
+    """Eval with ``--hand-full`` (beyond the paper; on in the debug and small presets since the
+    fifty-first session): at the search's root, while
     the gripper holds something and the representation reads nothing held, the role it finds most
-    likely held is held (plan/hand.py), so a retry after a refused place does not begin with a pick."""
+    likely held is held (plan/hand.py), so a retry after a refused place does not begin with a pick.
+    Cleaning, Ours seeds 0-2, the same 90 episodes: 14 -> 22, none lost (RESULTS.extra.md, fiftieth
+    session)."""
     retries: int = 0
     """Eval with ``--retries`` (beyond the paper; 1 in the debug and small presets): after a skill the
     simulator reports failed, search again at once avoiding its pixel, this many times a trial, each
@@ -122,10 +126,10 @@ class ExperimentConfig:
 EXPERIMENT_PRESETS = {
     "debug": {"seeds": (0,), "trials": 2, "search_rollouts": 2, "search_time_limit": 60.0, "plan_time_limit": 60.0,
               "partial": True, "reground": True, "effects": True, "target_pairs": True, "held_pairs": True,
-              "hand_state": False, "hand_full": False, "retries": 1, "observed_masks": True},
+              "hand_state": True, "hand_full": True, "retries": 1, "observed_masks": True},
     "small": {"seeds": (0,), "trials": 30, "search_rollouts": 10, "search_time_limit": 120.0,
               "plan_time_limit": 60.0, "partial": True, "reground": True, "effects": True, "target_pairs": True,
-              "held_pairs": True, "hand_state": False, "hand_full": False, "retries": 1, "observed_masks": True},
+              "held_pairs": True, "hand_state": True, "hand_full": True, "retries": 1, "observed_masks": True},
     "paper": {"seeds": (0, 1, 2), "trials": 30, "search_rollouts": 20, "search_time_limit": 1000.0,
               "plan_time_limit": 1000.0, "partial": False, "reground": False, "effects": False,
               "target_pairs": False, "held_pairs": False, "hand_state": False, "hand_full": False, "retries": 0,
