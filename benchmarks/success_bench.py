@@ -109,8 +109,8 @@ def archive_search_time(root: Path, into: Path = ARCHIVE.parent / "search_time.j
 #: Eval settings beyond the paper's search whose trials are kept apart (``--partial`` is not one: every
 #: archived cell of the ``small`` preset ran with it). Sampler settings are read from the trial's
 #: ``sampler``, the others from the trial itself (``retries``: any count above 0).
-LABELLED = ("reground", "effects", "target_pairs", "held_pairs", "replan", "retries", "hand_state")
-SAMPLER_LABELLED = ("effects", "target_pairs", "held_pairs", "hand_state")
+LABELLED = ("reground", "effects", "target_pairs", "held_pairs", "replan", "retries", "hand_state", "hand_full")
+SAMPLER_LABELLED = ("effects", "target_pairs", "held_pairs", "hand_state", "hand_full")
 
 
 def settings_label(trial: dict) -> str | None:

@@ -217,6 +217,8 @@ def test_success_cells_of_other_eval_settings_get_their_own_archive_and_keys():
     assert settings_label(held) == "reground-effects-target-pairs-held-pairs-retries"   # since session 43
     hand = {**held, "sampler": {**held["sampler"], "hand_state": True}}
     assert settings_label(hand) == "reground-effects-target-pairs-held-pairs-retries-hand-state"
+    full = {**hand, "sampler": {**hand["sampler"], "hand_full": True}}           # the presets', since session 51
+    assert settings_label(full) == "reground-effects-target-pairs-held-pairs-retries-hand-state-hand-full"
     assert settings_label({**both, "retries": 0, "sampler": {"effects": True, "target_pairs": False}}) == "reground-effects"
     split = split_by_label({"cooking": [plain, both, old]})
     assert split == {None: {"cooking": [plain, old]}, "reground-effects": {"cooking": [both]}}
