@@ -78,8 +78,8 @@ def experiment() -> None:
                    "rarely change (beyond the paper; default: on for debug/small, off for paper).")
 @click.option("--hand-state/--no-hand-state", default=None,
               help="Eval with --hand-state: at the search's root no object is held while the gripper holds "
-                   "nothing, whatever the model reads off the image (beyond the paper; default: on for debug/small, off for "
-                   "paper).")
+                   "nothing, whatever the model reads off the image (beyond the paper; default: on for "
+                   "debug/small, off for paper).")
 @click.option("--hand-full/--no-hand-full", default=None,
               help="Eval with --hand-full: at the search's root, while the gripper holds something the model "
                    "reads as nothing held, the object it finds most likely held is held (beyond the paper; "
