@@ -34,12 +34,14 @@ import argparse
 import gzip
 import json
 import sys
+from dataclasses import fields
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from benchmarks.results import HERE, load, record, write_markdown  # noqa: E402
 from gentp_cli.paths import REPO_ROOT  # noqa: E402
 from gentp_cli.plan.evaluate import summarize  # noqa: E402
+from gentp_cli.plan.sampler_config import SamplerConfig  # noqa: E402
 from gentp_cli.provenance import atomic_write_bytes, atomic_write_text, git_revision, now_iso  # noqa: E402
 from gentp_cli.report.claims import check_claims  # noqa: E402
 from gentp_cli.report.claims_render import claims_markdown  # noqa: E402
@@ -110,7 +112,7 @@ def archive_search_time(root: Path, into: Path = ARCHIVE.parent / "search_time.j
 #: archived cell of the ``small`` preset ran with it). Sampler settings are read from the trial's
 #: ``sampler``, the others from the trial itself (``retries``: any count above 0).
 LABELLED = ("reground", "effects", "target_pairs", "held_pairs", "replan", "retries", "hand_state", "hand_full")
-SAMPLER_LABELLED = ("effects", "target_pairs", "held_pairs", "hand_state", "hand_full")
+SAMPLER_LABELLED = tuple(k for k in LABELLED if k in {f.name for f in fields(SamplerConfig)})
 
 
 def settings_label(trial: dict) -> str | None:

@@ -81,9 +81,10 @@ class ExperimentConfig:
     hand_state: bool = False
     """Eval with ``--hand-state`` (beyond the paper; on in the debug and small presets since the
     fifty-first session): at the search's root no ``InHand`` atom is true while the robot's gripper
-    holds nothing, whatever the representation reads (plan/hand.py). Rearrangement, seed 1 (whose representation reads the towel as held on 25 of 30
-    start frames), the same 120 episodes: Ours 13 -> 82, DAF 14 -> 88, none lost; seeds 0 and 2
-    unchanged trial for trial (RESULTS.extra.md, forty-eighth session)."""
+    holds nothing, whatever the representation reads (plan/hand.py). Rearrangement, seed 1 (whose
+    representation reads the towel as held on 25 of 30 start frames), the same 120 episodes: Ours
+    13 -> 82, DAF 14 -> 88, none lost; seeds 0 and 2 unchanged trial for trial (RESULTS.extra.md,
+    forty-eighth session)."""
     hand_full: bool = False
     """Eval with ``--hand-full`` (beyond the paper; on in the debug and small presets since the
     fifty-first session): at the search's root, while the gripper holds something and the
