@@ -132,6 +132,32 @@ def test_transition_methods_train_and_frozen_stays_frozen(method, data, reps, tm
             assert torch.equal(after[f"rep.{k}"], v), f"frozen parameter {k} changed"
 
 
+@pytest.mark.parametrize("method", ["ours-no-pre", "daf-no-pre"])
+def test_a_from_scratch_method_reproduces_its_checkpoint_for_a_seed(method, data, tmp_path):
+    """The w.o. pre encoders are initialised from --seed: a rerun gives the very same weights, another
+    seed others. Until the fifty-second session they were drawn before the seed was set, from the
+    random RNG a process starts with, so two identical `gentp train transition` runs differed."""
+    tc = TC.with_overrides(epochs=1)
+
+    def weights(seed: int, name: str) -> dict[str, torch.Tensor]:
+        torch.rand(int(torch.randint(1, 9, (1,))))          # whatever the caller's RNG did before
+        run_transition(MC, tc.with_overrides(seed=seed), TransitionRun(method, data["explore"], tmp_path / name))
+        return load_file(tmp_path / name / "model.safetensors")
+
+    a, again, other = weights(0, "a"), weights(0, "again"), weights(1, "other")
+    assert a.keys() == again.keys() and all(torch.equal(a[k], again[k]) for k in a)
+    assert not torch.equal(a["rep.encoder.body.0.weight"], other["rep.encoder.body.0.weight"])
+
+
+def test_a_fresh_representation_leaves_the_callers_rng_as_it_was():
+    from gentp_cli.train.transition import build_representation
+    torch.manual_seed(5)
+    build_representation("daf-no-pre", None, MC, seed=3)
+    after = torch.rand(4)
+    torch.manual_seed(5)
+    assert torch.equal(after, torch.rand(4))
+
+
 def test_cached_embeddings_give_the_same_losses_as_encoding(data, reps):
     """A frozen f_enc is run once per state (encode_states); the losses must equal re-encoding."""
     import numpy as np

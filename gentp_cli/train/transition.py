@@ -73,16 +73,25 @@ def load_frozen_representation(rep_path: Path, methods: tuple[str, ...] | None =
     return rep, rc
 
 
-def build_representation(method: str, rep_path: Path | None, preset_model: ModelConfig) -> tuple[Representation,
-                                                                                                   dict | None]:
-    """The representation of ``method``: loaded and frozen from ``rep_path``, or fresh (no-pre)."""
+#: Offset of the seed that initialises a no-pre method's fresh representation, so that its stream
+#: differs from the one the transition heads draw from (``--seed`` itself).
+REP_INIT_SEED = 7_919
+
+
+def build_representation(method: str, rep_path: Path | None, preset_model: ModelConfig,
+                         seed: int = 0) -> tuple[Representation, dict | None]:
+    """The representation of ``method``: loaded and frozen from ``rep_path``, or fresh (no-pre),
+    initialised from ``seed`` on a forked torch RNG (the global one is left as it was: a process
+    starts with a random one, which left the w.o. pre encoders unseeded before the fifty-second session)."""
     if method in PRETRAINED:
         if rep_path is None:
             raise UserError(f"method '{method}' needs --rep (a checkpoint of `gentp train pretrain`)")
         return load_frozen_representation(rep_path, PRETRAINED[method], f"for --method {method}")
     mc = ModelConfig.from_dict(read_config(rep_path, "representation")["model"]) if rep_path else preset_model
     seg = method == "ours-no-pre"
-    return Representation(ModelConfig.from_dict({**mc.to_dict(), "seg": seg})), None
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(REP_INIT_SEED + seed)
+        return Representation(ModelConfig.from_dict({**mc.to_dict(), "seg": seg})), None
 
 
 def build_model(method: str, rep: Representation, cfg: TransitionConfig) -> torch.nn.Module:
@@ -196,7 +205,7 @@ def run_transition(model_cfg: ModelConfig, cfg: TransitionConfig, run: Transitio
         raise UserError(f"--map-size must be a power of two of at least 4 (got {cfg.map_size})")
     device = setup_device(cfg.device, cfg.threads)
     ds = open_checked(run.data, "explore")
-    rep, rep_cfg = build_representation(run.method, run.rep, model_cfg)
+    rep, rep_cfg = build_representation(run.method, run.rep, model_cfg, cfg.seed)
     check_same_tilt(rep_cfg, run, float(ds.config.get("held_tilt", 0.0)))
     trajs = load_trajectories(ds, rep.cfg.input_size, rep.cfg.max_objects, cfg.per_layout)
     n_val = int(round(cfg.val_fraction * len(trajs))) if len(trajs) > 1 else 0
