@@ -69,6 +69,20 @@ def test_chain_runs_seed_by_seed_and_evaluates_a_task_as_soon_as_its_models_are_
     assert first("eval: cleaning (seed 0)") < explore["cooking"][0] < first("train: ours on cooking (seed 0)")
 
 
+def test_w_o_pre_baselines_alone_need_no_pretraining_frames(tmp_path):
+    """The w.o. pre baselines train their encoders on the exploration frames: a chain of only them
+    generates no pretraining dataset (~40 min at the small preset) and trains no representation,
+    while any method that starts from a representation brings both back."""
+    def data_outs(methods):
+        steps = plan_chain(_cfg(tmp_path, methods=methods, tasks=("rearrangement",)))
+        return ({s.out.name for s in steps if s.kind == "data"},
+                [s.name for s in steps if s.name.startswith("train: representation")])
+    assert data_outs(("daf-no-pre", "ours-no-pre")) == ({"explore-rearrangement"}, [])
+    outs, reps = data_outs(("ours-no-pre", "ours-no-seg"))
+    assert outs == {"pretrain", "pretrain-unseen1", "explore-rearrangement"}
+    assert reps == ["train: representation no-seg (seed 0)"]
+
+
 def test_fig6_sizes_train_every_method_on_cooking_subsets_and_evaluate_them_on_seen(tmp_path):
     steps = plan_chain(_cfg(tmp_path, methods=("ours", "daf"), fig6=(100, 200), trials=10))
     subsets = [s for s in steps if "--per-layout" in s.args]

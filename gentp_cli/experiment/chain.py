@@ -177,7 +177,10 @@ def pretrain_data_config(preset: str, **overrides) -> dict:
 
 
 def _pretrain_data_steps(cfg: ExperimentConfig, p: str, w: int) -> list[Step]:
-    """The pretraining frames (Seen, and Unseen 1 for validation) every representation is trained on."""
+    """The pretraining frames (Seen, and Unseen 1 for validation) every representation is trained on;
+    none when no chosen method starts from a pretrained representation (the w.o. pre baselines)."""
+    if not any(m in REPRESENTATION for m in cfg.methods):
+        return []
     d, tilt = cfg.root / "data", _tilt_args(cfg)
     return [Step("data: pretraining frames (seen)", "data", _gentp("gen-data", "pretrain", "--preset", p, "--out",
                  d / "pretrain", "--workers", w, "--no-preview", *tilt, *cfg.backend_args()), d / "pretrain",
