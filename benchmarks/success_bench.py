@@ -235,12 +235,13 @@ def _by_group(trials: list[dict]) -> dict[tuple, list[dict]]:
     return out
 
 
-def archive_trials(archive_path: Path, folders: dict[str, list[dict]]) -> list[dict]:
+def archive_trials(archive_path: Path, folders: dict[str, list[dict]]) -> tuple[list[dict], dict[str, list[dict]]]:
     """Merge each task folder's trials into ``<archive folder>/trials/<task>.jsonl.gz``; returns every
-    archived trial of the label (all tasks, those not on disk now included)."""
+    archived trial of the label (all tasks, those not on disk now included) and, per folder on disk,
+    its merged trials (the training seeds archived but no longer on disk included)."""
     out = archive_path.parent / "trials"
     out.mkdir(parents=True, exist_ok=True)
-    every = []
+    every, by_folder = [], {}
     for f in sorted(out.glob("*.jsonl.gz")):
         task = f.name[:-len(".jsonl.gz")]
         if task not in folders:
@@ -251,7 +252,8 @@ def archive_trials(archive_path: Path, folders: dict[str, list[dict]]) -> list[d
         text = "".join(json.dumps(t, sort_keys=True) + "\n" for t in merged)
         atomic_write_bytes(f, gzip.compress(text.encode(), mtime=0))
         every += merged
-    return every
+        by_folder[task] = merged
+    return every, by_folder
 
 
 def read_trials_gz(path: Path) -> list[dict]:
@@ -293,11 +295,13 @@ def main() -> None:
     cmd = f"gentp experiment reproduce --root {a.root}"
     by_label = split_by_label(current_folders(a.root / "eval"))
     for label in sorted(by_label, key=lambda x: x or ""):
-        archive_path = update_label(label, by_label[label], cmd)
+        # the cells from the merged trials: a new checkout's runs/ holding only seed 2 must not
+        # replace the archived seeds 0-1 of a cell by seed 2 alone (it did, fifty-fifth session)
+        trials, merged = archive_trials(labelled(label)[0], by_label[label])
+        archive_path = update_label(label, merged, cmd)
         record_fig6(label, by_label[label], cmd)
         if label is None and archive_search_time(a.root):
             print(f"archived {a.root / 'search_time' / 'search_time.json'}")
-        trials = archive_trials(archive_path, by_label[label])
         write_tables(label, archive_path, a.root, trials)    # a label with no trials here keeps its tables
     write_markdown(load())
 

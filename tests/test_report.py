@@ -181,10 +181,11 @@ def test_the_trial_archive_keeps_tasks_and_groups_no_run_on_disk_backs(tmp_path)
              + [_trial("cooking", "daf", "seen", 0, ep, False) for ep in range(2)],
              "cleaning": [_trial("cleaning", "ours", "seen", 0, ep, True) for ep in range(3)]}
     path = tmp_path / "reproduce-x" / "summary.json"
-    assert len(archive_trials(path, first)) == 9
+    assert len(archive_trials(path, first)[0]) == 9
     again = {"cooking": [_trial("cooking", "ours", "seen", 0, ep, True) for ep in range(2)]
              + [_trial("cooking", "daf", "seen", 0, ep, True) for ep in range(3)]}
-    every = archive_trials(path, again)
+    every, merged = archive_trials(path, again)
+    assert set(merged) == {"cooking"} and len(merged["cooking"]) == 7
     by = {(t["task"], t["method"]): [] for t in every}
     for t in every:
         by[(t["task"], t["method"])].append(t["success"])
@@ -196,6 +197,26 @@ def test_the_trial_archive_keeps_tasks_and_groups_no_run_on_disk_backs(tmp_path)
     before = (tmp_path / "reproduce-x" / "trials" / "cooking.jsonl.gz").read_bytes()
     archive_trials(path, again)
     assert (tmp_path / "reproduce-x" / "trials" / "cooking.jsonl.gz").read_bytes() == before   # stable bytes
+
+
+def test_a_seed_on_disk_alone_adds_to_the_archived_seeds_of_its_cell(tmp_path, monkeypatch):
+    """benchmarks/success_bench.py in a new checkout: runs/ holds only training seed 2 of a cell whose
+    seeds 0 and 1 are archived; the cell is recomputed from all three seeds' trials, never replaced
+    by seed 2's alone."""
+    import sys
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+    import benchmarks.success_bench as sb
+    monkeypatch.setattr(sb, "record", lambda *a, **k: None)
+    monkeypatch.setattr(sb, "labelled", lambda label: (tmp_path / "a" / "summary.json", tmp_path / "tables.md"))
+    monkeypatch.setattr(sb, "REPO_ROOT", tmp_path)
+    path = tmp_path / "a" / "summary.json"
+    before = {"rearr": [_trial("rearrangement", "ours", "seen", s, ep, s == 0, model=f"m{s}")
+                        for s in (0, 1) for ep in range(3)]}
+    sb.update_label("x", sb.archive_trials(path, before)[1], "cmd")
+    disk = {"rearr": [_trial("rearrangement", "ours", "seen", 2, ep, True, model="m2") for ep in range(3)]}
+    sb.update_label("x", sb.archive_trials(path, disk)[1], "cmd")
+    cell = json.loads(path.read_text())["debug-x.rearrangement.ours.seen"]
+    assert cell["seeds"] == 3 and cell["trials"] == 9 and abs(cell["mean"] - 2 / 3) < 1e-9
 
 
 def test_success_cells_of_other_eval_settings_get_their_own_archive_and_keys():
